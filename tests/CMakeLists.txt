@@ -1,0 +1,20 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests of the torch-free library build in seconds; keep them apart from the network tests.
+file(GLOB BASE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/base/*.cpp)
+add_executable(ragrasp_base_tests ${BASE_TEST_SOURCES})
+target_link_libraries(ragrasp_base_tests PRIVATE ragrasp_base GTest::gtest_main)
+target_compile_definitions(ragrasp_base_tests PRIVATE RAGRASP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(ragrasp_base_tests DISCOVERY_TIMEOUT 60)
+
+file(GLOB TORCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*.cpp)
+if(TORCH_TEST_SOURCES)
+  add_executable(ragrasp_tests ${TORCH_TEST_SOURCES})
+  target_link_libraries(ragrasp_tests PRIVATE ragrasp_lib GTest::gtest_main)
+  target_precompile_headers(ragrasp_tests REUSE_FROM ragrasp_lib)
+  target_compile_definitions(ragrasp_tests PRIVATE RAGRASP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                             RAGRASP_BINARY="$<TARGET_FILE:ragrasp>")
+  add_dependencies(ragrasp_tests ragrasp)
+  gtest_discover_tests(ragrasp_tests DISCOVERY_TIMEOUT 120)
+endif()

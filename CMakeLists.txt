@@ -32,9 +32,11 @@ add_library(ragrasp_base STATIC
   ragrasp/metric.cpp
   ragrasp/predictions_io.cpp
   datasets/label_io.cpp
+  datasets/letterbox.cpp
 )
 file(GLOB RAGRASP_DATASET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/datasets/*.cpp)
-list(REMOVE_ITEM RAGRASP_DATASET_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/datasets/label_io.cpp)
+list(REMOVE_ITEM RAGRASP_DATASET_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/datasets/label_io.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/datasets/letterbox.cpp)
 target_sources(ragrasp_base PRIVATE ${RAGRASP_DATASET_SOURCES})
 target_include_directories(ragrasp_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ragrasp_base PUBLIC ${OpenCV_LIBS} fmt::fmt nlohmann_json::nlohmann_json tinyxml2::tinyxml2

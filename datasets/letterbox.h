@@ -1,0 +1,29 @@
+#pragma once
+// The SPEC section 2 geometry: pad an image at the bottom (or right) with black to a square, then resize
+// the square to the model's input size with area interpolation. 640x480 at 416: 160 rows, factor 0.65.
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "datasets/label_io.h"
+#include "ragrasp/grasp.h"
+
+namespace ragrasp {
+
+struct Letterbox {
+  ImageSize source;     // the raw image
+  int input_size = 0;   // the square model input
+  double scale = 1.0;   // input_size / max(width, height)
+};
+
+Letterbox letterbox_for(ImageSize source, int input_size);
+
+// Pads and resizes; interpolation defaults to area (the authors' choice); use INTER_NEAREST for depth.
+cv::Mat letterbox_image(const cv::Mat& image, int input_size, int interpolation = cv::INTER_AREA);
+
+// Raw-image pixels to model-input pixels: scales the centre and sides, then applies the h > w swap
+// and wraps theta into [0, pi).
+Grasp to_model_space(const Grasp& g, const Letterbox& box);
+// Model-input pixels back to raw-image pixels (no swap: w stays the opening).
+Grasp to_image_space(const Grasp& g, const Letterbox& box);
+
+}  // namespace ragrasp

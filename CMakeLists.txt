@@ -26,18 +26,15 @@ find_package(tinyxml2 REQUIRED)
 find_package(OpenMP REQUIRED)
 
 # Torch-free pieces: geometry, the metric, label formats, readers, the scene generator, augmentations.
-add_library(ragrasp_base STATIC
+# Every file in datasets/ belongs here; so do the files of ragrasp/ listed by name.
+set(RAGRASP_BASE_CORE_SOURCES
   ragrasp/grasp.cpp
   ragrasp/rotated_iou.cpp
   ragrasp/metric.cpp
   ragrasp/predictions_io.cpp
-  datasets/label_io.cpp
-  datasets/letterbox.cpp
 )
 file(GLOB RAGRASP_DATASET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/datasets/*.cpp)
-list(REMOVE_ITEM RAGRASP_DATASET_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/datasets/label_io.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/datasets/letterbox.cpp)
-target_sources(ragrasp_base PRIVATE ${RAGRASP_DATASET_SOURCES})
+add_library(ragrasp_base STATIC ${RAGRASP_BASE_CORE_SOURCES} ${RAGRASP_DATASET_SOURCES})
 target_include_directories(ragrasp_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ragrasp_base PUBLIC ${OpenCV_LIBS} fmt::fmt nlohmann_json::nlohmann_json tinyxml2::tinyxml2
                       yaml-cpp OpenMP::OpenMP_CXX)
@@ -46,10 +43,8 @@ target_compile_options(ragrasp_base PRIVATE -Wall -Wextra)
 # Everything that runs a network.
 file(GLOB RAGRASP_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/*.cpp)
 file(GLOB RAGRASP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ragrasp/*.cpp)
-get_target_property(RAGRASP_BASE_SOURCES ragrasp_base SOURCES)
-foreach(src ${RAGRASP_BASE_SOURCES})
-  get_filename_component(abs ${src} ABSOLUTE)
-  list(REMOVE_ITEM RAGRASP_CORE_SOURCES ${abs})
+foreach(src ${RAGRASP_BASE_CORE_SOURCES})
+  list(REMOVE_ITEM RAGRASP_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${src})
 endforeach()
 add_library(ragrasp_lib STATIC ${RAGRASP_MODEL_SOURCES} ${RAGRASP_CORE_SOURCES})
 target_include_directories(ragrasp_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

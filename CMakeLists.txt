@@ -32,6 +32,7 @@ set(RAGRASP_BASE_CORE_SOURCES
   ragrasp/rotated_iou.cpp
   ragrasp/metric.cpp
   ragrasp/predictions_io.cpp
+  ragrasp/eval_report.cpp
 )
 list(FILTER RAGRASP_BASE_CORE_SOURCES INCLUDE REGEX ".*")
 set(_existing "")

@@ -1,0 +1,196 @@
+#include "datasets/label_io.h"
+
+#include <fmt/format.h>
+#include <tinyxml2.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string_view>
+
+namespace ragrasp {
+namespace {
+
+std::runtime_error error(const std::string& path, const std::string& problem) {
+  return std::runtime_error(path + ": " + problem);
+}
+
+std::string_view trim(std::string_view s) {
+  const auto first = s.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos) return {};
+  return s.substr(first, s.find_last_not_of(" \t\r\n") - first + 1);
+}
+
+// Locale-independent and strict: the whole token must be the number.
+bool parse_number(std::string_view token, double& value) {
+  token = trim(token);
+  if (!token.empty() && token.front() == '+') token.remove_prefix(1);
+  const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
+  return !token.empty() && ec == std::errc() && end == token.data() + token.size();
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw error(path, fmt::format("cannot open file ({})", std::strerror(errno)));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw error(path, "cannot read file");
+  return text.str();
+}
+
+void write_atomically(const std::string& path, const std::string& content) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw error(path, fmt::format("cannot create {} ({})", tmp, std::strerror(errno)));
+    out << content;
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw error(path, fmt::format("cannot write {}", tmp));
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string reason = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw error(path, fmt::format("cannot rename {} into place ({})", tmp, reason));
+  }
+}
+
+// The text of a child element as a finite number; `where` says which object it belongs to.
+double xml_number(const std::string& path, const tinyxml2::XMLElement& parent, const char* name,
+                  const std::string& where) {
+  const tinyxml2::XMLElement* child = parent.FirstChildElement(name);
+  if (!child) throw error(path, fmt::format("{}: missing <{}>", where, name));
+  const char* text = child->GetText();
+  double value = 0;
+  if (!text || !parse_number(text, value))
+    throw error(path, fmt::format("{}: <{}> is not a number: '{}' (line {})", where, name, text ? text : "",
+                                  child->GetLineNum()));
+  if (!std::isfinite(value))
+    throw error(path, fmt::format("{}: <{}> is not finite: '{}' (line {})", where, name, text, child->GetLineNum()));
+  return value;
+}
+
+int xml_size_field(const std::string& path, const tinyxml2::XMLElement& size, const char* name) {
+  const tinyxml2::XMLElement* child = size.FirstChildElement(name);
+  if (!child) throw error(path, fmt::format("<size>: missing <{}>", name));
+  const std::string_view text = trim(child->GetText() ? child->GetText() : "");
+  int value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size() || value < 0)
+    throw error(path, fmt::format("<size>: <{}> is not a non-negative integer: '{}' (line {})", name, text,
+                                  child->GetLineNum()));
+  return value;
+}
+
+// One <object>: a <robndbox>, or an axis-aligned <bndbox> (roLabelImg writes those for unrotated
+// boxes), which converts exactly to a rectangle at angle 0.
+Grasp xml_grasp(const std::string& path, const tinyxml2::XMLElement& object, int index) {
+  const std::string where = fmt::format("object {} (line {})", index, object.GetLineNum());
+  Grasp g;
+  if (const tinyxml2::XMLElement* box = object.FirstChildElement("robndbox")) {
+    g = Grasp{xml_number(path, *box, "cx", where), xml_number(path, *box, "cy", where),
+              xml_number(path, *box, "w", where), xml_number(path, *box, "h", where),
+              xml_number(path, *box, "angle", where)};
+  } else if (const tinyxml2::XMLElement* box = object.FirstChildElement("bndbox")) {
+    const double xmin = xml_number(path, *box, "xmin", where), ymin = xml_number(path, *box, "ymin", where);
+    const double xmax = xml_number(path, *box, "xmax", where), ymax = xml_number(path, *box, "ymax", where);
+    g = Grasp{0.5 * (xmin + xmax), 0.5 * (ymin + ymax), xmax - xmin, ymax - ymin, 0.0};
+  } else {
+    throw error(path, fmt::format("{}: neither <robndbox> nor <bndbox>", where));
+  }
+  if (g.w < 0 || g.h < 0) throw error(path, fmt::format("{}: negative width or height", where));
+  return g;
+}
+
+// The readers reject non-finite values, so the writers refuse to produce them.
+void check_finite(const std::string& path, const std::vector<Grasp>& grasps) {
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    const Grasp& g = grasps[i];
+    for (double v : {g.cx, g.cy, g.w, g.h, g.theta})
+      if (!std::isfinite(v)) throw error(path, fmt::format("cannot write grasp {}: non-finite value", i));
+  }
+}
+
+}  // namespace
+
+XmlLabels read_xml_labels(const std::string& path) {
+  const std::string text = read_file(path);
+  tinyxml2::XMLDocument doc;
+  if (doc.Parse(text.c_str(), text.size()) != tinyxml2::XML_SUCCESS)
+    throw error(path, fmt::format("malformed XML at line {}: {}", doc.ErrorLineNum(), doc.ErrorStr()));
+  const tinyxml2::XMLElement* root = doc.FirstChildElement("annotation");
+  if (!root) throw error(path, "no <annotation> root element");
+
+  XmlLabels labels;
+  if (const tinyxml2::XMLElement* name = root->FirstChildElement("filename"); name && name->GetText())
+    labels.filename = std::string(trim(name->GetText()));
+  if (const tinyxml2::XMLElement* size = root->FirstChildElement("size"))
+    labels.size = ImageSize{xml_size_field(path, *size, "width"), xml_size_field(path, *size, "height")};
+  int index = 0;
+  for (const tinyxml2::XMLElement* object = root->FirstChildElement("object"); object;
+       object = object->NextSiblingElement("object"))
+    labels.grasps.push_back(xml_grasp(path, *object, index++));
+  return labels;
+}
+
+void write_xml_labels(const std::string& path, const XmlLabels& labels) {
+  check_finite(path, labels.grasps);
+  // "{}" prints the shortest text that reads back to the same double, so a round trip is exact.
+  std::string xml = "<annotation>\n";
+  if (!labels.filename.empty()) {
+    tinyxml2::XMLPrinter escaped(nullptr, true);
+    escaped.PushText(labels.filename.c_str());
+    xml += fmt::format("  <filename>{}</filename>\n", escaped.CStr());
+  }
+  if (labels.size.width > 0 || labels.size.height > 0)
+    xml += fmt::format("  <size>\n    <width>{}</width>\n    <height>{}</height>\n  </size>\n", labels.size.width,
+                       labels.size.height);
+  for (const Grasp& g : labels.grasps)
+    xml += fmt::format(
+        "  <object>\n    <type>robndbox</type>\n    <name>grasp</name>\n    <robndbox>\n      <cx>{}</cx>\n"
+        "      <cy>{}</cy>\n      <w>{}</w>\n      <h>{}</h>\n      <angle>{}</angle>\n    </robndbox>\n"
+        "  </object>\n",
+        g.cx, g.cy, g.w, g.h, g.theta);
+  xml += "</annotation>\n";
+  write_atomically(path, xml);
+}
+
+std::vector<Grasp> read_txt_labels(const std::string& path) {
+  std::istringstream in(read_file(path));
+  std::vector<Grasp> grasps;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    std::istringstream fields(line);
+    std::vector<std::string> tokens;
+    for (std::string token; fields >> token;) tokens.push_back(token);
+    if (tokens.empty()) continue;
+    if (tokens.size() != 5)
+      throw error(path, fmt::format("line {}: expected 5 values 'cx cy w h theta_rad', got {}", number,
+                                    tokens.size()));
+    double v[5];
+    for (int i = 0; i < 5; ++i) {
+      if (!parse_number(tokens[i], v[i]))
+        throw error(path, fmt::format("line {}: value {} is not a number: '{}'", number, i + 1, tokens[i]));
+      if (!std::isfinite(v[i]))
+        throw error(path, fmt::format("line {}: value {} is not finite: '{}'", number, i + 1, tokens[i]));
+    }
+    grasps.push_back(Grasp{v[0], v[1], v[2], v[3], v[4]});
+  }
+  return grasps;
+}
+
+void write_txt_labels(const std::string& path, const std::vector<Grasp>& grasps) {
+  check_finite(path, grasps);
+  std::string text;
+  for (const Grasp& g : grasps) text += fmt::format("{} {} {} {} {}\n", g.cx, g.cy, g.w, g.h, g.theta);
+  write_atomically(path, text);
+}
+
+}  // namespace ragrasp

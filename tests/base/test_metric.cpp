@@ -1,0 +1,169 @@
+#include "ragrasp/metric.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+#include "ragrasp/eval_report.h"
+
+namespace ragrasp {
+namespace {
+
+double rad(double degrees) { return degrees * kPi / 180.0; }
+
+const Grasp kSquare{200, 200, 100, 100, 0};
+
+// The square shifted along x so that its IoU with kSquare is `iou`: (100 - d) / (100 + d).
+Grasp shifted_for_iou(double iou) {
+  Grasp g = kSquare;
+  g.cx += 100 * (1 - iou) / (1 + iou);
+  return g;
+}
+
+Grasp turned(double degrees) {
+  Grasp g = kSquare;
+  g.theta = wrap_pi(rad(degrees));
+  return g;
+}
+
+TEST(Metric, CorrectNeedsOneLabelPassingBothTests) {
+  const Grasp label{200, 200, 120, 30, rad(40)};
+  EXPECT_TRUE(is_correct(label, {label}));
+  EXPECT_FALSE(is_correct(label, {}));
+
+  Grasp rotated = label;
+  rotated.theta = rad(40 + 31);
+  EXPECT_FALSE(is_correct(rotated, {label}));                 // 31 degrees off
+  EXPECT_TRUE(is_correct(rotated, {label}, 35.0, 0.0));       // a looser angle, any overlap
+
+  Grasp far = label;
+  far.cx += 200;
+  EXPECT_FALSE(is_correct(far, {label}));
+
+  // One label has the angle, another the overlap: not correct.
+  const Grasp same_place_wrong_angle{200, 200, 120, 30, rad(130)};
+  const Grasp right_angle_elsewhere{400, 400, 120, 30, rad(40)};
+  EXPECT_FALSE(is_correct(label, {same_place_wrong_angle, right_angle_elsewhere}));
+  EXPECT_TRUE(is_correct(label, {same_place_wrong_angle, right_angle_elsewhere, label}));
+}
+
+TEST(Metric, AngleDistanceIsModulo180) {
+  const Grasp label{200, 200, 100, 100, rad(1)};
+  EXPECT_TRUE(is_correct(turned(179), {label}, 2.0 + 1e-9, 0.25));
+  EXPECT_FALSE(is_correct(turned(179), {label}, 2.0 - 1e-9, 0.25));
+}
+
+TEST(Metric, ThresholdsAreInclusive) {
+  EXPECT_TRUE(is_correct(kSquare, {shifted_for_iou(0.5)}, 30.0, 0.5 - 1e-12));
+  EXPECT_FALSE(is_correct(kSquare, {shifted_for_iou(0.5)}, 30.0, 0.5 + 1e-9));
+  EXPECT_TRUE(is_correct(turned(30), {kSquare}, 30.0, 0.25));
+}
+
+TEST(Metric, AngleSweep) {
+  MetricAccumulator metric;
+  // Squares turned about their centre keep IoU above 0.7; only the angle decides.
+  for (double degrees : {5.0, 12.0, 17.0, 22.0, 27.0, 40.0, -8.0, 186.0}) metric.add(turned(degrees), {kSquare});
+  const SweepResult r = metric.overall();
+  EXPECT_EQ(r.images, 8);
+  // Distances 5, 12, 17, 22, 27, 40, 8, 6.
+  EXPECT_EQ(r.angle_correct, (std::array<int, 5>{7, 6, 5, 4, 3}));
+  EXPECT_EQ(r.iou_correct, (std::array<int, 5>{7, 7, 7, 7, 7}));
+  EXPECT_DOUBLE_EQ(r.angle_accuracy[0], 7.0 / 8.0);
+  EXPECT_DOUBLE_EQ(r.angle_accuracy[4], 3.0 / 8.0);
+  EXPECT_DOUBLE_EQ(r.accuracy(), 7.0 / 8.0);
+}
+
+TEST(Metric, IouSweep) {
+  MetricAccumulator metric;
+  for (double iou : {0.27, 0.32, 0.37, 0.42, 0.47, 0.2}) metric.add(shifted_for_iou(iou), {kSquare});
+  const SweepResult r = metric.overall();
+  EXPECT_EQ(r.images, 6);
+  EXPECT_EQ(r.iou_correct, (std::array<int, 5>{5, 4, 3, 2, 1}));
+  EXPECT_EQ(r.angle_correct, (std::array<int, 5>{5, 5, 5, 5, 5}));
+  EXPECT_DOUBLE_EQ(r.iou_accuracy[1], 4.0 / 6.0);
+}
+
+TEST(Metric, SweepsUseTheBestLabelForEachThreshold) {
+  MetricAccumulator metric;
+  // Label A: exact angle, IoU 0.3; label B: 20 degrees off, IoU near 1.
+  const Grasp a = shifted_for_iou(0.3);
+  const Grasp b{kSquare.cx, kSquare.cy, 100, 100, rad(20)};
+  metric.add(kSquare, {a, b});
+  const SweepResult r = metric.overall();
+  EXPECT_EQ(r.angle_correct, (std::array<int, 5>{1, 1, 1, 1, 1}));  // A passes IoU 0.25 at every angle
+  EXPECT_EQ(r.iou_correct, (std::array<int, 5>{1, 1, 1, 1, 1}));    // B passes 30 degrees at every IoU
+}
+
+TEST(Metric, SubsetsAndTheirMean) {
+  MetricAccumulator metric;
+  metric.add(kSquare, {kSquare}, "SSS");
+  metric.add(shifted_for_iou(0.1), {kSquare}, "SSS");
+  for (int i = 0; i < 3; ++i) metric.add(kSquare, {kSquare}, "NSS");
+  metric.add(kSquare, {kSquare});  // overall only
+
+  EXPECT_EQ(metric.subsets(), (std::vector<std::string>{"NSS", "SSS"}));
+  EXPECT_EQ(metric.subset("SSS").images, 2);
+  EXPECT_DOUBLE_EQ(metric.subset("SSS").accuracy(), 0.5);
+  EXPECT_DOUBLE_EQ(metric.subset("NSS").accuracy(), 1.0);
+  EXPECT_EQ(metric.overall().images, 6);
+  EXPECT_DOUBLE_EQ(metric.overall().accuracy(), 5.0 / 6.0);
+
+  const SweepResult mean = metric.subset_mean();  // of accuracies, not pooled
+  EXPECT_EQ(mean.images, 5);
+  EXPECT_EQ(mean.angle_correct[0], 4);
+  EXPECT_DOUBLE_EQ(mean.accuracy(), 0.75);
+  EXPECT_DOUBLE_EQ(mean.iou_accuracy[4], 0.75);
+
+  EXPECT_THROW(metric.subset("MOS"), std::out_of_range);
+  EXPECT_THROW(MetricAccumulator().subset_mean(), std::invalid_argument);
+  EXPECT_EQ(MetricAccumulator().overall().accuracy(), 0.0);
+}
+
+SweepResult counts(int images, std::array<int, 5> angle, std::array<int, 5> iou) {
+  SweepResult r;
+  r.images = images;
+  r.angle_correct = angle;
+  r.iou_correct = iou;
+  for (int i = 0; i < 5; ++i) {
+    r.angle_accuracy[i] = static_cast<double>(angle[i]) / images;
+    r.iou_accuracy[i] = static_cast<double>(iou[i]) / images;
+  }
+  return r;
+}
+
+TEST(EvalReport, JsonHasTheExactLayout) {
+  const SweepResult r = counts(200, {156, 154, 150, 143, 135}, {156, 148, 143, 138, 130});
+  EXPECT_EQ(sweep_json(r).dump(),
+            R"({"images":200,"angle_sweep":{"30":0.78,"25":0.77,"20":0.75,"15":0.715,"10":0.675},)"
+            R"("iou_sweep":{"0.25":0.78,"0.30":0.74,"0.35":0.715,"0.40":0.69,"0.45":0.65}})");
+}
+
+TEST(EvalReport, AccuracyTableInTable3Layout) {
+  const SweepResult sss = counts(500, {496, 0, 0, 0, 0}, {}), nss = counts(500, {494, 0, 0, 0, 0}, {});
+  const SweepResult rast_sss = counts(500, {488, 0, 0, 0, 0}, {}), rast_nss = counts(500, {486, 0, 0, 0, 0}, {});
+  EXPECT_EQ(accuracy_table_markdown({{"RAGT-3/3", sss, nss}, {"RAST-9", rast_sss, rast_nss}}),
+            "| Model | SSS (%) | NSS (%) | Mean (%) |\n"
+            "|---|---|---|---|\n"
+            "| RAGT-3/3 | 99.2 | 98.8 | 99.0 |\n"
+            "| RAST-9 | 97.6 | 97.2 | 97.4 |\n");
+}
+
+TEST(EvalReport, SensitivityTables) {
+  const SweepResult sss = counts(500, {497, 496, 496, 488, 420}, {497, 494, 492, 488, 480});
+  const SweepResult nss = counts(500, {493, 492, 492, 482, 394}, {493, 490, 488, 484, 475});
+  EXPECT_EQ(angle_sweep_markdown(sss, nss),
+            "| Subset | 30° | 25° | 20° | 15° | 10° |\n"
+            "|---|---|---|---|---|---|\n"
+            "| SSS | 99.4 | 99.2 | 99.2 | 97.6 | 84.0 |\n"
+            "| NSS | 98.6 | 98.4 | 98.4 | 96.4 | 78.8 |\n"
+            "| Mean | 99.0 | 98.8 | 98.8 | 97.0 | 81.4 |\n");
+  EXPECT_EQ(iou_sweep_markdown(sss, nss),
+            "| Subset | 0.25 | 0.30 | 0.35 | 0.40 | 0.45 |\n"
+            "|---|---|---|---|---|---|\n"
+            "| SSS | 99.4 | 98.8 | 98.4 | 97.6 | 96.0 |\n"
+            "| NSS | 98.6 | 98.0 | 97.6 | 96.8 | 95.0 |\n"
+            "| Mean | 99.0 | 98.4 | 98.0 | 97.2 | 95.5 |\n");
+}
+
+}  // namespace
+}  // namespace ragrasp

@@ -1,0 +1,71 @@
+#pragma once
+// Synthetic NBMOD-like scenes (SPEC section 2) for training and testing without the real data set: one
+// fruit on a plain table (single-simple), one fruit among unlabelled clutter that may hide part of it
+// and block some grasps (single-complex), or several labelled fruit (multi-object), with NBMOD's
+// labelling rules and grasp sizes. Every image follows from (seed, subset, index) alone.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "datasets/fruit_shapes.h"
+#include "ragrasp/grasp.h"
+
+namespace ragrasp {
+
+constexpr int kSynthWidth = 640, kSynthHeight = 480;
+
+enum class SynthSubset { SingleSimple, SingleComplex, MultiObject };
+
+// NBMOD's folder names: "single-simple", "single-complex", "multi-object".
+const char* synth_subset_folder(SynthSubset subset);
+
+struct SynthFruit {
+  int kind = 0;                  // index into fruit_kinds()
+  FruitClass cls = FruitClass::Round;
+  Point2 centre;                 // round fruit: the centre of its star of grasps; long fruit: the spine's middle
+  double axis = 0;               // direction of the long axis, radians in [0, pi)
+  std::vector<Point2> spine;     // the centreline from end to end, image pixels
+  std::vector<Grasp> grasps;     // its labels, canonical, raw-image pixels
+  int candidates = 0;            // grasps proposed before obstacles and the image border removed some
+};
+
+struct SynthScene {
+  cv::Mat rgb;              // CV_8UC3 640x480 in RGB order (cv::imwrite wants BGR)
+  cv::Mat depth;            // CV_16U millimetres from the camera; 0 where the sensor gives no reading
+  cv::Mat fruit_ids;        // CV_8U: i + 1 where fruit i is visible, 0 elsewhere
+  cv::Mat distractor_mask;  // CV_8U: 255 where an unlabelled object (book, box, tool...) is visible
+  cv::Mat obstacle_mask;    // CV_8U: 255 under objects that block fingers; no label rectangle touches it
+  std::vector<SynthFruit> fruits;
+
+  // Every label of the scene, fruit by fruit.
+  std::vector<Grasp> grasps() const;
+};
+
+// Renders image `index` of a subset. The same arguments give the same pixels and labels on every run.
+SynthScene render_scene(SynthSubset subset, int index, uint64_t seed);
+
+struct SynthOptions {
+  uint64_t seed = 42;
+  int sss = 0, nss = 0, mos = 0;    // images per subset
+  // Depth images go to <root>/<depth_dir>/<subset>/<stem>.png with the stem's trailing 'r' replaced by
+  // depth_suffix: img/single-simple/000035r.png pairs with depth/single-simple/000035d.png.
+  std::string depth_dir = "depth";
+  std::string depth_suffix = "d";
+  int threads = 0;                  // 0: OpenMP's default
+};
+
+struct SynthSummary {
+  int sss = 0, nss = 0, mos = 0;    // images written
+  long fruits = 0, grasps = 0;
+  double mean_w = 0, mean_h = 0;    // raw-image pixels (x 0.65 for the 416 model input)
+};
+
+// Writes the NBMOD layout under root: img/<subset>/<stem>.png (8-bit RGB), the depth images (16-bit
+// millimetres) and label/<subset>/<stem>.xml (roLabelImg, radians, raw pixels). Stems number the images
+// across subsets, six digits and 'r': single-simple 000000r.., then single-complex, then multi-object.
+// The files do not depend on the number of threads. Throws std::runtime_error when a file cannot be written.
+SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOptions& options);
+
+}  // namespace ragrasp

@@ -1,0 +1,346 @@
+#include "datasets/augment.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <set>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "datasets/label_io.h"
+#include "datasets/prepare.h"
+#include "datasets/split.h"
+
+namespace fs = std::filesystem;
+
+namespace ragrasp {
+namespace {
+
+// Uniform in [0, 1) from the top 53 bits: the same on every compiler, unlike std's distributions.
+double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+// Box-Muller, both values of each pair used.
+class Normal {
+ public:
+  explicit Normal(std::mt19937_64& rng) : rng_(rng) {}
+  double operator()() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    const double r = std::sqrt(-2.0 * std::log(1.0 - uniform01(rng_)));
+    const double phi = 2.0 * kPi * uniform01(rng_);
+    spare_ = r * std::sin(phi);
+    has_spare_ = true;
+    return r * std::cos(phi);
+  }
+
+ private:
+  std::mt19937_64& rng_;
+  double spare_ = 0;
+  bool has_spare_ = false;
+};
+
+// FNV-1a, then splitmix64's finaliser: a fixed, well-mixed seed per (image, step).
+std::uint64_t stream_seed(std::uint64_t seed, const std::string& key) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : key) h = (h ^ c) * 1099511628211ull;
+  std::uint64_t z = seed + 0x9e3779b97f4a7c15ull * (h | 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+cv::Mat move_pixels(const cv::Mat& m, Transform t) {
+  cv::Mat out;
+  switch (t) {
+    case Transform::rot90: cv::rotate(m, out, cv::ROTATE_90_CLOCKWISE); break;
+    case Transform::rot180: cv::rotate(m, out, cv::ROTATE_180); break;
+    case Transform::rot270: cv::rotate(m, out, cv::ROTATE_90_COUNTERCLOCKWISE); break;
+    case Transform::hflip: cv::flip(m, out, 1); break;
+    case Transform::vflip: cv::flip(m, out, 0); break;
+    default: out = m.clone();
+  }
+  return out;
+}
+
+void write_image(const std::string& path, const cv::Mat& image) {
+  if (!cv::imwrite(path, image)) throw std::runtime_error(fmt::format("{}: cannot write image", path));
+}
+
+void copy_file(const std::string& from, const std::string& to) {
+  std::error_code ec;
+  fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
+  if (ec) throw std::runtime_error(fmt::format("cannot copy {} to {}: {}", from, to, ec.message()));
+}
+
+void copy_sample(const PreparedSample& s, const std::string& out_root) {
+  copy_file(s.image_path, prepared_image_path(out_root, s.subset, s.stem));
+  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), s.grasps);
+  if (!s.depth_path.empty())
+    copy_file(s.depth_path,
+              prepared_depth_path(out_root, s.subset, s.stem, fs::path(s.depth_path).extension().string()));
+}
+
+void augment_sample(const PreparedSample& s, const std::string& out_root, const AugmentConfig& config) {
+  copy_sample(s, out_root);
+  AugmentSample sample;
+  sample.image = cv::imread(s.image_path, cv::IMREAD_COLOR);
+  if (sample.image.empty()) throw std::runtime_error(fmt::format("{}: image does not decode", s.image_path));
+  if (!s.depth_path.empty()) {
+    sample.depth = cv::imread(s.depth_path, cv::IMREAD_UNCHANGED);
+    if (sample.depth.empty()) throw std::runtime_error(fmt::format("{}: depth does not decode", s.depth_path));
+  }
+  sample.grasps = s.grasps;
+  for (const AugmentStep& step : config.steps) {
+    const std::string stem = fmt::format("{}_{}", s.stem, transform_name(step.transform));
+    std::mt19937_64 rng(stream_seed(config.seed, s.subset + "/" + stem));
+    const AugmentSample out = apply_transform(sample, step.transform, rng, config);
+    write_image(prepared_image_path(out_root, s.subset, stem), out.image);
+    write_txt_labels(prepared_label_path(out_root, s.subset, stem), out.grasps);
+    if (!out.depth.empty())
+      write_image(prepared_depth_path(out_root, s.subset, stem, fs::path(s.depth_path).extension().string()),
+                  out.depth);
+  }
+}
+
+void create_folder(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
+}
+
+}  // namespace
+
+const char* transform_name(Transform t) {
+  switch (t) {
+    case Transform::rot90: return "rot90";
+    case Transform::rot180: return "rot180";
+    case Transform::rot270: return "rot270";
+    case Transform::hflip: return "hflip";
+    case Transform::vflip: return "vflip";
+    case Transform::pca_lighting: return "pca";
+    case Transform::gaussian_noise: return "noise";
+  }
+  return "?";
+}
+
+Transform parse_transform(const std::string& name) {
+  for (Transform t : all_transforms())
+    if (name == transform_name(t)) return t;
+  throw std::invalid_argument(
+      fmt::format("unknown augmentation '{}' (expected rot90, rot180, rot270, hflip, vflip, pca or noise)", name));
+}
+
+const std::vector<Transform>& all_transforms() {
+  static const std::vector<Transform> all = {Transform::rot90,         Transform::rot180, Transform::rot270,
+                                             Transform::hflip,         Transform::vflip,  Transform::pca_lighting,
+                                             Transform::gaussian_noise};
+  return all;
+}
+
+AugmentMode parse_augment_mode(const std::string& name) {
+  if (name == "offline") return AugmentMode::offline;
+  if (name == "online") return AugmentMode::online;
+  throw std::invalid_argument(fmt::format("augmentation mode must be 'offline' or 'online', not '{}'", name));
+}
+
+bool is_geometric(Transform t) { return t != Transform::pca_lighting && t != Transform::gaussian_noise; }
+
+Grasp transform_grasp(const Grasp& g, Transform t, int size) {
+  const double s = size;
+  Grasp out = g;
+  switch (t) {
+    case Transform::rot90:
+      out.cx = s - g.cy;
+      out.cy = g.cx;
+      out.theta = g.theta + kPi / 2;
+      break;
+    case Transform::rot180:
+      out.cx = s - g.cx;
+      out.cy = s - g.cy;
+      break;
+    case Transform::rot270:
+      out.cx = g.cy;
+      out.cy = s - g.cx;
+      out.theta = g.theta + 3 * kPi / 2;
+      break;
+    case Transform::hflip:
+      out.cx = s - g.cx;
+      out.theta = kPi - g.theta;
+      break;
+    case Transform::vflip:
+      out.cy = s - g.cy;
+      out.theta = kPi - g.theta;
+      break;
+    default: return g;
+  }
+  out.theta = wrap_pi(out.theta);
+  return out;
+}
+
+cv::Mat pca_lighting(const cv::Mat& image, std::mt19937_64& rng, double std_dev) {
+  if (image.type() != CV_8UC3) throw std::invalid_argument("pca_lighting: expects an 8-bit 3-channel image");
+  cv::Mat pixels;
+  image.reshape(1, static_cast<int>(image.total())).convertTo(pixels, CV_64F);  // N x 3
+  cv::Mat mean, stddev;
+  cv::meanStdDev(image, mean, stddev);
+  for (int c = 0; c < 3; ++c) {
+    const double sd = stddev.at<double>(c) > 0 ? stddev.at<double>(c) : 1.0;  // a flat channel stays 0
+    pixels.col(c) = (pixels.col(c) - mean.at<double>(c)) / sd;
+  }
+  cv::Mat covariance, column_mean;
+  cv::calcCovarMatrix(pixels, covariance, column_mean, cv::COVAR_NORMAL | cv::COVAR_ROWS | cv::COVAR_SCALE);
+  covariance *= static_cast<double>(pixels.rows) / std::max(1, pixels.rows - 1);  // n - 1, as numpy's cov
+  cv::Mat eigenvalues, eigenvectors;                                              // eigenvectors as rows
+  cv::eigen(covariance, eigenvalues, eigenvectors);
+  Normal normal(rng);
+  double alpha[3];
+  for (double& a : alpha) a = normal() * std_dev;
+  cv::Scalar shift;
+  for (int c = 0; c < 3; ++c)
+    for (int i = 0; i < 3; ++i)
+      shift[c] += 255.0 * eigenvectors.at<double>(i, c) * alpha[i] * eigenvalues.at<double>(i);
+  cv::Mat lit;
+  image.convertTo(lit, CV_64FC3);
+  lit += shift;
+  cv::Mat out;
+  lit.convertTo(out, CV_8UC3);  // rounds and saturates into [0, 255]
+  return out;
+}
+
+cv::Mat gaussian_noise(const cv::Mat& image, std::mt19937_64& rng, double sigma) {
+  if (image.depth() != CV_8U) throw std::invalid_argument("gaussian_noise: expects an 8-bit image");
+  cv::Mat noisy;
+  image.convertTo(noisy, CV_MAKETYPE(CV_64F, image.channels()));
+  Normal normal(rng);
+  for (int r = 0; r < noisy.rows; ++r) {
+    double* row = noisy.ptr<double>(r);
+    for (int i = 0; i < noisy.cols * noisy.channels(); ++i) row[i] += sigma * normal();
+  }
+  cv::Mat out;
+  noisy.convertTo(out, image.type());
+  return out;
+}
+
+void validate(const AugmentConfig& config) {
+  double total = 0;
+  std::set<Transform> seen;
+  for (const AugmentStep& step : config.steps) {
+    if (!(step.probability >= 0 && step.probability <= 1))
+      throw std::invalid_argument(
+          fmt::format("augment: probability of {} must be in [0, 1]", transform_name(step.transform)));
+    if (!seen.insert(step.transform).second)
+      throw std::invalid_argument(fmt::format("augment: {} listed twice", transform_name(step.transform)));
+    total += step.probability;
+  }
+  if (total > 1 + 1e-9)
+    throw std::invalid_argument(fmt::format("augment: step probabilities sum to {} > 1 (one step is drawn)", total));
+  if (!(config.pca_std >= 0) || !(config.noise_sigma >= 0))
+    throw std::invalid_argument("augment: pca_std and noise_sigma must be non-negative");
+}
+
+AugmentSample apply_transform(const AugmentSample& sample, Transform t, std::mt19937_64& rng,
+                              const AugmentConfig& config) {
+  const cv::Mat& image = sample.image;
+  if (!sample.depth.empty() && sample.depth.size() != image.size())
+    throw std::invalid_argument("augment: depth and image sizes differ");
+  AugmentSample out;
+  if (is_geometric(t)) {
+    if (image.rows != image.cols)
+      throw std::invalid_argument(
+          fmt::format("augment: {} needs a square image, got {}x{}", transform_name(t), image.cols, image.rows));
+    out.image = move_pixels(image, t);
+    if (!sample.depth.empty()) out.depth = move_pixels(sample.depth, t);
+    out.grasps.reserve(sample.grasps.size());
+    for (const Grasp& g : sample.grasps) out.grasps.push_back(transform_grasp(g, t, image.cols));
+    return out;
+  }
+  out.image = t == Transform::pca_lighting ? pca_lighting(image, rng, config.pca_std)
+                                           : gaussian_noise(image, rng, config.noise_sigma);
+  out.depth = sample.depth.clone();
+  out.grasps = sample.grasps;
+  return out;
+}
+
+AugmentSample augment_online(const AugmentSample& sample, const AugmentConfig& config, std::mt19937_64& rng) {
+  const double u = uniform01(rng);
+  double cumulative = 0;
+  for (const AugmentStep& step : config.steps) {
+    cumulative += step.probability;
+    if (u < cumulative) return apply_transform(sample, step.transform, rng, config);
+  }
+  return AugmentSample{sample.image.clone(), sample.depth.clone(), sample.grasps};
+}
+
+OfflineAugmentResult augment_offline(const std::string& prepared_root, const std::string& out_root,
+                                     const AugmentConfig& config, int threads) {
+  validate(config);
+  std::error_code ec;
+  if (fs::equivalent(prepared_root, out_root, ec))
+    throw std::invalid_argument(fmt::format("augment: output {} is the prepared set itself", out_root));
+  const PreparedDataset source = load_prepared(prepared_root);
+  for (const auto& [subset, unused] : source.split.subsets) {
+    create_folder(fs::path(out_root) / "images" / subset);
+    create_folder(fs::path(out_root) / "labels" / subset);
+  }
+  for (const auto* list : {&source.train, &source.test})
+    for (const PreparedSample& s : *list)
+      if (!s.depth_path.empty()) create_folder(fs::path(out_root) / "depth" / s.subset);
+
+  const long n_train = static_cast<long>(source.train.size()), n_test = static_cast<long>(source.test.size());
+  std::vector<std::string> errors(n_train + n_test);
+  const int n_threads = threads > 0 ? threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 2) num_threads(n_threads)
+  for (long i = 0; i < n_train + n_test; ++i) {
+    try {
+      if (i < n_train)
+        augment_sample(source.train[i], out_root, config);
+      else
+        copy_sample(source.test[i - n_train], out_root);
+    } catch (const std::exception& e) {
+      errors[i] = e.what();
+    }
+  }
+  for (const std::string& e : errors)
+    if (!e.empty()) throw std::runtime_error(fmt::format("augment {} -> {}: {}", prepared_root, out_root, e));
+
+  Split split = source.split;
+  for (auto& [subset, s] : split.subsets) {
+    std::vector<std::string> train;
+    for (const std::string& stem : s.train) {
+      train.push_back(stem);
+      for (const AugmentStep& step : config.steps)
+        train.push_back(fmt::format("{}_{}", stem, transform_name(step.transform)));
+    }
+    std::sort(train.begin(), train.end());
+    s.train = std::move(train);
+  }
+  DatasetInfo info = source.info;
+  const std::size_t copies = 1 + config.steps.size();
+  info.grasps = 0;
+  for (auto& [subset, splits] : info.counts) {
+    if (auto train = splits.find("train"); train != splits.end()) {
+      train->second.images *= copies;
+      train->second.grasps *= copies;
+    }
+    for (const auto& [name, c] : splits) info.grasps += c.grasps;
+  }
+  std::string steps;
+  for (const AugmentStep& step : config.steps)
+    steps += fmt::format("{}{}", steps.empty() ? "" : ", ", transform_name(step.transform));
+  info.augmentation = fmt::format("offline: training images as they are plus {} (seed {}, pca_std {}, noise_sigma {})",
+                                  steps.empty() ? "nothing" : steps, config.seed, config.pca_std, config.noise_sigma);
+  info.source = prepared_root;
+  write_split((fs::path(out_root) / "split.json").string(), split);
+  write_dataset_info((fs::path(out_root) / "dataset.json").string(), info);
+  return OfflineAugmentResult{static_cast<std::size_t>(n_train) * copies, std::move(split), std::move(info)};
+}
+
+}  // namespace ragrasp

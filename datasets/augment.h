@@ -1,0 +1,104 @@
+#pragma once
+// The augmentations of SPEC section 2, on model-space samples (S x S images, labels in the same pixels).
+//
+// Pixel convention: label coordinates are continuous, pixel column c covers [c, c + 1) (its centre is at
+// c + 0.5). cv::flip maps column c to S - 1 - c, i.e. the span [c, c + 1) to [S - c - 1, S - c): in
+// continuous coordinates exactly x -> S - x, the SPEC's label transform. Likewise cv::rotate by 90
+// clockwise sends (x, y) to (S - y, x). So the images move with cv::flip / cv::rotate and the labels with
+// the SPEC's formulas, and both agree exactly. This is also the convention of cv::resize, under which
+// the letterbox's scale-by-0.65 of the labels is exact.
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "datasets/prepare.h"
+#include "datasets/split.h"
+#include "ragrasp/grasp.h"
+
+namespace ragrasp {
+
+enum class Transform { rot90, rot180, rot270, hflip, vflip, pca_lighting, gaussian_noise };
+
+// "rot90", "rot180", "rot270", "hflip", "vflip", "pca", "noise": also the file-name suffixes of augment_offline.
+const char* transform_name(Transform t);
+// Throws std::invalid_argument on an unknown name.
+Transform parse_transform(const std::string& name);
+// The authors' seven, in the order above.
+const std::vector<Transform>& all_transforms();
+bool is_geometric(Transform t);
+
+// The label transforms of SPEC section 2 (S = size), theta wrapped into [0, pi); photometric ones are identities.
+Grasp transform_grasp(const Grasp& g, Transform t, int size);
+
+// AlexNet-style PCA lighting on an 8-bit 3-channel image: standardise each channel, take the 3x3 covariance
+// (n - 1 denominator) and its eigen-decomposition, draw alpha_i ~ N(0, std_dev), add
+// 255 * sum_i eigvec_i * alpha_i * eigval_i to every pixel, round and clip to [0, 255].
+cv::Mat pca_lighting(const cv::Mat& image, std::mt19937_64& rng, double std_dev = 0.08);
+// Adds N(0, sigma) to every channel of every pixel of an 8-bit image, rounds and clips to [0, 255].
+cv::Mat gaussian_noise(const cv::Mat& image, std::mt19937_64& rng, double sigma = 25.0);
+
+struct AugmentSample {
+  cv::Mat image;              // S x S, 8-bit, 3 channels for PCA lighting
+  cv::Mat depth;              // optional (empty): moves with the geometric transforms, untouched otherwise
+  std::vector<Grasp> grasps;  // model-input pixels
+};
+
+struct AugmentStep {
+  Transform transform;
+  double probability;  // online mode only
+};
+
+enum class AugmentMode {
+  offline,  // augment_offline writes every step once per training image (the authors' 8x set)
+  online,   // augment_online draws at most one step per sample while training
+};
+// "offline" or "online"; throws std::invalid_argument otherwise.
+AugmentMode parse_augment_mode(const std::string& name);
+
+struct AugmentConfig {
+  AugmentMode mode = AugmentMode::offline;
+  // Default: the authors' seven at 1/8 each, so that online mode draws from the same distribution as
+  // sampling the offline 8x set (identity with the remaining 1/8).
+  std::vector<AugmentStep> steps = {{Transform::rot90, 0.125},         {Transform::rot180, 0.125},
+                                    {Transform::rot270, 0.125},        {Transform::hflip, 0.125},
+                                    {Transform::vflip, 0.125},         {Transform::pca_lighting, 0.125},
+                                    {Transform::gaussian_noise, 0.125}};
+  double pca_std = 0.08;
+  double noise_sigma = 25.0;
+  std::uint64_t seed = 42;  // augment_offline's per-image streams; online mode uses the caller's RNG
+};
+
+// Throws std::invalid_argument: probabilities outside [0, 1] or summing to more than 1, a repeated
+// transform, pca_std or noise_sigma negative.
+void validate(const AugmentConfig& config);
+
+// Applies one transform to image, depth and labels. Throws std::invalid_argument on a non-square image,
+// a depth of another size, or PCA lighting on anything but 8-bit 3-channel.
+AugmentSample apply_transform(const AugmentSample& sample, Transform t, std::mt19937_64& rng,
+                              const AugmentConfig& config = {});
+
+// Online mode: draws u in [0, 1); the step whose cumulative probability interval holds u is applied,
+// none when u is past them all.
+AugmentSample augment_online(const AugmentSample& sample, const AugmentConfig& config, std::mt19937_64& rng);
+
+struct OfflineAugmentResult {
+  std::size_t train_images = 0;  // written, originals included
+  Split split;                   // as written to <out_root>/split.json
+  DatasetInfo info;              // as written to <out_root>/dataset.json
+};
+
+// Reads the prepared set at prepared_root and writes a complete prepared set at out_root: every training
+// image as it is plus one copy per step, named <stem>_<transform_name> (labels and depth alongside), the
+// test images and labels copied unchanged, split.json listing the augmented training stems and the same
+// test stems, and dataset.json with the same anchors (rotations, flips and colour changes keep every w
+// and h, so the mean of the 8x set is the mean of the original). Each (image, step) draws from its own
+// std::mt19937_64 seeded from config.seed, the subset and the stem, so the output does not depend on
+// the thread count. Throws std::runtime_error naming a file that cannot be read or written, and
+// std::invalid_argument when out_root is prepared_root.
+OfflineAugmentResult augment_offline(const std::string& prepared_root, const std::string& out_root,
+                                     const AugmentConfig& config = {}, int threads = 0);
+
+}  // namespace ragrasp

@@ -1,0 +1,231 @@
+#include "datasets/prepare.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "datasets/label_io.h"
+#include "datasets/letterbox.h"
+#include "datasets/nbmod_reader.h"
+#include "ragrasp/file_io.h"
+
+namespace fs = std::filesystem;
+
+namespace ragrasp {
+namespace {
+
+const char* const kDepthExtensions[] = {".png", ".tiff", ".tif"};
+
+void create_folder(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
+}
+
+void write_image(const std::string& path, const cv::Mat& image) {
+  if (!cv::imwrite(path, image)) throw std::runtime_error(fmt::format("{}: cannot write image", path));
+}
+
+// Writes one sample of the prepared set and returns its labels in model space.
+std::vector<Grasp> prepare_sample(const NbmodSample& s, const std::string& out_root, int input_size) {
+  const cv::Mat image = cv::imread(s.image_path, cv::IMREAD_COLOR);
+  if (image.empty()) throw std::runtime_error(fmt::format("{}: image no longer decodes", s.image_path));
+  write_image(prepared_image_path(out_root, s.subset, s.stem), letterbox_image(image, input_size, cv::INTER_AREA));
+  if (!s.depth_path.empty()) {
+    const cv::Mat depth = cv::imread(s.depth_path, cv::IMREAD_UNCHANGED);
+    if (depth.empty()) throw std::runtime_error(fmt::format("{}: depth no longer decodes", s.depth_path));
+    // INTER_NEAREST_EXACT samples at pixel centres, like the area resize of the RGB image; plain
+    // INTER_NEAREST takes floor(x / scale), which shifts the depth by up to a source pixel.
+    write_image(prepared_depth_path(out_root, s.subset, s.stem, fs::path(s.depth_path).extension().string()),
+                letterbox_image(depth, input_size, cv::INTER_NEAREST_EXACT));
+  }
+  const Letterbox box = letterbox_for(s.image_size, input_size);
+  std::vector<Grasp> grasps;
+  grasps.reserve(s.grasps.size());
+  for (const Grasp& g : s.grasps) grasps.push_back(to_model_space(g, box));
+  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), grasps);
+  return grasps;
+}
+
+nlohmann::json issues_json(const std::vector<DataIssue>& issues) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const DataIssue& i : issues) out.push_back({{"file", i.file}, {"problem", i.problem}});
+  return out;
+}
+
+}  // namespace
+
+std::string prepared_image_path(const std::string& root, const std::string& subset, const std::string& stem) {
+  return (fs::path(root) / "images" / subset / (stem + ".png")).string();
+}
+
+std::string prepared_label_path(const std::string& root, const std::string& subset, const std::string& stem) {
+  return (fs::path(root) / "labels" / subset / (stem + ".txt")).string();
+}
+
+std::string prepared_depth_path(const std::string& root, const std::string& subset, const std::string& stem,
+                                const std::string& extension) {
+  return (fs::path(root) / "depth" / subset / (stem + extension)).string();
+}
+
+std::string find_prepared_depth(const std::string& root, const std::string& subset, const std::string& stem) {
+  for (const char* ext : kDepthExtensions) {
+    const std::string path = prepared_depth_path(root, subset, stem, ext);
+    if (fs::is_regular_file(path)) return path;
+  }
+  return "";
+}
+
+PrepareResult prepare_dataset(const std::string& raw_root, const std::string& out_root, const PrepareOptions& options) {
+  if (options.input_size <= 0) throw std::invalid_argument("prepare: input_size must be positive");
+  if (options.subsets.empty()) throw std::invalid_argument("prepare: no subsets");
+  NbmodReaderOptions scan_options;
+  scan_options.subsets.clear();
+  for (const std::string& s : options.subsets) scan_options.subsets.push_back(nbmod_subset_folder(s));
+  scan_options.depth_pattern = options.depth_pattern;
+  scan_options.policy = options.policy;
+  scan_options.threads = options.threads;
+  NbmodScan scan = scan_nbmod(raw_root, scan_options);
+
+  std::map<std::string, std::vector<std::string>> stems;
+  for (const std::string& subset : scan_options.subsets) stems[subset];
+  for (const NbmodSample& s : scan.samples) stems[s.subset].push_back(s.stem);
+  SplitOptions split_options;
+  split_options.seed = options.seed;
+  split_options.test_per_subset = options.test_per_subset;
+  const Split split = make_split(stems, split_options);
+
+  for (const std::string& subset : scan_options.subsets) {
+    create_folder(fs::path(out_root) / "images" / subset);
+    create_folder(fs::path(out_root) / "labels" / subset);
+  }
+  for (const NbmodSample& s : scan.samples)
+    if (!s.depth_path.empty()) create_folder(fs::path(out_root) / "depth" / s.subset);
+
+  // Each iteration writes only its own files and its own slot: the output does not depend on the schedule.
+  const long n = static_cast<long>(scan.samples.size());
+  std::vector<std::vector<Grasp>> model_grasps(n);
+  std::vector<std::string> errors(n);
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
+  for (long i = 0; i < n; ++i) {
+    try {
+      model_grasps[i] = prepare_sample(scan.samples[i], out_root, options.input_size);
+    } catch (const std::exception& e) {
+      errors[i] = e.what();
+    }
+  }
+  for (const std::string& e : errors)
+    if (!e.empty()) throw std::runtime_error(fmt::format("prepare {} -> {}: {}", raw_root, out_root, e));
+
+  DatasetInfo info;
+  info.input_size = options.input_size;
+  info.source = raw_root;
+  info.skipped = scan.report.issues;
+  double sum_w = 0, sum_h = 0;
+  std::size_t n_train = 0;
+  for (long i = 0; i < n; ++i) {
+    const NbmodSample& s = scan.samples[i];
+    const std::vector<std::string>& test = split.subsets.at(s.subset).test;
+    const bool is_test = std::binary_search(test.begin(), test.end(), s.stem);
+    SplitCounts& c = info.counts[s.subset][is_test ? "test" : "train"];
+    ++c.images;
+    c.grasps += model_grasps[i].size();
+    info.grasps += model_grasps[i].size();
+    if (is_test) continue;
+    for (const Grasp& g : model_grasps[i]) {
+      sum_w += g.w;
+      sum_h += g.h;
+      ++n_train;
+    }
+  }
+  if (n_train == 0)
+    throw std::runtime_error(
+        fmt::format("prepare {}: no training labels left to compute the anchors from (test_per_subset {})", raw_root,
+                    options.test_per_subset));
+  info.anchor_w = sum_w / static_cast<double>(n_train);
+  info.anchor_h = sum_h / static_cast<double>(n_train);
+
+  write_split((fs::path(out_root) / "split.json").string(), split);
+  write_dataset_info((fs::path(out_root) / "dataset.json").string(), info);
+  return PrepareResult{std::move(info), split, std::move(scan.report)};
+}
+
+void write_dataset_info(const std::string& path, const DatasetInfo& info) {
+  nlohmann::json counts = nlohmann::json::object();
+  for (const auto& [subset, splits] : info.counts)
+    for (const auto& [name, c] : splits) counts[subset][name] = {{"images", c.images}, {"grasps", c.grasps}};
+  nlohmann::json j = {{"input_size", info.input_size},
+                      {"anchor_w", info.anchor_w},
+                      {"anchor_h", info.anchor_h},
+                      {"counts", counts},
+                      {"grasps", info.grasps},
+                      {"source", info.source},
+                      {"augmentation", info.augmentation},
+                      {"skipped", issues_json(info.skipped)}};
+  write_file_atomically(path, j.dump(1) + "\n");
+}
+
+DatasetInfo read_dataset_info(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot open (not a prepared set?)", path));
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    DatasetInfo info;
+    info.input_size = j.at("input_size").get<int>();
+    info.anchor_w = j.at("anchor_w").get<double>();
+    info.anchor_h = j.at("anchor_h").get<double>();
+    for (const auto& [subset, splits] : j.at("counts").items())
+      for (const auto& [name, c] : splits.items())
+        info.counts[subset][name] = SplitCounts{c.at("images").get<std::size_t>(), c.at("grasps").get<std::size_t>()};
+    info.grasps = j.at("grasps").get<std::size_t>();
+    info.source = j.value("source", "");
+    info.augmentation = j.value("augmentation", "");
+    for (const nlohmann::json& i : j.at("skipped"))
+      info.skipped.push_back({i.at("file").get<std::string>(), i.at("problem").get<std::string>()});
+    if (info.input_size <= 0 || !(info.anchor_w > 0) || !(info.anchor_h > 0))
+      throw std::runtime_error(fmt::format("{}: input_size and anchors must be positive", path));
+    return info;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(fmt::format("{}: not a dataset.json: {}", path, e.what()));
+  }
+}
+
+PreparedDataset load_prepared(const std::string& root, const std::string& split_path) {
+  PreparedDataset set;
+  set.root = root;
+  set.info = read_dataset_info((fs::path(root) / "dataset.json").string());
+  set.split = read_split(split_path.empty() ? (fs::path(root) / "split.json").string() : split_path);
+  for (const auto& [subset, s] : set.split.subsets) {
+    for (const auto* list : {&s.train, &s.test}) {
+      std::vector<PreparedSample>& out = list == &s.train ? set.train : set.test;
+      for (const std::string& stem : *list) {
+        PreparedSample sample{
+            subset, stem, prepared_image_path(root, subset, stem), find_prepared_depth(root, subset, stem), {}};
+        if (!fs::is_regular_file(sample.image_path))
+          throw std::runtime_error(fmt::format("{}: image named by the split is missing", sample.image_path));
+        sample.grasps = read_txt_labels(prepared_label_path(root, subset, stem));
+        out.push_back(std::move(sample));
+      }
+    }
+  }
+  return set;
+}
+
+std::vector<PreparedSample> of_subset(const std::vector<PreparedSample>& samples, const std::string& subset) {
+  std::vector<PreparedSample> out;
+  std::copy_if(samples.begin(), samples.end(), std::back_inserter(out),
+               [&](const PreparedSample& s) { return s.subset == subset; });
+  return out;
+}
+
+}  // namespace ragrasp

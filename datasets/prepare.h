@@ -1,0 +1,94 @@
+#pragma once
+// Raw NBMOD tree -> model-ready set (SPEC section 2), and the reader of such a set.
+//
+// Layout of a prepared set:
+//   images/<subset>/<stem>.png    letterboxed to input_size x input_size (area interpolation)
+//   depth/<subset>/<stem>.<ext>   letterboxed with INTER_NEAREST_EXACT (pixel centres), same extension as
+//                                 the raw depth (optional)
+//   labels/<subset>/<stem>.txt    the authors' TXT format, model-input pixels, w >= h, theta in [0, pi)
+//   split.json                    the seeded split (datasets/split.h)
+//   dataset.json                  input size, anchors, counts, skipped files; written last, so its
+//                                 presence means the set is complete
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "datasets/data_issues.h"
+#include "datasets/split.h"
+#include "ragrasp/grasp.h"
+
+namespace ragrasp {
+
+struct PrepareOptions {
+  int input_size = 416;
+  std::size_t test_per_subset = 500;
+  std::uint64_t seed = 42;
+  // The paper's accuracy tables use SSS and NSS only. Folder names or codes (SSS, NSS, MOS); MOS, when
+  // listed, goes to training only.
+  std::vector<std::string> subsets = {"single-simple", "single-complex"};
+  BadDataPolicy policy = BadDataPolicy::skip;
+  int threads = 0;  // OpenMP threads over images; 0: OpenMP's default. The output does not depend on it.
+  std::string depth_pattern = "depth/{subset}/{stem_without_r}d.png";  // see NbmodReaderOptions
+};
+
+struct SplitCounts {
+  std::size_t images = 0, grasps = 0;
+};
+
+// The content of dataset.json.
+struct DatasetInfo {
+  int input_size = 0;
+  double anchor_w = 0, anchor_h = 0;  // mean w and h of the training labels, model-input pixels
+  std::map<std::string, std::map<std::string, SplitCounts>> counts;  // subset -> "train"/"test" -> counts
+  std::size_t grasps = 0;                                            // over every split and subset
+  std::string source;              // the raw root (or the prepared set an augmented one came from)
+  std::string augmentation;        // empty, or what augment_offline did
+  std::vector<DataIssue> skipped;  // files left out, with the reason
+};
+
+struct PrepareResult {
+  DatasetInfo info;
+  Split split;
+  DataReport report;  // for the caller to print
+};
+
+// Throws std::runtime_error under refuse when the scan found bad data (nothing is written then), when no
+// training label is left to compute anchors from, or when a file cannot be written.
+PrepareResult prepare_dataset(const std::string& raw_root, const std::string& out_root,
+                              const PrepareOptions& options = {});
+
+void write_dataset_info(const std::string& path, const DatasetInfo& info);
+DatasetInfo read_dataset_info(const std::string& path);
+
+struct PreparedSample {
+  std::string subset, stem;
+  std::string image_path;
+  std::string depth_path;     // empty when the set has no depth for it
+  std::vector<Grasp> grasps;  // model-input pixels
+};
+
+struct PreparedDataset {
+  std::string root;
+  DatasetInfo info;
+  Split split;
+  std::vector<PreparedSample> train, test;  // subsets in name order, stems sorted
+};
+
+// Reads dataset.json, the split (split_path, or <root>/split.json when empty) and every label file it names.
+// Throws std::runtime_error naming a missing or bad file.
+PreparedDataset load_prepared(const std::string& root, const std::string& split_path = "");
+
+// The samples of one subset, in order.
+std::vector<PreparedSample> of_subset(const std::vector<PreparedSample>& samples, const std::string& subset);
+
+// Paths inside a prepared set.
+std::string prepared_image_path(const std::string& root, const std::string& subset, const std::string& stem);
+std::string prepared_label_path(const std::string& root, const std::string& subset, const std::string& stem);
+// The depth file of a sample if one exists ("" otherwise).
+std::string find_prepared_depth(const std::string& root, const std::string& subset, const std::string& stem);
+std::string prepared_depth_path(const std::string& root, const std::string& subset, const std::string& stem,
+                                const std::string& extension);
+
+}  // namespace ragrasp

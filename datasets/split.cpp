@@ -1,0 +1,90 @@
+#include "datasets/split.h"
+
+#include <algorithm>
+#include <fstream>
+#include <stdexcept>
+#include <utility>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "ragrasp/file_io.h"
+
+namespace ragrasp {
+
+std::uint64_t uniform_below(std::mt19937_64& rng, std::uint64_t n) {
+  if (n == 0) throw std::invalid_argument("uniform_below: n must be positive");
+  // Reject the 2^64 mod n lowest outputs so that every residue is equally likely.
+  const std::uint64_t threshold = (0 - n) % n;
+  std::uint64_t r = rng();
+  while (r < threshold) r = rng();
+  return r % n;
+}
+
+void seeded_shuffle(std::vector<std::string>& items, std::mt19937_64& rng) {
+  for (std::size_t i = items.size(); i > 1; --i) {
+    const std::size_t j = static_cast<std::size_t>(uniform_below(rng, i));
+    std::swap(items[i - 1], items[j]);
+  }
+}
+
+Split make_split(const std::map<std::string, std::vector<std::string>>& stems_by_subset, const SplitOptions& options) {
+  Split split;
+  split.seed = options.seed;
+  split.test_per_subset = options.test_per_subset;
+  for (const auto& [subset, stems_in] : stems_by_subset) {
+    std::vector<std::string> stems = stems_in;
+    std::sort(stems.begin(), stems.end());
+    if (std::adjacent_find(stems.begin(), stems.end()) != stems.end())
+      throw std::invalid_argument(fmt::format("split: duplicate stem in subset {}", subset));
+    SubsetSplit& out = split.subsets[subset];
+    const bool train_only =
+        std::find(options.train_only.begin(), options.train_only.end(), subset) != options.train_only.end();
+    if (train_only) {
+      out.train = std::move(stems);
+      continue;
+    }
+    std::mt19937_64 rng(options.seed);
+    seeded_shuffle(stems, rng);
+    const std::size_t n_test = std::min(options.test_per_subset, stems.size());
+    out.test.assign(stems.begin(), stems.begin() + n_test);
+    out.train.assign(stems.begin() + n_test, stems.end());
+    std::sort(out.test.begin(), out.test.end());
+    std::sort(out.train.begin(), out.train.end());
+  }
+  return split;
+}
+
+void write_split(const std::string& path, const Split& split) {
+  nlohmann::json j;
+  j["seed"] = split.seed;
+  j["test_per_subset"] = split.test_per_subset;
+  j["shuffle"] =
+      "per subset: sorted stems, std::mt19937_64(seed), Fisher-Yates (ragrasp seeded_shuffle); "
+      "the first test_per_subset are the test set";
+  nlohmann::json subsets = nlohmann::json::object();
+  for (const auto& [name, s] : split.subsets) subsets[name] = {{"train", s.train}, {"test", s.test}};
+  j["subsets"] = std::move(subsets);
+  write_file_atomically(path, j.dump(1) + "\n");
+}
+
+Split read_split(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot open the split file", path));
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    Split split;
+    split.seed = j.at("seed").get<std::uint64_t>();
+    split.test_per_subset = j.at("test_per_subset").get<std::size_t>();
+    for (const auto& [name, s] : j.at("subsets").items()) {
+      SubsetSplit& out = split.subsets[name];
+      out.train = s.at("train").get<std::vector<std::string>>();
+      out.test = s.at("test").get<std::vector<std::string>>();
+    }
+    return split;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(fmt::format("{}: not a split file: {}", path, e.what()));
+  }
+}
+
+}  // namespace ragrasp

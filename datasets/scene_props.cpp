@@ -107,7 +107,7 @@ void paint_papers(cv::Mat& colour, SynthRng& rng) {
 }
 
 void paint_foam(cv::Mat& colour, SynthRng& rng) {
-  static const V3 palette[] = {{0.86f, 0.45f, 0.5f}, {0.35f, 0.55f, 0.8f}, {0.45f, 0.72f, 0.4f}, {0.92f, 0.8f, 0.35f}};
+  static const V3 palette[] = {{0.84f, 0.5f, 0.55f}, {0.42f, 0.58f, 0.78f}, {0.5f, 0.7f, 0.45f}, {0.88f, 0.78f, 0.45f}};
   const int main = rng.integer(0, 3);
   const V3 a = jitter(palette[main], rng, 0.08), b = jitter(palette[(main + rng.integer(1, 3)) % 4], rng, 0.08);
   const double tile = rng.uniform(220, 320), ox = rng.uniform(0, tile), oy = rng.uniform(0, tile);
@@ -137,21 +137,29 @@ void paint_foam(cv::Mat& colour, SynthRng& rng) {
 }
 
 void paint_wood(cv::Mat& colour, SynthRng& rng) {
-  const V3 base = jitter(V3(0.62f, 0.44f, 0.27f), rng, 0.15);
-  thread_local cv::Mat warp, blotch;
-  smooth_noise(colour.size(), 70, rng, warp);
-  smooth_noise(colour.size(), 30, rng, blotch);
-  const double plank = rng.uniform(110, 170), freq = rng.uniform(0.12, 0.2);
+  const V3 base = jitter(V3(0.62f, 0.45f, 0.29f), rng, 0.15);
   const bool vertical = rng.chance(0.5);
-  for (int y = 0; y < colour.rows; ++y) {
+  const cv::Size size = colour.size();
+  // Grain: fine streaks stretched along the planks, bent a little by a broad warp.
+  thread_local cv::Mat streaks, warp, blotch;
+  if (vertical) smooth_noise(size, 2.5, 90, rng, streaks);
+  else smooth_noise(size, 90, 2.5, rng, streaks);
+  smooth_noise(size, 80, rng, warp);
+  smooth_noise(size, 40, rng, blotch);
+  const double plank = rng.uniform(110, 170), freq = rng.uniform(0.3, 0.5), offset = rng.uniform(0, plank);
+  std::vector<float> plank_tint(static_cast<size_t>(std::max(size.width, size.height) / plank) + 3);
+  for (float& t : plank_tint) t = static_cast<float>(rng.uniform(0.88, 1.1));
+  for (int y = 0; y < size.height; ++y) {
     V3* c = colour.ptr<V3>(y);
+    const float* s = streaks.ptr<float>(y);
     const float* w = warp.ptr<float>(y);
     const float* b = blotch.ptr<float>(y);
-    for (int x = 0; x < colour.cols; ++x) {
-      const double along = vertical ? x : y;
-      const double grain = std::sin((along + 30 * w[x]) * freq);
-      float k = 0.9f + 0.08f * static_cast<float>(grain) + 0.1f * (b[x] - 0.5f);
-      if (std::fmod(along, plank) < 2) k *= 0.6f;
+    for (int x = 0; x < size.width; ++x) {
+      const double across = (vertical ? x : y) + offset;
+      const double grain = std::sin((across + 14 * w[x]) * freq);
+      float k = plank_tint[static_cast<size_t>(across / plank)] *
+                (0.9f + 0.04f * static_cast<float>(grain) + 0.22f * (s[x] - 0.5f) + 0.08f * (b[x] - 0.5f));
+      if (std::fmod(across, plank) < 2) k *= 0.55f;
       c[x] = base * k;
     }
   }

@@ -60,15 +60,17 @@ void cast_shadow(const Layer& layer, const Light& light, float strength, cv::Mat
   }
 }
 
-void smooth_noise(cv::Size size, double cell, SynthRng& rng, cv::Mat& out) {
-  const int gw = static_cast<int>(std::ceil(size.width / cell)) + 3, gh = static_cast<int>(std::ceil(size.height / cell)) + 3;
+void smooth_noise(cv::Size size, double cell, SynthRng& rng, cv::Mat& out) { smooth_noise(size, cell, cell, rng, out); }
+
+void smooth_noise(cv::Size size, double cell_x, double cell_y, SynthRng& rng, cv::Mat& out) {
+  const int gw = static_cast<int>(std::ceil(size.width / cell_x)) + 3, gh = static_cast<int>(std::ceil(size.height / cell_y)) + 3;
   thread_local cv::Mat grid, big;
   grid.create(gh, gw, CV_32F);
   for (int y = 0; y < gh; ++y)
     for (int x = 0; x < gw; ++x) grid.at<float>(y, x) = static_cast<float>(rng.uniform());
-  cv::resize(grid, big, cv::Size(static_cast<int>(gw * cell), static_cast<int>(gh * cell)), 0, 0, cv::INTER_CUBIC);
-  const int skip = static_cast<int>(cell);  // the border cells, where cubic interpolation overshoots
-  big(cv::Rect(skip, skip, size.width, size.height)).copyTo(out);
+  cv::resize(grid, big, cv::Size(static_cast<int>(gw * cell_x), static_cast<int>(gh * cell_y)), 0, 0, cv::INTER_CUBIC);
+  // Skip the border cells, where cubic interpolation overshoots.
+  big(cv::Rect(static_cast<int>(cell_x), static_cast<int>(cell_y), size.width, size.height)).copyTo(out);
   cv::max(out, 0.0, out);
   cv::min(out, 1.0, out);
 }

@@ -36,5 +36,7 @@ void cast_shadow(const Layer& layer, const Light& light, float strength, cv::Mat
 // Low-frequency noise in [0, 1] over an image of the given size, with features about cell pixels wide.
 // Writes into out, reusing its buffer: on these machines fresh pages cost more than filling them.
 void smooth_noise(cv::Size size, double cell, SynthRng& rng, cv::Mat& out);
+// The same with features cell_x wide and cell_y high (streaks, grain).
+void smooth_noise(cv::Size size, double cell_x, double cell_y, SynthRng& rng, cv::Mat& out);
 
 }  // namespace ragrasp

@@ -32,22 +32,21 @@ struct GraspStyle {
   double margin = 0, finger = 0;
 };
 
-// The length of the fruit's chord through p at angle phi, from its own coverage.
-double chord(const Layer& layer, Point2 p, double phi) {
+// How far the fruit reaches from p in the direction phi, from its own coverage.
+double reach_along(const Layer& layer, Point2 p, double phi) {
   const double dx = std::cos(phi), dy = std::sin(phi);
-  double total = 0;
-  for (const int dir : {-1, 1}) {
-    double d = 0;
-    for (;; d += 0.5) {
-      const int ix = static_cast<int>(std::floor(p.x + dir * d * dx)) - layer.roi.x;
-      const int iy = static_cast<int>(std::floor(p.y + dir * d * dy)) - layer.roi.y;
-      if (ix < 0 || iy < 0 || ix >= layer.roi.width || iy >= layer.roi.height) break;
-      if (layer.alpha.at<float>(iy, ix) < 0.5f) break;
-    }
-    total += d;
+  double d = 0;
+  for (;; d += 0.5) {
+    const int ix = static_cast<int>(std::floor(p.x + d * dx)) - layer.roi.x;
+    const int iy = static_cast<int>(std::floor(p.y + d * dy)) - layer.roi.y;
+    if (ix < 0 || iy < 0 || ix >= layer.roi.width || iy >= layer.roi.height) break;
+    if (layer.alpha.at<float>(iy, ix) < 0.5f) break;
   }
-  return total;
+  return d;
 }
+
+// The length of the fruit's chord through p at angle phi.
+double chord(const Layer& layer, Point2 p, double phi) { return reach_along(layer, p, phi) + reach_along(layer, p, phi + kPi); }
 
 // NBMOD's rules: a round fruit gets a star of grasps through its centre; a long one parallel grasps
 // across the body, perpendicular to the spine, wherever the body is thick enough to hold.
@@ -193,32 +192,58 @@ class SceneBuilder {
   void place_fruits() {
     const int count = subset_ == SynthSubset::MultiObject ? rng_.integer(2, 4) : 1;
     const int n_kinds = static_cast<int>(fruit_kinds().size());
+    const int pad = static_cast<int>(style_.margin / 2 + 14);  // room for the grasps around the fruit
+    const cv::Rect image(0, 0, size_.width, size_.height);
     std::vector<int> used;
     owner_ = cv::Mat::zeros(size_, CV_8U);
-    for (int i = 0; i < count; ++i) {
+    // A crowded multi-object scene may give up on a fruit and draw another kind instead.
+    for (int tries = 0; static_cast<int>(fruits_.size()) < count && tries < 3 * count; ++tries) {
       int kind = rng_.integer(0, n_kinds - 1);
       while (std::find(used.begin(), used.end(), kind) != used.end()) kind = (kind + 1) % n_kinds;
-      FruitBody body = make_fruit(kind, {0, 0}, rng_.uniform(0, kPi), scale_, rng_);
-      const int pad = static_cast<int>(style_.margin / 2 + 14);
-      const cv::Rect image(0, 0, size_.width, size_.height);
+      FruitBody body = make_fruit(kind, {0, 0}, 0, scale_, rng_);
       bool placed = false;
-      for (int attempt = 0; attempt < 80 && !placed; ++attempt) {
+      for (int attempt = 0; attempt < 100 && !placed; ++attempt) {
+        body.theta = rng_.uniform(0, kPi);
         body.origin = {rng_.uniform(0, size_.width), rng_.uniform(0, size_.height)};
         const cv::Rect b = body.bounds();
         const cv::Rect padded(b.x - pad, b.y - pad, b.width + 2 * pad, b.height + 2 * pad);
-        if ((padded & image) != padded || (attempt < 50 && !on_table(b))) continue;
-        placed = std::all_of(fruits_.begin(), fruits_.end(), [&](const PlacedFruit& o) {
+        if ((padded & image) != padded || (attempt < 60 && !on_table(b))) continue;
+        const bool apart = std::all_of(fruits_.begin(), fruits_.end(), [&](const PlacedFruit& o) {
           return (o.body.bounds() & b).area() == 0 || std::hypot(o.body.origin.x - body.origin.x, o.body.origin.y - body.origin.y) >
                                                           reach(o.body) + reach(body) + 4;
         });
+        placed = apart && add_fruit(body, !fruits_.empty());
       }
-      if (!placed) continue;  // a crowded multi-object scene: fewer fruit
-      used.push_back(kind);
-      PlacedFruit f{body, render_fruit(body, light_, 0), {}};
-      f.candidates = candidate_grasps(body, f.layer, style_, rng_);
-      stamp_mask(f.layer, owner_, static_cast<uchar>(fruits_.size() + 1));
-      fruits_.push_back(std::move(f));
+      if (!placed && fruits_.empty()) {
+        // Lengthwise through the middle, the longest fruit fits with room for its grasps.
+        body.theta = 0;
+        body.origin = {size_.width / 2.0, size_.height / 2.0};
+        placed = add_fruit(body, false);
+      }
+      if (placed) used.push_back(kind);
     }
+  }
+
+  // Renders and labels a fruit; with `check`, takes it back unless it and every fruit before it keep
+  // enough grasps that the others do not block.
+  bool add_fruit(const FruitBody& body, bool check) {
+    const uchar id = static_cast<uchar>(fruits_.size() + 1);
+    PlacedFruit f{body, render_fruit(body, light_, 0), {}};
+    f.candidates = candidate_grasps(body, f.layer, style_, rng_);
+    stamp_mask(f.layer, owner_, id);
+    fruits_.push_back(std::move(f));
+    if (!check) return true;
+    const cv::Mat none = cv::Mat::zeros(size_, CV_8U);
+    for (size_t i = 0; i < fruits_.size(); ++i) {
+      const auto& c = fruits_[i].candidates;
+      const auto free = std::count_if(c.begin(), c.end(), [&](const Grasp& g) { return !blocked(g, none, owner_, static_cast<uchar>(i + 1)); });
+      if (free < kMinGrasps) {
+        owner_.setTo(0, owner_ == id);
+        fruits_.pop_back();
+        return false;
+      }
+    }
+    return true;
   }
 
   static double reach(const FruitBody& f) { return std::max(f.half_length, f.radius) + std::fabs(f.bend) + 2; }
@@ -256,19 +281,37 @@ class SceneBuilder {
     }
     if (!obstacles) return;
     const int n_obstacles = nss ? rng_.integer(3, 6) : rng_.integer(1, 4);
+    // Different kinds, as on NBMOD's tables: a shuffle of the standing ones.
+    std::vector<PropKind> kinds;
+    for (int k = 0; k < kPropKinds; ++k)
+      if (prop_blocks(static_cast<PropKind>(k))) kinds.push_back(static_cast<PropKind>(k));
+    for (size_t k = kinds.size() - 1; k > 0; --k) std::swap(kinds[k], kinds[static_cast<size_t>(rng_.integer(0, static_cast<int>(k)))]);
     for (int i = 0; i < n_obstacles; ++i) {
-      const PropKind kind = static_cast<PropKind>(rng_.integer(1, kPropKinds - 1));
-      if (i == 0 && occluder && rng_.chance(nss ? 0.55 : 0.3)) {
-        // Against the outline of a fruit, covering part of it.
+      const PropKind kind = kinds[static_cast<size_t>(i) % kinds.size()];
+      if (i == 0 && occluder && rng_.chance(nss ? 0.6 : 0.3)) {
         const PlacedFruit& f = fruits_[static_cast<size_t>(rng_.integer(0, static_cast<int>(fruits_.size()) - 1))];
-        const double t = rng_.uniform(-0.7, 0.7), side = rng_.chance(0.5) ? 1 : -1;
-        const double normal = f.body.tangent_at(t) + kPi / 2;
-        Prop p = random_prop(kind, f.body.spine_point(t));
-        const double out = side * (f.body.radius_at(t) + 0.5 * p.width * rng_.uniform(0.15, 0.7));
-        p.centre.x += out * std::cos(normal);
-        p.centre.y += out * std::sin(normal);
+        Prop p;
+        if (f.body.info().cls == FruitClass::Round) {
+          // Every grasp of a round fruit crosses its centre, so anything wide over its rim blocks them all:
+          // a slim prop pointing at the centre, its end over the rim, hides part of it and blocks a few.
+          static const PropKind slim[] = {PropKind::Marker, PropKind::Pliers, PropKind::Wrench, PropKind::Remote};
+          const double at = rng_.uniform(0, 2 * kPi);
+          p = random_prop(slim[rng_.integer(0, 3)], f.body.origin);
+          const double rim = reach_along(f.layer, f.body.origin, at), over = rim * rng_.uniform(0.2, 0.5);
+          p.theta = at + rng_.normal(0, 0.15);
+          p.centre.x += (rim - over + p.length / 2) * std::cos(at);
+          p.centre.y += (rim - over + p.length / 2) * std::sin(at);
+        } else {
+          // Against the side of a long fruit, covering part of it.
+          const double t = rng_.uniform(-0.7, 0.7), side = rng_.chance(0.5) ? 1 : -1;
+          const double normal = f.body.tangent_at(t) + kPi / 2;
+          p = random_prop(kind, f.body.spine_point(t));
+          const double out = side * (f.body.radius_at(t) + 0.5 * p.width * rng_.uniform(0.15, 0.7));
+          p.centre.x += out * std::cos(normal);
+          p.centre.y += out * std::sin(normal);
+        }
         PlacedProp o = render(p);
-        if (covered(o.layer, owner_) <= 0.45 * area(f.layer) && covered(o.layer, taken) - covered(o.layer, owner_) == 0) {
+        if (covered(o.layer, owner_) <= 0.45 * area(f.layer) && covered(o.layer, taken) == covered(o.layer, owner_)) {
           stamp_mask(o.layer, taken);
           obstacles_.push_back(std::move(o));
         }

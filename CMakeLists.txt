@@ -33,6 +33,8 @@ set(RAGRASP_BASE_CORE_SOURCES
   ragrasp/metric.cpp
   ragrasp/predictions_io.cpp
   ragrasp/eval_report.cpp
+  ragrasp/runtime.cpp
+  ragrasp/file_io.cpp
 )
 list(FILTER RAGRASP_BASE_CORE_SOURCES INCLUDE REGEX ".*")
 set(_existing "")

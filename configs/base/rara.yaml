@@ -1,0 +1,7 @@
+# RARA: stride-16 trunk with region attention and ResSPPF; widths chosen to meet Table 2 (see WIDTHS.md).
+base: train.yaml
+model:
+  architecture: rara
+  head:
+    attention_hidden: 160
+    sppf_pooled: 72

@@ -1,0 +1,6 @@
+# RAST: stride-16 trunk, two Semi Transformer Blocks (SPEC section 6).
+base: train.yaml
+model:
+  architecture: rast
+  head:
+    ffn_dim: 432

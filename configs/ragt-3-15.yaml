@@ -1,0 +1,10 @@
+# RAGT-3/15: 15 rotation anchors, Table 1's batch size and loss weights.
+base: base/ragt-3.yaml
+model:
+  name: RAGT-3/15
+  anchors: 15
+train:
+  batch_size: 75
+  lambda_pos: 2
+  lambda_neg: 0.006
+  lambda_reg: 10

@@ -1,0 +1,10 @@
+# RAST-1: 1 rotation anchor, Table 1's batch size and loss weights.
+base: base/rast.yaml
+model:
+  name: RAST-1
+  anchors: 1
+train:
+  batch_size: 75
+  lambda_pos: 2
+  lambda_neg: 0.003
+  lambda_reg: 10

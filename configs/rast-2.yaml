@@ -1,0 +1,10 @@
+# RAST-2: 2 rotation anchors, Table 1's batch size and loss weights.
+base: base/rast.yaml
+model:
+  name: RAST-2
+  anchors: 2
+train:
+  batch_size: 75
+  lambda_pos: 2
+  lambda_neg: 0.003
+  lambda_reg: 10

@@ -1,0 +1,10 @@
+# RAST-9: 9 rotation anchors, Table 1's batch size and loss weights.
+base: base/rast.yaml
+model:
+  name: RAST-9
+  anchors: 9
+train:
+  batch_size: 75
+  lambda_pos: 2
+  lambda_neg: 0.002
+  lambda_reg: 10

@@ -1,0 +1,27 @@
+#include "models/conv_layer.h"
+
+namespace ragrasp::models {
+
+torch::nn::Conv2d conv2d(int64_t in, int64_t out, int64_t kernel, int64_t stride, int64_t groups, bool bias) {
+  return torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, kernel)
+                               .stride(stride)
+                               .padding((kernel - 1) / 2)
+                               .groups(groups)
+                               .bias(bias));
+}
+
+torch::nn::BatchNorm2d batch_norm(int64_t channels) {
+  return torch::nn::BatchNorm2d(torch::nn::BatchNorm2dOptions(channels).momentum(0.1).eps(1e-5));
+}
+
+ConvLayerImpl::ConvLayerImpl(const ConvLayerOptions& opts) : options(opts) {
+  block = torch::nn::Sequential();
+  block->push_back("conv", conv2d(opts.in(), opts.out(), opts.kernel(), opts.stride(), opts.groups()));
+  if (opts.use_norm()) block->push_back("norm", batch_norm(opts.out()));
+  if (opts.use_act()) block->push_back("act", torch::nn::SiLU());
+  register_module("block", block);
+}
+
+torch::Tensor ConvLayerImpl::forward(const torch::Tensor& x) { return block->forward(x); }
+
+}  // namespace ragrasp::models

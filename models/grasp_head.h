@@ -1,0 +1,17 @@
+#pragma once
+// The interface of the three RA-GraspNet heads (RAGT, RAST, RARA): backbone features in, the raw
+// anchor map [N, 6k, Hg, Wg] out (SPEC section 3).
+#include <torch/torch.h>
+
+#include "models/mobilevit_backbone.h"
+
+namespace ragrasp::models {
+
+class GraspHeadImpl : public torch::nn::Module {
+ public:
+  virtual torch::Tensor forward(const BackboneFeatures& features) = 0;
+  // The grid stride in input pixels: 32 for RAGT, 16 for RARA and RAST.
+  virtual int64_t stride() const = 0;
+};
+
+}  // namespace ragrasp::models

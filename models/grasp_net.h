@@ -1,0 +1,26 @@
+#pragma once
+// An RA-GraspNet: the MobileViT-S backbone and one head. forward() returns the raw anchor map
+// [N, 6k, Hg, Wg]; channel a*6 + f holds field f (confidence, tx, ty, tw, th, ttheta) of anchor a.
+#include <memory>
+
+#include "models/grasp_head.h"
+#include "models/mobilevit_backbone.h"
+
+namespace ragrasp::models {
+
+class GraspNetImpl : public torch::nn::Module {
+ public:
+  GraspNetImpl(MobileViTBackbone backbone, std::shared_ptr<GraspHeadImpl> head);
+  torch::Tensor forward(const torch::Tensor& images);
+  int64_t stride() const { return head_->stride(); }
+
+  MobileViTBackbone backbone() const { return backbone_; }
+  GraspHeadImpl& head() const { return *head_; }
+
+ private:
+  MobileViTBackbone backbone_{nullptr};
+  std::shared_ptr<GraspHeadImpl> head_;
+};
+TORCH_MODULE(GraspNet);
+
+}  // namespace ragrasp::models

@@ -1,0 +1,40 @@
+#include "models/mobilevit_transformer.h"
+
+#include <cmath>
+
+namespace ragrasp::models {
+
+PatchAttentionImpl::PatchAttentionImpl(int64_t dim, int64_t heads) : heads_(heads) {
+  TORCH_CHECK(dim % heads == 0, "attention width ", dim, " is not a multiple of ", heads, " heads");
+  qkv_proj = register_module("qkv_proj", torch::nn::Linear(dim, 3 * dim));
+  out_proj = register_module("out_proj", torch::nn::Linear(dim, dim));
+}
+
+torch::Tensor PatchAttentionImpl::forward(const torch::Tensor& x) {
+  const int64_t batch = x.size(0), tokens = x.size(1), dim = x.size(2);
+  const int64_t head_dim = dim / heads_;
+  // [B, N, 3, heads, hd] -> [3, B, heads, N, hd]
+  auto qkv = qkv_proj->forward(x).reshape({batch, tokens, 3, heads_, head_dim}).permute({2, 0, 3, 1, 4});
+  auto query = qkv[0] * (1.0 / std::sqrt(static_cast<double>(head_dim)));
+  auto attention = torch::softmax(torch::matmul(query, qkv[1].transpose(-1, -2)), -1);
+  auto out = torch::matmul(attention, qkv[2]).transpose(1, 2).reshape({batch, tokens, dim});
+  return out_proj->forward(out);
+}
+
+MobileViTTransformerImpl::MobileViTTransformerImpl(const MobileViTTransformerOptions& o) {
+  pre_norm_mha = torch::nn::Sequential(torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.dim()})),
+                                       PatchAttention(o.dim(), o.heads()), torch::nn::Dropout(o.dropout()));
+  pre_norm_ffn = torch::nn::Sequential(torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.dim()})),
+                                       torch::nn::Linear(o.dim(), o.ffn_dim()), torch::nn::SiLU(),
+                                       torch::nn::Dropout(o.dropout()), torch::nn::Linear(o.ffn_dim(), o.dim()),
+                                       torch::nn::Dropout(o.dropout()));
+  register_module("pre_norm_mha", pre_norm_mha);
+  register_module("pre_norm_ffn", pre_norm_ffn);
+}
+
+torch::Tensor MobileViTTransformerImpl::forward(const torch::Tensor& x) {
+  auto y = x + pre_norm_mha->forward(x);
+  return y + pre_norm_ffn->forward(y);
+}
+
+}  // namespace ragrasp::models

@@ -1,0 +1,22 @@
+#include "models/rara_head.h"
+
+#include "models/stride16_trunk.h"
+
+namespace ragrasp::models {
+
+RaraHeadImpl::RaraHeadImpl(const RaraHeadOptions& o) {
+  convset = register_module("convset", stride16_convset(o.convset_blocks()));
+  region_attention = register_module(
+      "region_attention",
+      RegionAttention(RegionAttentionOptions(MobileViTBackboneImpl::kChannelsS32, o.attention_hidden(), kTrunkChannels)));
+  res_sppf = register_module("res_sppf", ResSPPF(ResSPPFOptions(kTrunkChannels, o.sppf_pooled())));
+  detector = register_module(
+      "detector", Detector(DetectorOptions(kTrunkChannels, 6 * o.anchors()).blocks(o.detector_blocks())));
+}
+
+torch::Tensor RaraHeadImpl::forward(const BackboneFeatures& f) {
+  auto trunk = convset->forward(upsample_concat(f)) * region_attention->forward(f.s32);
+  return detector->forward(res_sppf->forward(trunk));
+}
+
+}  // namespace ragrasp::models

@@ -1,0 +1,33 @@
+#pragma once
+// RARA head (SPEC section 6, figure RARA.png): the stride-16 trunk multiplied element-wise by the region
+// attention map from s32, then ResSPPF and Detector(288, 144) with 4 blocks. Output stride 16.
+#include "models/conv_set.h"
+#include "models/grasp_head.h"
+#include "models/region_attention.h"
+#include "models/res_sppf.h"
+
+namespace ragrasp::models {
+
+struct RaraHeadOptions {
+  explicit RaraHeadOptions(int64_t anchors) : anchors_(anchors) {}
+  TORCH_ARG(int64_t, anchors);
+  TORCH_ARG(int64_t, attention_hidden) = 160;  // the TransposeConv block's 3x3 conv width
+  TORCH_ARG(int64_t, sppf_pooled) = 72;        // ResSPPF's pooled width c (4c = 288 needs no fuse conv)
+  TORCH_ARG(int64_t, convset_blocks) = 5;
+  TORCH_ARG(int64_t, detector_blocks) = 4;
+};
+
+class RaraHeadImpl : public GraspHeadImpl {
+ public:
+  explicit RaraHeadImpl(const RaraHeadOptions& options);
+  torch::Tensor forward(const BackboneFeatures& features) override;
+  int64_t stride() const override { return 16; }
+
+ private:
+  ConvSet convset{nullptr};
+  RegionAttention region_attention{nullptr};
+  ResSPPF res_sppf{nullptr};
+  Detector detector{nullptr};
+};
+
+}  // namespace ragrasp::models

@@ -1,0 +1,34 @@
+#pragma once
+// RAST head (SPEC section 6, figure RAST.png): the stride-16 trunk, two Semi Transformer Blocks,
+// Detector(288, 144) with 5 blocks. Output stride 16.
+#include "models/conv_set.h"
+#include "models/grasp_head.h"
+#include "models/semi_transformer_block.h"
+
+namespace ragrasp::models {
+
+struct RastHeadOptions {
+  RastHeadOptions(int64_t anchors, int64_t tokens) : anchors_(anchors), tokens_(tokens) {}
+  TORCH_ARG(int64_t, anchors);
+  TORCH_ARG(int64_t, tokens);  // cells of the STB's half-resolution (stride-32) grid
+  TORCH_ARG(int64_t, ffn_dim) = 432;
+  TORCH_ARG(int64_t, stb_blocks) = 2;
+  TORCH_ARG(int64_t, transformer_layers) = 4;
+  TORCH_ARG(int64_t, convset_blocks) = 5;
+  TORCH_ARG(int64_t, detector_blocks) = 5;
+  TORCH_ARG(double, dropout) = 0.1;
+};
+
+class RastHeadImpl : public GraspHeadImpl {
+ public:
+  explicit RastHeadImpl(const RastHeadOptions& options);
+  torch::Tensor forward(const BackboneFeatures& features) override;
+  int64_t stride() const override { return 16; }
+
+ private:
+  ConvSet convset{nullptr};
+  torch::nn::Sequential semi_transformer{nullptr};
+  Detector detector{nullptr};
+};
+
+}  // namespace ragrasp::models

@@ -1,0 +1,9 @@
+#pragma once
+// Each CLI verb lives in its own command_<verb>.cpp and adds itself to the app here.
+#include <CLI/CLI.hpp>
+
+namespace ragrasp::cli {
+
+void add_info_command(CLI::App& app);
+
+}  // namespace ragrasp::cli

@@ -1,0 +1,21 @@
+// ragrasp: one verb per job (info, detect, train, evaluate, ...).
+#include <iostream>
+
+#include "ragrasp/cli/commands.h"
+#include "ragrasp/runtime.h"
+
+int main(int argc, char** argv) {
+  ragrasp::ensure_openmp_policy(argc, argv);
+  CLI::App app{"ragrasp: rotation-anchor grasp detection (RA-GraspNet) on LibTorch"};
+  app.require_subcommand(1);
+  ragrasp::cli::add_info_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::cerr << "ragrasp: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

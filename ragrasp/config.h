@@ -1,0 +1,57 @@
+#pragma once
+// A run's configuration, read from YAML (configs/*.yaml). A file may name a `base:` file (relative to
+// itself) whose keys it overrides. Every key is checked: an unknown key, a wrong type or an impossible
+// value is a ConfigError that names the file, the key and what is allowed.
+#include <map>
+#include <stdexcept>
+#include <string>
+
+namespace ragrasp {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Architecture { kRagt2, kRagt3, kRast, kRara };
+
+struct ModelConfig {
+  std::string name;  // e.g. "RAGT-3/3"
+  Architecture architecture = Architecture::kRagt3;
+  int anchors = 3;            // k
+  double anchor_w = 85.72;    // at input_size
+  double anchor_h = 19.15;
+  int input_size = 416;       // a multiple of 32
+  double dropout = 0.1;
+  std::string pretrained;     // ImageNet MobileViT-S checkpoint for the backbone, optional
+  std::map<std::string, int> head;  // architecture-specific widths (see configs/WIDTHS.md)
+};
+
+struct OptimizerConfig {
+  double lr = 1e-3, beta1 = 0.9, beta2 = 0.99, eps = 1e-8, weight_decay = 0.01;
+};
+
+struct TrainConfig {
+  int batch_size = 80;
+  int epochs = 30;
+  double lambda_pos = 2.0, lambda_neg = 0.024, lambda_reg = 10.0;
+  OptimizerConfig optimizer;
+  unsigned seed = 42;
+};
+
+struct Config {
+  std::string path;  // the file it was read from
+  ModelConfig model;
+  TrainConfig train;
+};
+
+Config load_config(const std::string& path);
+
+std::string architecture_name(Architecture a);
+// The head keys each architecture accepts, with their defaults.
+const std::map<std::string, int>& head_defaults(Architecture a);
+// Grid cells per side at an input size: input / stride.
+int grid_size(const ModelConfig& model);
+int stride_of(Architecture a);
+
+}  // namespace ragrasp

@@ -1,0 +1,48 @@
+#include "ragrasp/registry.h"
+
+#include "models/rara_head.h"
+#include "models/ragt_head.h"
+#include "models/rast_head.h"
+
+namespace ragrasp {
+
+namespace {
+
+std::shared_ptr<models::GraspHeadImpl> build_head(const ModelConfig& m) {
+  const auto& w = m.head;
+  const int64_t grid32 = m.input_size / 32;
+  switch (m.architecture) {
+    case Architecture::kRagt3:
+    case Architecture::kRagt2: {
+      auto o = models::RagtHeadOptions(m.anchors, grid32 * grid32)
+                   .s8_path(m.architecture == Architecture::kRagt3)
+                   .downsample2_hidden(w.at("downsample2_hidden"))
+                   .downsample2_out(w.at("downsample2_out"))
+                   .width(w.at("width"))
+                   .ffn_dim(w.at("ffn_dim"))
+                   .dropout(m.dropout);
+      if (m.architecture == Architecture::kRagt3)
+        o.downsample1_hidden(w.at("downsample1_hidden"))
+            .downsample1_out(w.at("downsample1_out"))
+            .convset1_out(w.at("convset1_out"));
+      return std::make_shared<models::RagtHeadImpl>(o);
+    }
+    case Architecture::kRast:
+      return std::make_shared<models::RastHeadImpl>(
+          models::RastHeadOptions(m.anchors, grid32 * grid32).ffn_dim(w.at("ffn_dim")).dropout(m.dropout));
+    case Architecture::kRara:
+      return std::make_shared<models::RaraHeadImpl>(models::RaraHeadOptions(m.anchors)
+                                                        .attention_hidden(w.at("attention_hidden"))
+                                                        .sppf_pooled(w.at("sppf_pooled")));
+  }
+  throw std::logic_error("unknown architecture");
+}
+
+}  // namespace
+
+models::GraspNet build_model(const ModelConfig& m) {
+  return models::GraspNet(models::MobileViTBackbone(models::MobileViTBackboneOptions().dropout(m.dropout)),
+                          build_head(m));
+}
+
+}  // namespace ragrasp

@@ -44,7 +44,7 @@ class SynthRng {
   // An integer in [lo, hi], both included.
   int integer(int lo, int hi) { return lo + static_cast<int>(uniform() * (hi - lo + 1)); }
   bool chance(double p) { return uniform() < p; }
-  // Box-Muller; the second value is dropped so that the stream position never depends on call history.
+  // Box-Muller, one value per call (the pair's second value is not cached: no hidden state besides s_).
   double normal(double mean, double sd) {
     const double u1 = 1.0 - uniform(), u2 = uniform();
     return mean + sd * std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);

@@ -77,21 +77,21 @@ std::vector<Grasp> candidate_grasps(const FruitBody& f, const Layer& layer, cons
   return out;
 }
 
-// A grasp cannot be used when its rectangle leaves the image or meets an obstacle or another fruit:
-// the fingers sweep the whole rectangle while they close.
+// A grasp cannot be used when its rectangle leaves the image or meets an obstacle (obstacles may be
+// empty: none) or another fruit than `self` in owner: the fingers sweep the whole rectangle while they close.
 bool blocked(const Grasp& g, const cv::Mat& obstacles, const cv::Mat& owner, uchar self) {
   const auto cs = corners(g);
   double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
   for (const Point2& p : cs) {
-    if (p.x < 0 || p.y < 0 || p.x > obstacles.cols || p.y > obstacles.rows) return true;
+    if (p.x < 0 || p.y < 0 || p.x > owner.cols || p.y > owner.rows) return true;
     x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
   }
   const double c = std::cos(g.theta), s = std::sin(g.theta);
-  for (int y = std::max(0, static_cast<int>(y0)); y < std::min(obstacles.rows, static_cast<int>(y1) + 1); ++y) {
-    const uchar* ob = obstacles.ptr<uchar>(y);
+  for (int y = std::max(0, static_cast<int>(y0)); y < std::min(owner.rows, static_cast<int>(y1) + 1); ++y) {
+    const uchar* ob = obstacles.empty() ? nullptr : obstacles.ptr<uchar>(y);
     const uchar* ow = owner.ptr<uchar>(y);
-    for (int x = std::max(0, static_cast<int>(x0)); x < std::min(obstacles.cols, static_cast<int>(x1) + 1); ++x) {
-      if (!ob[x] && (ow[x] == 0 || ow[x] == self)) continue;
+    for (int x = std::max(0, static_cast<int>(x0)); x < std::min(owner.cols, static_cast<int>(x1) + 1); ++x) {
+      if (!(ob && ob[x]) && (ow[x] == 0 || ow[x] == self)) continue;
       const double dx = x + 0.5 - g.cx, dy = y + 0.5 - g.cy;
       if (std::fabs(dx * c + dy * s) <= g.w / 2 && std::fabs(-dx * s + dy * c) <= g.h / 2) return true;
     }
@@ -126,12 +126,7 @@ struct PlacedFruit {
   std::vector<Grasp> candidates;
 };
 
-struct PlacedProp {
-  Prop prop;
-  Layer layer;
-};
-
-// Approximate unit normals via the Irwin-Hall sum of four 16-bit uniforms: one draw per value, which keeps
+// Roughly standard normal samples from the Irwin-Hall sum of four 16-bit uniforms: one draw per value, which keeps
 // the per-pixel sensor noise cheap.
 float fast_normal(SynthRng& rng) {
   const uint64_t r = rng.next();
@@ -156,7 +151,7 @@ class SceneBuilder {
     const int attempts = subset_ == SynthSubset::SingleSimple ? 1 : 10;
     for (int attempt = 0; attempt < attempts; ++attempt) {
       // Later attempts give up the occluder, and the last one every obstacle, so that each fruit keeps grasps.
-      place_props(attempt < 6, attempt < attempts - 1 || attempts == 1);
+      place_props(attempt < 6, attempt < attempts - 1);
       if (label() || attempt == attempts - 1) break;
     }
     return compose();
@@ -233,10 +228,9 @@ class SceneBuilder {
     stamp_mask(f.layer, owner_, id);
     fruits_.push_back(std::move(f));
     if (!check) return true;
-    const cv::Mat none = cv::Mat::zeros(size_, CV_8U);
     for (size_t i = 0; i < fruits_.size(); ++i) {
       const auto& c = fruits_[i].candidates;
-      const auto free = std::count_if(c.begin(), c.end(), [&](const Grasp& g) { return !blocked(g, none, owner_, static_cast<uchar>(i + 1)); });
+      const auto free = std::count_if(c.begin(), c.end(), [&](const Grasp& g) { return !blocked(g, cv::Mat(), owner_, static_cast<uchar>(i + 1)); });
       if (free < kMinGrasps) {
         owner_.setTo(0, owner_ == id);
         fruits_.pop_back();
@@ -254,7 +248,7 @@ class SceneBuilder {
     return make_prop(kind, centre, rng_.uniform(0, kPi), scale_, rng_);
   }
 
-  PlacedProp render(const Prop& p) { return {p, render_prop(p, view(p.centre))}; }
+  Layer render(const Prop& p) { return render_prop(p, view(p.centre)); }
 
   void place_props(bool occluder, bool obstacles) {
     books_.clear();
@@ -272,8 +266,8 @@ class SceneBuilder {
         continue;
       }
       for (int attempt = 0; attempt < 15; ++attempt) {
-        PlacedProp b = render(random_prop(PropKind::Book, {rng_.uniform(0, size_.width), rng_.uniform(0, size_.height)}));
-        if (covered(b.layer, owner_) == 0) {
+        Layer b = render(random_prop(PropKind::Book, {rng_.uniform(0, size_.width), rng_.uniform(0, size_.height)}));
+        if (covered(b, owner_) == 0) {
           books_.push_back(std::move(b));
           break;
         }
@@ -310,17 +304,17 @@ class SceneBuilder {
           p.centre.x += out * std::cos(normal);
           p.centre.y += out * std::sin(normal);
         }
-        PlacedProp o = render(p);
-        if (covered(o.layer, owner_) <= 0.45 * area(f.layer) && covered(o.layer, taken) == covered(o.layer, owner_)) {
-          stamp_mask(o.layer, taken);
+        Layer o = render(p);
+        if (covered(o, owner_) <= 0.45 * area(f.layer) && covered(o, taken) == covered(o, owner_)) {
+          stamp_mask(o, taken);
           obstacles_.push_back(std::move(o));
         }
         continue;
       }
       for (int attempt = 0; attempt < 15; ++attempt) {
-        PlacedProp o = render(random_prop(kind, {rng_.uniform(-20, size_.width + 20), rng_.uniform(-20, size_.height + 20)}));
-        if (covered(o.layer, taken) == 0 && inside(o.layer, size_) > area(o.layer) / 2) {
-          stamp_mask(o.layer, taken);
+        Layer o = render(random_prop(kind, {rng_.uniform(-20, size_.width + 20), rng_.uniform(-20, size_.height + 20)}));
+        if (covered(o, taken) == 0 && inside(o, size_) > area(o) / 2) {
+          stamp_mask(o, taken);
           obstacles_.push_back(std::move(o));
           break;
         }
@@ -332,7 +326,7 @@ class SceneBuilder {
   bool label() {
     obstacle_mask_.create(size_, CV_8U);
     obstacle_mask_.setTo(0);
-    for (const PlacedProp& o : obstacles_) stamp_mask(o.layer, obstacle_mask_);
+    for (const Layer& o : obstacles_) stamp_mask(o, obstacle_mask_);
     bool enough = true;
     kept_.assign(fruits_.size(), {});
     for (size_t i = 0; i < fruits_.size(); ++i) {
@@ -349,9 +343,9 @@ class SceneBuilder {
     cv::Mat& height = backdrop_.height;
     scene.distractor_mask = cv::Mat::zeros(size_, CV_8U);
     scene.fruit_ids = cv::Mat::zeros(size_, CV_8U);
-    for (const PlacedProp& b : books_) {
-      composite(b.layer, canvas, height);
-      stamp_mask(b.layer, scene.distractor_mask);
+    for (const Layer& b : books_) {
+      composite(b, canvas, height);
+      stamp_mask(b, scene.distractor_mask);
     }
     // A fruit resting on a book sits on its cover.
     for (PlacedFruit& f : fruits_) {
@@ -364,10 +358,10 @@ class SceneBuilder {
       stamp_mask(fruits_[i].layer, scene.fruit_ids, static_cast<uchar>(i + 1));
       stamp_mask(fruits_[i].layer, scene.distractor_mask, 0);
     }
-    for (const PlacedProp& o : obstacles_) {
-      composite(o.layer, canvas, height);
-      stamp_mask(o.layer, scene.distractor_mask);
-      stamp_mask(o.layer, scene.fruit_ids, 0);
+    for (const Layer& o : obstacles_) {
+      composite(o, canvas, height);
+      stamp_mask(o, scene.distractor_mask);
+      stamp_mask(o, scene.fruit_ids, 0);
     }
     scene.obstacle_mask = obstacle_mask_;
     scene.rgb = expose(canvas);
@@ -403,7 +397,7 @@ class SceneBuilder {
       cast_shadow(flat, light_, 0.35f, ws_.contact);
     };
     for (const PlacedFruit& f : fruits_) add(f.layer);
-    for (const PlacedProp& o : obstacles_) add(o.layer);
+    for (const Layer& o : obstacles_) add(o);
     const cv::Size half(size_.width / 2, size_.height / 2);
     const double sigma = rng_.uniform(2, 4);
     cv::resize(ws_.shadow, ws_.small, half, 0, 0, cv::INTER_AREA);
@@ -500,7 +494,7 @@ class SceneBuilder {
   GraspStyle style_;
   Backdrop& backdrop_;
   std::vector<PlacedFruit> fruits_;
-  std::vector<PlacedProp> books_, obstacles_;
+  std::vector<Layer> books_, obstacles_;
   cv::Mat owner_, obstacle_mask_;
   std::vector<std::vector<Grasp>> kept_;
 };

@@ -11,8 +11,9 @@ namespace ragrasp::models {
 struct RaraHeadOptions {
   explicit RaraHeadOptions(int64_t anchors) : anchors_(anchors) {}
   TORCH_ARG(int64_t, anchors);
-  TORCH_ARG(int64_t, attention_hidden) = 160;  // the TransposeConv block's 3x3 conv width
-  TORCH_ARG(int64_t, sppf_pooled) = 72;        // ResSPPF's pooled width c (4c = 288 needs no fuse conv)
+  TORCH_ARG(int64_t, attention_hidden) = 352;  // the TransposeConv block's 3x3 conv width
+  TORCH_ARG(int64_t, sppf_pooled) = 288;       // ResSPPF's pooled width c
+  TORCH_ARG(int64_t, sppf_fuse_kernel) = 3;    // the conv from 4c back to 288
   TORCH_ARG(int64_t, convset_blocks) = 5;
   TORCH_ARG(int64_t, detector_blocks) = 4;
 };

@@ -7,7 +7,7 @@ namespace F = torch::nn::functional;
 ResSPPFImpl::ResSPPFImpl(const ResSPPFOptions& o) {
   conv = register_module("conv", ConvLayer(ConvLayerOptions(o.channels(), o.pooled(), 3)));
   if (4 * o.pooled() != o.channels())
-    fuse = register_module("fuse", ConvLayer(ConvLayerOptions(4 * o.pooled(), o.channels(), 1)));
+    fuse = register_module("fuse", ConvLayer(ConvLayerOptions(4 * o.pooled(), o.channels(), o.fuse_kernel())));
   res_block1 = register_module("res_block1", ResBlock(ResBlockOptions(o.channels(), o.channels() / 2)));
   res_block2 = register_module("res_block2", ResBlock(ResBlockOptions(o.channels(), o.channels() / 2)));
 }

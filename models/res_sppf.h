@@ -1,7 +1,7 @@
 #pragma once
 // ResSPPF of RARA: ConvBNSiLU 3x3 C->c, max-pools 5/1/2, 3/1/1, 3/1/1 chained, concat the conv output and
-// the three pools (4c channels), a ConvBNSiLU 1x1 back to C where 4c != C, ResBlock(C, C/2), add the input,
-// SiLU, ResBlock(C, C/2). The widths around the concat are not published: see configs/WIDTHS.md.
+// the three pools (4c channels), a ConvBNSiLU (fuse_kernel) back to C where 4c != C, ResBlock(C, C/2), add
+// the input, SiLU, ResBlock(C, C/2). The widths around the concat are not published: see configs/WIDTHS.md.
 #include <torch/torch.h>
 
 #include "models/conv_layer.h"
@@ -13,6 +13,7 @@ struct ResSPPFOptions {
   ResSPPFOptions(int64_t channels, int64_t pooled) : channels_(channels), pooled_(pooled) {}
   TORCH_ARG(int64_t, channels);
   TORCH_ARG(int64_t, pooled);  // c: the width of the conv whose output is pooled
+  TORCH_ARG(int64_t, fuse_kernel) = 3;
 };
 
 class ResSPPFImpl : public torch::nn::Module {

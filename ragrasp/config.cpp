@@ -180,9 +180,9 @@ const std::map<std::string, int>& head_defaults(Architecture a) {
       {Architecture::kRagt3,
        {{"downsample1_hidden", 192}, {"downsample1_out", 128}, {"convset1_out", 120}, {"downsample2_hidden", 240},
         {"downsample2_out", 160}, {"width", 240}, {"ffn_dim", 480}}},
-      {Architecture::kRagt2, {{"downsample2_hidden", 256}, {"downsample2_out", 256}, {"width", 320}, {"ffn_dim", 640}}},
+      {Architecture::kRagt2, {{"downsample2_hidden", 256}, {"downsample2_out", 160}, {"width", 304}, {"ffn_dim", 608}}},
       {Architecture::kRast, {{"ffn_dim", 432}}},
-      {Architecture::kRara, {{"attention_hidden", 160}, {"sppf_pooled", 72}}},
+      {Architecture::kRara, {{"attention_hidden", 352}, {"sppf_pooled", 288}, {"sppf_fuse_kernel", 3}}},
   };
   return defaults.at(a);
 }

@@ -29,11 +29,18 @@ MacCount count_macs(models::GraspNet& net, int input_size) {
   torch::NoGradGuard no_grad;
   const bool was_training = net->is_training();
   net->eval();
+  // The tracer refuses to bake tensors that require grad into the graph; counting needs no gradients.
+  std::vector<std::pair<torch::Tensor, bool>> grad_flags;
+  for (auto& p : net->parameters()) {
+    grad_flags.emplace_back(p, p.requires_grad());
+    p.requires_grad_(false);
+  }
   auto input = torch::zeros({1, 3, input_size, input_size});
   auto traced = torch::jit::tracer::trace(
       {input}, [&](torch::jit::Stack in) -> torch::jit::Stack { return {net->forward(in[0].toTensor())}; },
       [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/false);
   net->train(was_training);
+  for (auto& [p, flag] : grad_flags) p.requires_grad_(flag);
 
   MacCount macs;
   for (const auto* node : traced.first->graph->nodes()) {
@@ -50,8 +57,10 @@ MacCount count_macs(models::GraspNet& net, int input_size) {
       const auto out = shape_of(node->output()), weight = shape_of(node->input(1));
       if (!out.empty() && weight.size() == 2) macs.linear += numel(out) * weight[1];
     } else if (kind == "aten::matmul" || kind == "aten::bmm") {
-      const auto a = shape_of(node->input(0)), out = shape_of(node->output());
-      if (!a.empty() && !out.empty()) macs.attention += numel(out) * a.back();
+      // A linear layer on a 3-D input is traced as a matmul with the (transposed) 2-D weight.
+      const auto a = shape_of(node->input(0)), b = shape_of(node->input(1)), out = shape_of(node->output());
+      if (a.empty() || out.empty()) continue;
+      (b.size() == 2 ? macs.linear : macs.attention) += numel(out) * a.back();
     }
   }
   return macs;

@@ -33,7 +33,8 @@ std::shared_ptr<models::GraspHeadImpl> build_head(const ModelConfig& m) {
     case Architecture::kRara:
       return std::make_shared<models::RaraHeadImpl>(models::RaraHeadOptions(m.anchors)
                                                         .attention_hidden(w.at("attention_hidden"))
-                                                        .sppf_pooled(w.at("sppf_pooled")));
+                                                        .sppf_pooled(w.at("sppf_pooled"))
+                                                        .sppf_fuse_kernel(w.at("sppf_fuse_kernel")));
   }
   throw std::logic_error("unknown architecture");
 }

@@ -4,6 +4,6 @@ model:
   architecture: ragt2
   head:
     downsample2_hidden: 256
-    downsample2_out: 256
-    width: 320
-    ffn_dim: 640
+    downsample2_out: 160
+    width: 304
+    ffn_dim: 608

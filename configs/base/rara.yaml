@@ -3,5 +3,6 @@ base: train.yaml
 model:
   architecture: rara
   head:
-    attention_hidden: 160
-    sppf_pooled: 72
+    attention_hidden: 352
+    sppf_pooled: 288
+    sppf_fuse_kernel: 3

@@ -1,0 +1,48 @@
+#pragma once
+// The Rotation Anchor Mechanism (SPEC section 3): matching labels to (cell, anchor) pairs, encoding them
+// as regression targets, and decoding the head's raw output into grasps.
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "ragrasp/grasp.h"
+
+namespace ragrasp {
+
+struct AnchorConfig {
+  int anchors = 3;         // k; anchor a covers angles [a*180/k, (a+1)*180/k) degrees
+  double anchor_w = 85.72; // the same w and h for every anchor, in input pixels
+  double anchor_h = 19.15;
+  int stride = 32;         // 32 for RAGT, 16 for RARA and RAST
+  int input_size = 416;
+
+  double bin_deg() const { return 180.0 / anchors; }
+  int grid() const { return input_size / stride; }
+};
+
+// Training targets of a batch, from each image's labels in model-input space.
+struct AnchorTargets {
+  torch::Tensor positive;  // [N, k, Hg, Wg] bool: the anchor holds a label
+  torch::Tensor offsets;   // [N, k, 5, Hg, Wg] float: tx, ty, tw, th, ttheta where positive, 0 elsewhere
+  torch::Tensor weight;    // [N, k, Hg, Wg] float: the label's weight where positive (1 for plain labels)
+};
+
+// Encodes labels (theta in radians, [0, pi)). Labels whose centre lies outside the input are skipped.
+// `weights`, when given, holds one weight per label per image (weighted grasp labels); else all are 1.
+AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, const AnchorConfig& config,
+                             const std::vector<std::vector<float>>* weights = nullptr);
+
+// Decodes raw head output [N, 6k, Hg, Wg] into [N, Hg*Wg*k, 6] rows (confidence, cx, cy, w, h, theta_deg);
+// row (i*Wg + j)*k + a is anchor a of cell (i, j). Differentiable and traceable.
+torch::Tensor decode(const torch::Tensor& raw, const AnchorConfig& config);
+
+struct Detection {
+  double confidence = 0;
+  Grasp grasp;  // model-input pixels, theta in radians [0, pi)
+};
+
+// The most confident rows of one image's decoded [M, 6] tensor: the top_k best (top_k > 0), or all with
+// confidence >= threshold (top_k == 0), most confident first.
+std::vector<Detection> select_detections(const torch::Tensor& decoded, int top_k, double threshold = 0.0);
+
+}  // namespace ragrasp

@@ -1,0 +1,21 @@
+#pragma once
+// The three-term loss of SPEC section 4, as the authors' code computes it (means, not sums):
+// L1 = BCE-with-logits over positive confidences, L2 = the same over negatives, L3 = squared error of the
+// five offsets over positives; loss = l1*L1 + l2*L2 + l3*L3.
+#include <torch/torch.h>
+
+#include "ragrasp/anchor_coder.h"
+
+namespace ragrasp {
+
+struct LossWeights {
+  double pos = 2.0, neg = 0.024, reg = 10.0;  // lambda1..3 (Table 1)
+};
+
+struct LossTerms {
+  torch::Tensor total, pos, neg, reg;  // 0-dim; pos and reg are 0 when the batch has no positive
+};
+
+LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, const LossWeights& weights);
+
+}  // namespace ragrasp

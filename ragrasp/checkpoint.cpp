@@ -1,0 +1,132 @@
+#include "ragrasp/checkpoint.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+
+namespace ragrasp {
+
+namespace {
+
+constexpr int64_t kFormatVersion = 1;
+const char* kFormatKey = "ragrasp_checkpoint_format";
+
+torch::serialize::InputArchive open_archive(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path);
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(fmt::format("{}: not a readable ragrasp checkpoint (truncated or another format): {}",
+                                         path, e.what_without_backtrace()));
+  }
+  return archive;
+}
+
+template <typename T>
+T read_value(torch::serialize::InputArchive& archive, const std::string& path, const std::string& key) {
+  c10::IValue value;
+  if (!archive.try_read(key, value))
+    throw std::runtime_error(fmt::format("{}: ragrasp checkpoint without '{}'", path, key));
+  return value.to<T>();
+}
+
+CheckpointMeta read_meta(torch::serialize::InputArchive& archive, const std::string& path) {
+  c10::IValue format;
+  if (!archive.try_read(kFormatKey, format))
+    throw std::runtime_error(fmt::format("{}: a LibTorch archive, but not a ragrasp checkpoint", path));
+  if (format.toInt() > kFormatVersion)
+    throw std::runtime_error(fmt::format("{}: checkpoint format {} is newer than this ragrasp ({})", path,
+                                         format.toInt(), kFormatVersion));
+  CheckpointMeta m;
+  m.model = read_value<std::string>(archive, path, "model");
+  m.architecture = read_value<std::string>(archive, path, "architecture");
+  m.anchors = static_cast<int>(read_value<int64_t>(archive, path, "anchors"));
+  m.input_size = static_cast<int>(read_value<int64_t>(archive, path, "input_size"));
+  m.anchor_w = read_value<double>(archive, path, "anchor_w");
+  m.anchor_h = read_value<double>(archive, path, "anchor_h");
+  m.epoch = static_cast<int>(read_value<int64_t>(archive, path, "epoch"));
+  m.best_accuracy = read_value<double>(archive, path, "best_accuracy");
+  m.config_yaml = read_value<std::string>(archive, path, "config_yaml");
+  return m;
+}
+
+}  // namespace
+
+bool is_ragrasp_checkpoint(const std::string& path) {
+  // Both LibTorch archives and Python zip checkpoints are zip files; only ours holds the format key.
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    c10::IValue format;
+    return archive.try_read(kFormatKey, format);
+  } catch (const c10::Error&) {
+    return false;
+  }
+}
+
+void save_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,
+                     const CheckpointMeta& meta) {
+  torch::serialize::OutputArchive archive;
+  archive.write(kFormatKey, c10::IValue(kFormatVersion));
+  archive.write("model", c10::IValue(meta.model));
+  archive.write("architecture", c10::IValue(meta.architecture));
+  archive.write("anchors", c10::IValue(static_cast<int64_t>(meta.anchors)));
+  archive.write("input_size", c10::IValue(static_cast<int64_t>(meta.input_size)));
+  archive.write("anchor_w", c10::IValue(meta.anchor_w));
+  archive.write("anchor_h", c10::IValue(meta.anchor_h));
+  archive.write("epoch", c10::IValue(static_cast<int64_t>(meta.epoch)));
+  archive.write("best_accuracy", c10::IValue(meta.best_accuracy));
+  archive.write("config_yaml", c10::IValue(meta.config_yaml));
+  torch::serialize::OutputArchive weights;
+  net->save(weights);
+  archive.write("weights", weights);
+  if (optimizer) {
+    torch::serialize::OutputArchive state;
+    optimizer->save(state);
+    archive.write("optimizer", state);
+  }
+  const std::string tmp = path + ".tmp." + std::to_string(getpid());
+  archive.save_to(tmp);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(fmt::format("{}: cannot move the new checkpoint into place", path));
+  }
+}
+
+CheckpointMeta read_checkpoint_meta(const std::string& path) {
+  auto archive = open_archive(path);
+  return read_meta(archive, path);
+}
+
+CheckpointMeta load_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,
+                               const std::string& expected_model) {
+  auto archive = open_archive(path);
+  const CheckpointMeta meta = read_meta(archive, path);
+  if (!expected_model.empty() && meta.model != expected_model)
+    throw std::runtime_error(fmt::format("{}: a checkpoint of {}, not of {} (the config's model)", path, meta.model,
+                                         expected_model));
+  try {
+    torch::serialize::InputArchive weights;
+    archive.read("weights", weights);
+    // Module::load replaces tensors whatever their shape: compare the shapes before and after.
+    std::vector<std::pair<std::string, std::vector<int64_t>>> shapes;
+    for (const auto& p : net->named_parameters()) shapes.emplace_back(p.key(), p.value().sizes().vec());
+    net->load(weights);
+    auto after = net->named_parameters();
+    for (const auto& [name, shape] : shapes)
+      if (after[name].sizes().vec() != shape)
+        throw std::runtime_error(fmt::format("{}: '{}' has another shape than in {}", path, name, expected_model));
+    if (optimizer) {
+      torch::serialize::InputArchive state;
+      if (archive.try_read("optimizer", state)) optimizer->load(state);
+    }
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(fmt::format("{}: the weights do not fit {}: {}", path, expected_model,
+                                         e.what_without_backtrace()));
+  }
+  return meta;
+}
+
+}  // namespace ragrasp

@@ -1,0 +1,35 @@
+#pragma once
+// ragrasp's own checkpoint of a run: weights, optimiser state, epoch, the resolved config and the anchor
+// size, in one LibTorch archive written atomically (a crash mid-write leaves the previous file intact).
+#include <optional>
+#include <string>
+
+#include "models/grasp_net.h"
+
+namespace ragrasp {
+
+struct CheckpointMeta {
+  std::string model;          // the config's model name, e.g. "RAGT-3/3"
+  std::string architecture;   // ragt2, ragt3, rast, rara
+  int anchors = 0;
+  int input_size = 0;
+  double anchor_w = 0, anchor_h = 0;
+  int epoch = 0;              // epochs completed
+  double best_accuracy = 0;   // best test accuracy so far
+  std::string config_yaml;    // the resolved config of the run
+};
+
+bool is_ragrasp_checkpoint(const std::string& path);
+
+void save_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,
+                     const CheckpointMeta& meta);
+
+// Reads the metadata only.
+CheckpointMeta read_checkpoint_meta(const std::string& path);
+
+// Loads weights (and the optimiser state when `optimizer` is given). `expected_model`, when not empty, must
+// equal the checkpoint's model name: a checkpoint of another model is refused with both names.
+CheckpointMeta load_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,
+                               const std::string& expected_model);
+
+}  // namespace ragrasp

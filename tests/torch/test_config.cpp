@@ -1,0 +1,82 @@
+// Config errors name the file, the key and what is allowed.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "ragrasp/config.h"
+
+namespace ragrasp {
+namespace {
+
+namespace fs = std::filesystem;
+
+class ConfigFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("ragrasp_config_" + std::to_string(getpid()));
+    fs::create_directories(dir_);
+    write("base.yaml", "model:\n  architecture: rast\n  anchors: 3\ntrain:\n  batch_size: 70\n");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string write(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return (dir_ / name).string();
+  }
+
+  std::string error_of(const std::string& name, const std::string& text) {
+    const auto path = write(name, text);
+    try {
+      load_config(path);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(ConfigFiles, BaseIsMergedAndOverridden) {
+  const auto c = load_config(write("m.yaml", "base: base.yaml\nmodel:\n  name: RAST-9\n  anchors: 9\n"));
+  EXPECT_EQ(c.model.architecture, Architecture::kRast);
+  EXPECT_EQ(c.model.anchors, 9);
+  EXPECT_EQ(c.train.batch_size, 70);
+  EXPECT_EQ(c.model.head.at("ffn_dim"), 432);
+}
+
+TEST_F(ConfigFiles, UnknownKeyNamesFileKeyAndAllowed) {
+  const auto e = error_of("u.yaml", "base: base.yaml\nmodel:\n  name: X\n  anchros: 9\n");
+  EXPECT_NE(e.find("u.yaml: key 'model.anchros' is not a known key"), std::string::npos) << e;
+  EXPECT_NE(e.find("anchors"), std::string::npos) << e;
+}
+
+TEST_F(ConfigFiles, WrongTypeAndImpossibleValues) {
+  EXPECT_NE(error_of("t.yaml", "model:\n  name: X\n  anchors: three\n").find("key 'model.anchors' has the wrong type"),
+            std::string::npos);
+  EXPECT_NE(error_of("s.yaml", "model:\n  name: X\n  input_size: 400\n").find("a multiple of 32"), std::string::npos);
+  EXPECT_NE(error_of("k.yaml", "model:\n  name: X\n  anchors: 0\n").find("k >= 1"), std::string::npos);
+  EXPECT_NE(error_of("a.yaml", "model:\n  name: X\n  architecture: ragt4\n").find("one of ragt2, ragt3, rast, rara"),
+            std::string::npos);
+  EXPECT_NE(error_of("h.yaml", "model:\n  name: X\n  architecture: rara\n  head:\n    ffn_dim: 4\n")
+                .find("key 'model.head.ffn_dim' is not a known key"),
+            std::string::npos);
+  EXPECT_NE(error_of("n.yaml", "train:\n  epochs: 3\n").find("model.name"), std::string::npos);
+}
+
+TEST_F(ConfigFiles, MissingFilesAreNamed) {
+  try {
+    load_config((dir_ / "absent.yaml").string());
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("absent.yaml: no such config file"), std::string::npos);
+  }
+  const auto e = error_of("b.yaml", "base: nowhere.yaml\nmodel:\n  name: X\n");
+  EXPECT_NE(e.find("nowhere.yaml: no such config file (named as base: by"), std::string::npos) << e;
+  EXPECT_NE(error_of("p.yaml", "model:\n  name: X\n  pretrained: /no/such.pt\n").find("does not exist"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace ragrasp

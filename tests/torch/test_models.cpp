@@ -1,0 +1,137 @@
+// The model zoo: all twenty configs build and run, sizes meet Table 2, and the RAGT-3 layout is the authors'.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "ragrasp/config.h"
+#include "ragrasp/model_info.h"
+#include "ragrasp/registry.h"
+#include "ragrasp/weights.h"
+
+namespace ragrasp {
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kConfigs = std::string(RAGRASP_TEST_DATA) + "/../../configs";
+
+std::vector<std::string> all_configs() {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(kConfigs))
+    if (e.path().extension() == ".yaml") out.push_back(e.path().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(ModelZoo, TwentyConfigsOfTheFourArchitectures) {
+  const auto paths = all_configs();
+  ASSERT_EQ(paths.size(), 20u);
+  std::map<Architecture, std::set<int>> anchors;
+  for (const auto& p : paths) {
+    const auto c = load_config(p);
+    anchors[c.model.architecture].insert(c.model.anchors);
+  }
+  EXPECT_EQ(anchors[Architecture::kRara], (std::set<int>{1, 3, 4, 9, 15}));
+  EXPECT_EQ(anchors[Architecture::kRast], (std::set<int>{1, 2, 3, 9, 15}));
+  EXPECT_EQ(anchors[Architecture::kRagt2], (std::set<int>{1, 3, 4, 9, 15}));
+  EXPECT_EQ(anchors[Architecture::kRagt3], (std::set<int>{1, 3, 4, 9, 15}));
+}
+
+TEST(ModelZoo, TableOneSettings) {
+  const auto rast9 = load_config(kConfigs + "/rast-9.yaml");
+  EXPECT_EQ(rast9.model.name, "RAST-9");
+  EXPECT_EQ(rast9.train.batch_size, 75);
+  EXPECT_DOUBLE_EQ(rast9.train.lambda_neg, 0.002);
+  EXPECT_DOUBLE_EQ(rast9.train.optimizer.beta2, 0.99);
+  const auto ragt = load_config(kConfigs + "/ragt-3-15.yaml");
+  EXPECT_EQ(ragt.train.batch_size, 75);
+  EXPECT_DOUBLE_EQ(ragt.train.lambda_neg, 0.006);
+  EXPECT_DOUBLE_EQ(ragt.model.anchor_w, 85.72);
+}
+
+// Every config runs a forward pass at 416 and at 160 with the grid its stride gives.
+TEST(ModelZoo, EveryModelRunsAtTwoInputSizes) {
+  torch::NoGradGuard no_grad;
+  for (const auto& path : all_configs()) {
+    auto config = load_config(path).model;
+    const int stride = stride_of(config.architecture);
+    for (int size : {416, 160}) {
+      config.input_size = size;
+      auto net = build_model(config);
+      net->eval();
+      const auto out = net->forward(torch::rand({1, 3, size, size}));
+      EXPECT_EQ(out.sizes(), (std::vector<int64_t>{1, 6 * config.anchors, size / stride, size / stride}))
+          << config.name << " at " << size;
+      EXPECT_TRUE(torch::isfinite(out).all().item<bool>()) << config.name;
+    }
+  }
+}
+
+TEST(ModelZoo, BatchesAreIndependentInEvalMode) {
+  torch::NoGradGuard no_grad;
+  auto config = load_config(kConfigs + "/rast-3.yaml").model;
+  config.input_size = 160;
+  auto net = build_model(config);
+  net->eval();
+  auto x = torch::rand({3, 3, 160, 160});
+  auto batched = net->forward(x);
+  auto single = net->forward(x.narrow(0, 1, 1));
+  EXPECT_LT((batched.narrow(0, 1, 1) - single).abs().max().item<double>(), 1e-4);
+}
+
+struct SizeTarget {
+  const char* config;
+  double parameters, gmacs;
+};
+
+TEST(ModelZoo, SizesMeetTableTwo) {
+  const SizeTarget targets[] = {{"ragt-3-3", 17.77e6, 8.39}, {"ragt-2-3", 17.94e6, 6.88},
+                                {"rast-3", 19.64e6, 10.55}, {"rara-3", 17.96e6, 13.45}};
+  for (const auto& t : targets) {
+    const auto config = load_config(kConfigs + "/" + t.config + ".yaml").model;
+    auto net = build_model(config);
+    const auto info = describe_model(config, net);
+    EXPECT_NEAR(info.parameters, t.parameters, 0.01 * t.parameters) << t.config;
+    EXPECT_NEAR(info.macs.counted() / 1e9, t.gmacs, 0.05 * t.gmacs) << t.config;
+  }
+}
+
+TEST(ModelZoo, RagtThreeThreeHasTheAuthorsParameterCount) {
+  const auto config = load_config(kConfigs + "/ragt-3-3.yaml").model;
+  auto net = build_model(config);
+  const auto info = describe_model(config, net);
+  EXPECT_EQ(info.parameters, 17765890);
+  // The unused template layer: 4*240^2 + 4*240 (attention) + 2*240*480 + 480 + 240 (ffn) + 4*240 (norms).
+  EXPECT_EQ(info.parameters - info.parameters_used, 4 * 240 * 240 + 4 * 240 + 2 * 240 * 480 + 480 + 240 + 4 * 240);
+}
+
+// The authors' 560 keys, mapped into ragrasp's names, are exactly the model's parameters and buffers.
+TEST(ModelZoo, RagtThreeLayoutIsTheAuthorsLayout) {
+  std::ifstream in(std::string(RAGRASP_TEST_DATA) + "/ragt33_state_dict_keys.json");
+  const auto keys = nlohmann::json::parse(in)["keys"];
+  ASSERT_EQ(keys.size(), 560u);
+  auto net = build_model(load_config(kConfigs + "/ragt-3-3.yaml").model);
+  std::map<std::string, std::vector<int64_t>> ours;
+  for (const auto& p : net->named_parameters()) ours[p.key()] = p.value().sizes().vec();
+  for (const auto& b : net->named_buffers()) ours[b.key()] = b.value().sizes().vec();
+  EXPECT_EQ(ours.size(), keys.size());
+  for (const auto& k : keys) {
+    const std::string name = ragrasp_name_for(k[0].get<std::string>());
+    ASSERT_TRUE(ours.count(name)) << k[0];
+    EXPECT_EQ(ours[name], k[1].get<std::vector<int64_t>>()) << k[0];
+  }
+}
+
+TEST(ModelZoo, SinusoidalCodeIsTheStoredOne) {
+  const auto pe = models::sinusoidal_position_code(169, 240);
+  EXPECT_EQ(pe.sizes(), (std::vector<int64_t>{1, 169, 240}));
+  EXPECT_NEAR(pe[0][0][0].item<double>(), 0.0, 1e-7);   // sin(0)
+  EXPECT_NEAR(pe[0][0][1].item<double>(), 1.0, 1e-7);   // cos(0)
+  EXPECT_NEAR(pe[0][5][0].item<double>(), std::sin(5.0), 1e-6);
+  EXPECT_NEAR(pe[0][5][3].item<double>(), std::cos(5.0 / std::pow(10000.0, 2.0 / 240)), 1e-6);
+}
+
+}  // namespace
+}  // namespace ragrasp

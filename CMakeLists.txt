@@ -36,14 +36,6 @@ set(RAGRASP_BASE_CORE_SOURCES
   ragrasp/runtime.cpp
   ragrasp/file_io.cpp
 )
-list(FILTER RAGRASP_BASE_CORE_SOURCES INCLUDE REGEX ".*")
-set(_existing "")
-foreach(src ${RAGRASP_BASE_CORE_SOURCES})
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
-    list(APPEND _existing ${src})
-  endif()
-endforeach()
-set(RAGRASP_BASE_CORE_SOURCES ${_existing})
 file(GLOB RAGRASP_DATASET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/datasets/*.cpp)
 add_library(ragrasp_base STATIC ${RAGRASP_BASE_CORE_SOURCES} ${RAGRASP_DATASET_SOURCES})
 target_include_directories(ragrasp_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -27,8 +27,13 @@ struct AnchorTargets {
   torch::Tensor weight;    // [N, k, Hg, Wg] float: the label's weight where positive (1 for plain labels)
 };
 
-// Encodes labels (theta in radians, [0, pi)). Labels whose centre lies outside the input are skipped.
-// `weights`, when given, holds one weight per label per image (weighted grasp labels); else all are 1.
+// Encodes labels (theta in radians, wrapped into [0, pi) first) as CPU tensors. Labels whose centre lies
+// outside [0, input_size] are skipped; a centre on input_size, or an angle that rounds to 180 degrees, is
+// clamped into the last cell or bin. Labels that fall on the same (cell, anchor) overwrite each other:
+// the last in file order wins, as in the authors' code. An angle within 1e-9 degrees of a bin edge lies on
+// the edge (so pi/3 is in bin 1 at k = 3). Fractions inside a cell or bin are capped at 1 - 1e-6, so the
+// logit targets stay within +-ln(1e6). `weights`, when given, holds one weight per label per image
+// (weighted grasp labels); else all are 1. Throws on a kept label with a negative or non-finite w, h, theta.
 AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, const AnchorConfig& config,
                              const std::vector<std::vector<float>>* weights = nullptr);
 

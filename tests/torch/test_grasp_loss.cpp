@@ -1,0 +1,198 @@
+// Tests of the three-term grasp loss (SPEC section 4): hand-computed values, empty batches, label weights,
+// gradients, and a random case against the formula written out directly.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <vector>
+
+#include "ragrasp/anchor_coder.h"
+#include "ragrasp/grasp_loss.h"
+
+namespace ragrasp {
+namespace {
+
+double softplus(double x) { return std::log1p(std::exp(x)); }  // BCE-with-logits: target 1 -> sp(-x), 0 -> sp(x)
+
+AnchorTargets empty_targets(int64_t n, int64_t k, int64_t g) {
+  return {torch::zeros({n, k, g, g}, torch::kBool), torch::zeros({n, k, 5, g, g}), torch::zeros({n, k, g, g})};
+}
+
+// k = 2 on a 2 x 2 grid; raw channel a*6 + f. Positives: anchor 0 of cell (0, 0) and anchor 1 of cell (1, 1).
+struct HandCase {
+  torch::Tensor raw = torch::zeros({1, 12, 2, 2});
+  AnchorTargets targets = empty_targets(1, 2, 2);
+  HandCase() {
+    targets.positive[0][0][0][0] = true;
+    targets.positive[0][1][1][1] = true;
+    targets.weight[0][0][0][0] = 1;
+    targets.weight[0][1][1][1] = 1;
+    raw[0][0][0][0] = 2;   // positive logit 2: BCE = ln(1 + e^-2) = 0.1269280110429725
+    raw[0][6][1][1] = 0;   // positive logit 0: ln 2
+    raw[0][0][0][1] = -1;  // negative logit -1: ln(1 + e^-1) = 0.31326168751822286
+    raw[0][6][1][0] = 3;   // negative logit 3: ln(1 + e^3) = 3.048587351573742; the other 4 negatives: ln 2
+    // Positive 1: predicted tx 0.5 against 0, ttheta 0 against 1: squared errors 0.25 + 1 = 1.25.
+    raw[0][1][0][0] = 0.5;
+    targets.offsets[0][0][4][0][0] = 1;
+    // Positive 2: predicted tx 0 against 2: squared error 4.
+    targets.offsets[0][1][0][1][1] = 2;
+    // Offsets predicted on a negative anchor take no part.
+    raw[0][3][0][1] = 7;
+  }
+};
+// L1 = (0.1269280110429725 + ln 2) / 2; L2 = (0.31326168751822286 + 3.048587351573742 + 4 ln 2) / 6;
+// L3 = (1.25 + 4) / (5 * 2).
+constexpr double kL1 = 0.4100375958014589, kL2 = 1.0224062935552911, kL3 = 0.525;
+
+TEST(GraspLoss, HandComputedTerms) {
+  const HandCase c;
+  const auto t = grasp_loss(c.raw, c.targets, LossWeights{2, 0.5, 10});
+  EXPECT_NEAR(t.pos.item<double>(), kL1, 1e-6);
+  EXPECT_NEAR(t.neg.item<double>(), kL2, 1e-6);
+  EXPECT_NEAR(t.reg.item<double>(), kL3, 1e-6);
+  EXPECT_NEAR(t.total.item<double>(), 6.581278338380564, 1e-5);  // 2 L1 + 0.5 L2 + 10 L3
+  EXPECT_EQ(t.total.dim(), 0);
+  // The Table 1 defaults: 2 L1 + 0.024 L2 + 10 L3.
+  const auto d = grasp_loss(c.raw, c.targets, LossWeights{});
+  EXPECT_NEAR(d.total.item<double>(), 2 * kL1 + 0.024 * kL2 + 10 * kL3, 1e-5);
+}
+
+TEST(GraspLoss, ZeroLogitsGiveLn2) {
+  AnchorTargets t = empty_targets(2, 3, 4);
+  t.positive[1][2][3][0] = true;
+  t.weight[1][2][3][0] = 1;
+  const auto l = grasp_loss(torch::zeros({2, 18, 4, 4}), t, LossWeights{1, 1, 1});
+  EXPECT_NEAR(l.pos.item<double>(), std::log(2.0), 1e-6);
+  EXPECT_NEAR(l.neg.item<double>(), std::log(2.0), 1e-6);
+  EXPECT_EQ(l.reg.item<double>(), 0);
+}
+
+TEST(GraspLoss, HalfPrecisionIsSummedInFloat) {
+  // A RARA-15 batch: 80 * 15 * 26 * 26 = 811,200 anchors, more than half precision can count (65,504).
+  AnchorTargets t = empty_targets(80, 15, 26);
+  t.positive[0][0][0][0] = true;
+  t.weight[0][0][0][0] = 1;
+  const auto l = grasp_loss(torch::zeros({80, 90, 26, 26}, torch::kHalf), t, LossWeights{});
+  EXPECT_EQ(l.total.scalar_type(), torch::kFloat);
+  EXPECT_NEAR(l.pos.item<double>(), std::log(2.0), 1e-6);
+  EXPECT_NEAR(l.neg.item<double>(), std::log(2.0), 1e-6);
+}
+
+TEST(GraspLoss, NoPositivesGivesZeroNotNaN) {
+  torch::manual_seed(1);
+  const auto raw = torch::randn({2, 18, 4, 4}).requires_grad_();
+  const auto t = empty_targets(2, 3, 4);
+  const auto l = grasp_loss(raw, t, LossWeights{2, 0.024, 10});
+  EXPECT_EQ(l.pos.item<double>(), 0);
+  EXPECT_EQ(l.reg.item<double>(), 0);
+  // L2 is the mean of ln(1 + e^x) over all 2*3*16 confidences.
+  const double l2 = torch::nn::functional::softplus(raw.detach().unflatten(1, {3, 6}).select(2, 0)).mean().item<double>();
+  EXPECT_NEAR(l.neg.item<double>(), l2, 1e-6);
+  EXPECT_NEAR(l.total.item<double>(), 0.024 * l2, 1e-6);
+  l.total.backward();
+  EXPECT_TRUE(torch::isfinite(raw.grad()).all().item<bool>());
+}
+
+TEST(GraspLoss, WeightsScaleTheRegression) {
+  HandCase c;
+  c.targets.weight[0][0][0][0] = 2;
+  c.targets.weight[0][1][1][1] = 0.5;
+  const auto t = grasp_loss(c.raw, c.targets, LossWeights{2, 0.5, 10});
+  EXPECT_NEAR(t.reg.item<double>(), 0.45, 1e-6);  // (2 * 1.25 + 0.5 * 4) / 10: still divided by 5 per positive
+  EXPECT_NEAR(t.pos.item<double>(), kL1, 1e-6);   // the confidence terms ignore weights
+  EXPECT_NEAR(t.neg.item<double>(), kL2, 1e-6);
+}
+
+TEST(GraspLoss, RegressionGradientsOnlyOnPositiveOffsets) {
+  HandCase c;
+  const auto raw = c.raw.clone().requires_grad_();
+  grasp_loss(raw, c.targets, LossWeights{0, 0, 1}).total.backward();
+  const auto g = raw.grad();
+  // dL3/dp = 2 (p - t) / (5 * 2): 0.1 on positive 1's tx, -0.2 on its ttheta, -0.4 on positive 2's tx.
+  EXPECT_NEAR(g[0][1][0][0].item<double>(), 0.1, 1e-6);
+  EXPECT_NEAR(g[0][5][0][0].item<double>(), -0.2, 1e-6);
+  EXPECT_NEAR(g[0][7][1][1].item<double>(), -0.4, 1e-6);
+  EXPECT_EQ((g != 0).sum().item<int64_t>(), 3);
+}
+
+TEST(GraspLoss, ConfidenceGradientsOnTheConfidenceChannels) {
+  HandCase c;
+  auto raw = c.raw.clone().requires_grad_();
+  grasp_loss(raw, c.targets, LossWeights{1, 0, 0}).total.backward();
+  // dL1/dx = -sigmoid(-x) / 2 on the two positive logits: x = 2 -> -0.05960146101, x = 0 -> -0.25.
+  EXPECT_NEAR(raw.grad()[0][0][0][0].item<double>(), -0.0596014610, 1e-6);
+  EXPECT_NEAR(raw.grad()[0][6][1][1].item<double>(), -0.25, 1e-6);
+  EXPECT_EQ((raw.grad() != 0).sum().item<int64_t>(), 2);
+
+  raw = c.raw.clone().requires_grad_();
+  grasp_loss(raw, c.targets, LossWeights{0, 1, 0}).total.backward();
+  // Every negative confidence gets sigmoid(x) / 6, nothing else: 6 nonzero entries, all in channels 0 and 6.
+  EXPECT_NEAR(raw.grad()[0][0][0][1].item<double>(), 1 / (1 + std::exp(1.0)) / 6, 1e-6);
+  EXPECT_EQ((raw.grad() != 0).sum().item<int64_t>(), 6);
+  const auto conf_channels = raw.grad().unflatten(1, {2, 6}).select(2, 0);
+  EXPECT_EQ((conf_channels != 0).sum().item<int64_t>(), 6);
+}
+
+TEST(GraspLoss, RandomCaseMatchesTheFormula) {
+  torch::manual_seed(11);
+  const int64_t n = 2, k = 3, g = 4;
+  const auto raw = torch::randn({n, 6 * k, g, g}) * 2;
+  AnchorTargets t;
+  t.positive = torch::rand({n, k, g, g}) < 0.3;
+  t.offsets = torch::randn({n, k, 5, g, g}) * t.positive.unsqueeze(2);
+  t.weight = (torch::rand({n, k, g, g}) + 0.5) * t.positive;
+  const auto l = grasp_loss(raw, t, LossWeights{2, 0.024, 10});
+
+  const auto raw_d = raw.to(torch::kDouble), offsets_d = t.offsets.to(torch::kDouble);
+  const auto weight_d = t.weight.to(torch::kDouble);
+  const auto r = raw_d.accessor<double, 4>();
+  const auto o = offsets_d.accessor<double, 5>();
+  const auto w = weight_d.accessor<double, 4>();
+  const auto p = t.positive.accessor<bool, 4>();
+  double l1 = 0, l2 = 0, l3 = 0;
+  int n_pos = 0, n_neg = 0;
+  for (int64_t b = 0; b < n; ++b)
+    for (int64_t a = 0; a < k; ++a)
+      for (int64_t i = 0; i < g; ++i)
+        for (int64_t j = 0; j < g; ++j) {
+          const double x = r[b][a * 6][i][j];
+          if (!p[b][a][i][j]) {
+            l2 += softplus(x);
+            ++n_neg;
+            continue;
+          }
+          l1 += softplus(-x);
+          ++n_pos;
+          for (int f = 0; f < 5; ++f) l3 += w[b][a][i][j] * std::pow(r[b][a * 6 + 1 + f][i][j] - o[b][a][f][i][j], 2);
+        }
+  ASSERT_GT(n_pos, 0);
+  l1 /= n_pos;
+  l2 /= n_neg;
+  l3 /= 5.0 * n_pos;
+  EXPECT_NEAR(l.pos.item<double>(), l1, 1e-5);
+  EXPECT_NEAR(l.neg.item<double>(), l2, 1e-5);
+  EXPECT_NEAR(l.reg.item<double>(), l3, 1e-5);
+  EXPECT_NEAR(l.total.item<double>(), 2 * l1 + 0.024 * l2 + 10 * l3, 1e-4);
+}
+
+TEST(GraspLoss, PerfectPredictionOfEncodedLabels) {
+  AnchorConfig c;
+  c.anchors = 3;
+  const auto t = encode_targets({{{100, 120, 90, 25, 0.4}, {300, 50, 70, 15, 2.5}}, {{10, 400, 60, 18, 1.2}}}, c);
+  const auto conf = torch::where(t.positive, torch::full({}, 20.0f), torch::full({}, -20.0f)).unsqueeze(2);
+  const auto raw = torch::cat({conf, t.offsets}, 2).flatten(1, 2);
+  const auto l = grasp_loss(raw, t, LossWeights{});
+  EXPECT_EQ(l.reg.item<double>(), 0);
+  EXPECT_LT(l.pos.item<double>(), 1e-8);
+  EXPECT_LT(l.neg.item<double>(), 1e-8);
+}
+
+TEST(GraspLoss, MismatchedShapesThrow) {
+  const auto t = empty_targets(1, 3, 4);
+  EXPECT_THROW(grasp_loss(torch::zeros({1, 12, 4, 4}), t, LossWeights{}), c10::Error);
+  EXPECT_THROW(grasp_loss(torch::zeros({2, 18, 4, 4}), t, LossWeights{}), c10::Error);
+  EXPECT_THROW(grasp_loss(torch::zeros({1, 18, 4, 5}), t, LossWeights{}), c10::Error);
+}
+
+}  // namespace
+}  // namespace ragrasp

@@ -5,5 +5,9 @@
 namespace ragrasp::cli {
 
 void add_info_command(CLI::App& app);
+void add_synth_command(CLI::App& app);
+void add_prepare_command(CLI::App& app);
+void add_augment_command(CLI::App& app);
+void add_evaluate_command(CLI::App& app);
 
 }  // namespace ragrasp::cli

@@ -9,6 +9,10 @@ int main(int argc, char** argv) {
   CLI::App app{"ragrasp: rotation-anchor grasp detection (RA-GraspNet) on LibTorch"};
   app.require_subcommand(1);
   ragrasp::cli::add_info_command(app);
+  ragrasp::cli::add_synth_command(app);
+  ragrasp::cli::add_prepare_command(app);
+  ragrasp::cli::add_augment_command(app);
+  ragrasp::cli::add_evaluate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,92 @@
+// ragrasp evaluate: the rectangle metric of SPEC section 5 and its two sensitivity sweeps. The boxes come
+// from a stored predictions CSV; the report (JSON, Markdown, screen) is the same whatever their source.
+#include <array>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "ragrasp/cli/commands.h"
+#include "ragrasp/eval_report.h"
+#include "ragrasp/file_io.h"
+#include "ragrasp/metric.h"
+#include "ragrasp/predictions_io.h"
+
+namespace ragrasp::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct EvaluateArgs {
+  // Stored-predictions mode.
+  std::string predictions, labels;
+  int input_size = 416;
+  // The report.
+  std::string json, markdown;
+};
+
+MetricAccumulator run_predictions_mode(const EvaluateArgs& args) {
+  if (!fs::is_regular_file(args.predictions))
+    throw std::runtime_error(fmt::format("{}: no such predictions file", args.predictions));
+  if (!fs::is_directory(args.labels)) throw std::runtime_error(fmt::format("{}: no such labels folder", args.labels));
+  if (args.input_size <= 0) throw std::runtime_error("evaluate: --input-size must be positive");
+  return score_predictions(args.predictions, args.labels, args.input_size);
+}
+
+// One row per subset (images named <subset>/<stem>), their mean when there are several, then all images.
+std::string sweep_table(const MetricAccumulator& metric, const std::vector<std::string>& headers,
+                        std::array<double, 5> SweepResult::*accuracies) {
+  std::string table = "| Set | Images |", rule = "|---|---|";
+  for (const std::string& h : headers) table += " " + h + " |", rule += "---|";
+  table += "\n" + rule + "\n";
+  const auto row = [&](const std::string& name, const SweepResult& r) {
+    table += fmt::format("| {} | {} |", name, r.images);
+    for (double a : r.*accuracies) table += fmt::format(" {:.1f} |", 100.0 * a);
+    table += "\n";
+  };
+  const std::vector<std::string> subsets = metric.subsets();
+  for (const std::string& s : subsets) row(s, metric.subset(s));
+  if (subsets.size() > 1) row("Mean", metric.subset_mean());
+  row("All", metric.overall());
+  return table;
+}
+
+std::string sweeps_markdown(const MetricAccumulator& metric) {
+  std::vector<std::string> angles, ious;
+  for (double a : kAngleSweepDeg) angles.push_back(fmt::format("{:g}°", a));
+  for (double t : kIouSweep) ious.push_back(fmt::format("{:.2f}", t));
+  return fmt::format("## Angle sweep (IoU >= {:.2f}), accuracy %\n\n{}\n## IoU sweep (angle <= {:g}°), accuracy %\n\n{}",
+                     kIouThreshold, sweep_table(metric, angles, &SweepResult::angle_accuracy), kAngleThresholdDeg,
+                     sweep_table(metric, ious, &SweepResult::iou_accuracy));
+}
+
+void report(const MetricAccumulator& metric, const EvaluateArgs& args, const std::string& source) {
+  const std::string tables = sweeps_markdown(metric);
+  std::cout << fmt::format("evaluate: {} images, {}\n\n{}", metric.overall().images, source, tables);
+  write_file_atomically(args.json, sweep_json(metric.overall()).dump(1) + "\n");
+  if (!args.markdown.empty()) write_file_atomically(args.markdown, fmt::format("# Evaluation: {}\n\n{}", source, tables));
+}
+
+}  // namespace
+
+void add_evaluate_command(CLI::App& app) {
+  auto args = std::make_shared<EvaluateArgs>();
+  auto* cmd = app.add_subcommand("evaluate", "Grasp accuracy (angle and IoU sweeps) of stored predictions");
+  cmd->add_option("--predictions", args->predictions, "CSV: image,cx,cy,w,h,theta_deg in model-input pixels");
+  cmd->add_option("--labels", args->labels, "Folder of label files <image>.xml (raw pixels) or <image>.txt");
+  cmd->add_option("--input-size", args->input_size, "Model input side, to bring XML labels to it")
+      ->capture_default_str();
+  cmd->add_option("--json", args->json, "Write the sweeps as JSON")->required();
+  cmd->add_option("--markdown", args->markdown, "Write the sweep tables as Markdown");
+  cmd->callback([args] {
+    if (args->predictions.empty() || args->labels.empty()) throw CLI::ValidationError("give --predictions and --labels");
+    report(run_predictions_mode(*args), *args,
+           fmt::format("predictions {} against labels {}", args->predictions, args->labels));
+  });
+}
+
+}  // namespace ragrasp::cli

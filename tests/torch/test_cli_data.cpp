@@ -1,0 +1,173 @@
+// The data verbs of the ragrasp executable, run as a user runs them: synth -> prepare -> augment,
+// prepare's bad-data policies, evaluate against the stored case, and the errors they report.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "../base/tiny_nbmod_tree.h"
+
+namespace ragrasp {
+namespace {
+
+namespace fs = std::filesystem;
+using test::TempDir;
+
+struct CliRun {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs `ragrasp <args>`; the arguments are passed to the shell as written. The OpenMP policy is set so
+// that the program does not re-execute itself to set it (that would double each run's start-up time).
+CliRun ragrasp(const std::string& args) {
+  const std::string command = std::string("OMP_WAIT_POLICY=PASSIVE '") + RAGRASP_BINARY + "' " + args + " 2>&1";
+  CliRun run;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return run;
+  char buffer[4096];
+  for (size_t n; (n = fread(buffer, 1, sizeof buffer, pipe)) > 0;) run.output.append(buffer, n);
+  const int status = pclose(pipe);
+  if (WIFEXITED(status)) run.code = WEXITSTATUS(status);
+  return run;
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in) << path;
+  return nlohmann::json::parse(in);
+}
+
+size_t files_in(const std::string& dir) {
+  return static_cast<size_t>(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}));
+}
+
+TEST(CliData, SynthThenPrepareThenAugment) {
+  TempDir dir("cli_synth");
+  const std::string raw = dir / "raw", prepared = dir / "prepared", augmented = dir / "augmented";
+
+  const CliRun synth = ragrasp(fmt::format("synth {} --sss 4 --nss 4 --mos 2 --seed 7 --threads 2", raw));
+  ASSERT_EQ(synth.code, 0) << synth.output;
+  EXPECT_NE(synth.output.find("synth: 4 single-simple, 4 single-complex, 2 multi-object images"), std::string::npos)
+      << synth.output;
+  EXPECT_NE(synth.output.find("at 416"), std::string::npos) << synth.output;
+  // Stems number the images across subsets.
+  for (const char* f : {"img/single-simple/000000r.png", "label/single-simple/000003r.xml",
+                        "depth/single-complex/000004d.png", "img/multi-object/000009r.png"})
+    EXPECT_TRUE(fs::is_regular_file(dir / ("raw/" + std::string(f)))) << f;
+  EXPECT_EQ(files_in(dir / "raw/img/single-complex"), 4u);
+
+  const CliRun prepare = ragrasp(
+      fmt::format("prepare {} {} --test-per-subset 1 --subsets SSS,NSS,MOS --on-bad-data refuse --threads 2", raw,
+                  prepared));
+  ASSERT_EQ(prepare.code, 0) << prepare.output;
+  EXPECT_NE(prepare.output.find("10 samples kept, 0 skipped, 0 problems"), std::string::npos) << prepare.output;
+  EXPECT_NE(prepare.output.find("anchor w"), std::string::npos) << prepare.output;
+  const nlohmann::json info = read_json(prepared + "/dataset.json");
+  EXPECT_EQ(info.at("input_size"), 416);
+  EXPECT_GT(info.at("anchor_w").get<double>(), info.at("anchor_h").get<double>());
+  EXPECT_GT(info.at("anchor_h").get<double>(), 0.0);
+  EXPECT_TRUE(info.at("skipped").empty());
+  const nlohmann::json& counts = info.at("counts");
+  for (const char* subset : {"single-simple", "single-complex"}) {
+    EXPECT_EQ(counts.at(subset).at("train").at("images"), 3) << subset;
+    EXPECT_EQ(counts.at(subset).at("test").at("images"), 1) << subset;
+  }
+  EXPECT_EQ(counts.at("multi-object").at("train").at("images"), 2);
+  EXPECT_FALSE(counts.at("multi-object").contains("test"));
+  EXPECT_TRUE(fs::is_regular_file(prepared + "/split.json"));
+  EXPECT_EQ(files_in(prepared + "/labels/single-simple"), 4u);
+  const cv::Mat image = cv::imread(prepared + "/images/multi-object/000008r.png", cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(image.rows, 416);
+  EXPECT_EQ(image.cols, 416);
+
+  const CliRun augment = ragrasp(fmt::format("augment {} {} --seed 3 --threads 2", prepared, augmented));
+  ASSERT_EQ(augment.code, 0) << augment.output;
+  EXPECT_NE(augment.output.find("augment: 64 training images (8x"), std::string::npos) << augment.output;
+  const nlohmann::json aug = read_json(augmented + "/dataset.json");
+  EXPECT_EQ(aug.at("counts").at("single-simple").at("train").at("images"), 24);
+  EXPECT_EQ(aug.at("counts").at("single-simple").at("test").at("images"), 1);
+  EXPECT_DOUBLE_EQ(aug.at("anchor_w").get<double>(), info.at("anchor_w").get<double>());
+  EXPECT_EQ(files_in(augmented + "/images/single-complex"), 3u * 8 + 1);
+}
+
+TEST(CliData, PrepareRefusesOrSkipsACorruptImage) {
+  TempDir dir("cli_bad");
+  const std::string raw = dir / "raw";
+  for (const char* stem : {"000001r", "000002r", "000003r"})
+    test::write_sample(raw, "single-simple", stem, {{100, 120, 80, 20, 0.5}});
+  const std::string corrupt = raw + "/img/single-simple/000002r.png";
+  test::write_text(corrupt, "not a png");
+  const std::string options = "--subsets single-simple --test-per-subset 1 --threads 1";
+
+  const CliRun refuse = ragrasp(fmt::format("prepare {} {} {} --on-bad-data refuse", raw, dir / "refused", options));
+  EXPECT_EQ(refuse.code, 1) << refuse.output;
+  EXPECT_EQ(refuse.output.rfind("ragrasp: ", 0), 0u) << refuse.output;
+  EXPECT_NE(refuse.output.find(corrupt), std::string::npos) << refuse.output;
+  EXPECT_FALSE(fs::exists(dir / "refused/dataset.json"));
+
+  const CliRun skip = ragrasp(fmt::format("prepare {} {} {} --on-bad-data skip", raw, dir / "skipped", options));
+  ASSERT_EQ(skip.code, 0) << skip.output;
+  EXPECT_NE(skip.output.find("2 samples kept, 1 skipped, 1 problems"), std::string::npos) << skip.output;
+  EXPECT_NE(skip.output.find(corrupt), std::string::npos) << skip.output;
+  const nlohmann::json info = read_json(dir / "skipped/dataset.json");
+  ASSERT_EQ(info.at("skipped").size(), 1u);
+  EXPECT_EQ(info.at("skipped")[0].at("file"), corrupt);
+}
+
+void expect_same_sweeps(const nlohmann::json& got, const nlohmann::json& expected) {
+  ASSERT_EQ(got.size(), 3u) << got.dump();
+  EXPECT_EQ(got.at("images"), expected.at("images"));
+  for (const char* sweep : {"angle_sweep", "iou_sweep"}) {
+    ASSERT_EQ(got.at(sweep).size(), expected.at(sweep).size()) << sweep;
+    for (const auto& [key, value] : expected.at(sweep).items())
+      EXPECT_NEAR(got.at(sweep).at(key).get<double>(), value.get<double>(), 1e-9) << sweep << " " << key;
+  }
+}
+
+TEST(CliData, EvaluateReproducesTheStoredCase) {
+  TempDir dir("cli_eval");
+  const std::string eval_case = std::string(RAGRASP_TEST_DATA) + "/eval_case";
+  const nlohmann::json expected = read_json(eval_case + "/expected.json");
+  for (const char* labels : {"labels_txt", "labels_xml"}) {
+    const std::string json = dir / (std::string(labels) + ".json"), markdown = dir / (std::string(labels) + ".md");
+    const CliRun run = ragrasp(fmt::format("evaluate --predictions {0}/predictions.csv --labels {0}/{1} --json {2} "
+                                        "--markdown {3}",
+                                        eval_case, labels, json, markdown));
+    ASSERT_EQ(run.code, 0) << run.output;
+    EXPECT_NE(run.output.find("evaluate: 200 images"), std::string::npos) << run.output;
+    EXPECT_NE(run.output.find("| All | 200 | 78.0 | 77.0 | 75.0 | 71.5 | 67.5 |"), std::string::npos) << run.output;
+    EXPECT_NE(run.output.find("| All | 200 | 78.0 | 74.0 | 71.5 | 69.0 | 65.0 |"), std::string::npos) << run.output;
+    expect_same_sweeps(read_json(json), expected);
+    std::ifstream md(markdown);
+    const std::string text(std::istreambuf_iterator<char>(md), {});
+    EXPECT_NE(text.find("## IoU sweep"), std::string::npos) << text;
+  }
+}
+
+TEST(CliData, EvaluateNamesTheFileAndTheProblem) {
+  TempDir dir("cli_eval_errors");
+  const std::string eval_case = std::string(RAGRASP_TEST_DATA) + "/eval_case";
+  const std::string missing = dir / "no_such_labels";
+  const CliRun no_labels = ragrasp(fmt::format("evaluate --predictions {}/predictions.csv --labels {} --json {}",
+                                            eval_case, missing, dir / "out.json"));
+  EXPECT_EQ(no_labels.code, 1);
+  EXPECT_EQ(no_labels.output, fmt::format("ragrasp: {}: no such labels folder\n", missing));
+  EXPECT_FALSE(fs::exists(dir / "out.json"));
+
+  const std::string csv = dir / "bad.csv";
+  test::write_text(csv, "image,cx,cy,w,h,theta_deg\n000001r,1,2,3\n");
+  const CliRun bad_csv = ragrasp(fmt::format("evaluate --predictions {} --labels {}/labels_txt --json {}", csv,
+                                          eval_case, dir / "out.json"));
+  EXPECT_EQ(bad_csv.code, 1);
+  EXPECT_NE(bad_csv.output.find(csv + ": line 2: expected 6 fields, got 4"), std::string::npos) << bad_csv.output;
+}
+
+}  // namespace
+}  // namespace ragrasp

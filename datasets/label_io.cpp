@@ -1,5 +1,7 @@
 #include "datasets/label_io.h"
 
+#include "ragrasp/file_io.h"
+
 #include <fmt/format.h>
 #include <tinyxml2.h>
 
@@ -41,25 +43,6 @@ std::string read_file(const std::string& path) {
   text << in.rdbuf();
   if (in.bad()) throw error(path, "cannot read file");
   return text.str();
-}
-
-void write_atomically(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw error(path, fmt::format("cannot create {} ({})", tmp, std::strerror(errno)));
-    out << content;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw error(path, fmt::format("cannot write {}", tmp));
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    std::remove(tmp.c_str());
-    throw error(path, fmt::format("cannot rename {} into place ({})", tmp, reason));
-  }
 }
 
 // The text of a child element as a finite number; `where` says which object it belongs to.
@@ -159,7 +142,7 @@ void write_xml_labels(const std::string& path, const XmlLabels& labels) {
         "  </object>\n",
         g.cx, g.cy, g.w, g.h, g.theta);
   xml += "</annotation>\n";
-  write_atomically(path, xml);
+  write_file_atomically(path, xml);
 }
 
 std::vector<Grasp> read_txt_labels(const std::string& path) {
@@ -190,7 +173,7 @@ void write_txt_labels(const std::string& path, const std::vector<Grasp>& grasps)
   check_finite(path, grasps);
   std::string text;
   for (const Grasp& g : grasps) text += fmt::format("{} {} {} {} {}\n", g.cx, g.cy, g.w, g.h, g.theta);
-  write_atomically(path, text);
+  write_file_atomically(path, text);
 }
 
 }  // namespace ragrasp

@@ -60,16 +60,19 @@ YAML::Node load_with_bases(const fs::path& path, std::vector<fs::path>& chain) {
 class Section {
  public:
   Section(const YAML::Node& node, std::string file, std::string prefix)
-      : node_(node), file_(std::move(file)), prefix_(std::move(prefix)) {
-    if (node_ && !node_.IsMap()) fail(prefix_.empty() ? "top level" : prefix_, "must be a mapping");
+      : node_(node), present_(node.IsDefined() && !node.IsNull()),  // `key:` with nothing under it = absent
+        file_(std::move(file)), prefix_(std::move(prefix)) {
+    if (present_ && !node_.IsMap()) fail(prefix_.empty() ? "top level" : prefix_, "must be a mapping");
   }
 
   template <typename T>
   void read(const std::string& key, T& value, const std::function<bool(const T&)>& valid = nullptr,
             const std::string& allowed = "") {
     known_.insert(key);
-    if (!node_ || !node_[key]) return;
-    const auto& item = node_[key];
+    if (!present_) return;
+    const YAML::Node& self = node_;  // const lookup: a missing key must not be created
+    const YAML::Node item = self[key];
+    if (!item.IsDefined()) return;
     try {
       value = item.as<T>();
     } catch (const YAML::Exception&) {
@@ -80,14 +83,16 @@ class Section {
 
   Section child(const std::string& key) {
     known_.insert(key);
-    return Section(node_ ? node_[key] : YAML::Node(), file_, path(key));
+    if (!present_) return Section(YAML::Node(YAML::NodeType::Undefined), file_, path(key));
+    const YAML::Node& self = node_;
+    return Section(self[key], file_, path(key));
   }
 
   const YAML::Node& node() const { return node_; }
 
   // Every key that was not read is unknown.
   void finish() const {
-    if (!node_) return;
+    if (!present_) return;
     for (const auto& kv : node_) {
       const auto key = kv.first.as<std::string>();
       if (!known_.count(key)) {
@@ -114,6 +119,7 @@ class Section {
   }
 
   YAML::Node node_;
+  bool present_;
   std::string file_, prefix_;
   std::set<std::string> known_;
 };

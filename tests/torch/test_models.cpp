@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "models/global_transformer.h"
 #include "ragrasp/config.h"
 #include "ragrasp/model_info.h"
 #include "ragrasp/registry.h"

@@ -51,7 +51,8 @@ class Parity : public ::testing::Test {
 TEST_F(Parity, RawHeadMatchesTheAuthorsCode) {
   const auto want = expected()["raw_head"];
   ASSERT_EQ(raw_.sizes(), (std::vector<int64_t>{1, 18, 13, 13}));
-  auto raw = raw_[0].accessor<float, 3>();
+  const auto head = raw_[0].contiguous();
+  auto raw = head.accessor<float, 3>();
   double worst = 0;
   for (int c = 0; c < 18; ++c)
     for (int i = 0; i < 13; ++i)

@@ -5,6 +5,7 @@
 namespace ragrasp::cli {
 
 void add_info_command(CLI::App& app);
+void add_detect_command(CLI::App& app);
 void add_synth_command(CLI::App& app);
 void add_prepare_command(CLI::App& app);
 void add_augment_command(CLI::App& app);

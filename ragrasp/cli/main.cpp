@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   CLI::App app{"ragrasp: rotation-anchor grasp detection (RA-GraspNet) on LibTorch"};
   app.require_subcommand(1);
   ragrasp::cli::add_info_command(app);
+  ragrasp::cli::add_detect_command(app);
   ragrasp::cli::add_synth_command(app);
   ragrasp::cli::add_prepare_command(app);
   ragrasp::cli::add_augment_command(app);

@@ -17,7 +17,8 @@ struct CliRun {
 
 // Runs `ragrasp <args>`; the arguments are passed to the shell as written.
 inline CliRun run_ragrasp(const std::string& args) {
-  const std::string command = std::string("'") + RAGRASP_BINARY + "' " + args + " 2>&1";
+  // The policy the executable would otherwise re-execute itself to set.
+  const std::string command = std::string("OMP_WAIT_POLICY=PASSIVE '") + RAGRASP_BINARY + "' " + args + " 2>&1";
   CliRun run;
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return run;

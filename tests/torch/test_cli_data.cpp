@@ -1,9 +1,7 @@
 // The data verbs of the ragrasp executable, run as a user runs them: synth -> prepare -> augment,
 // prepare's bad-data policies, evaluate against the stored case, and the errors they report.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -12,37 +10,14 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "../base/tiny_nbmod_tree.h"
+#include "cli_runner.h"
 
 namespace ragrasp {
 namespace {
 
 namespace fs = std::filesystem;
+using test::CliRun;
 using test::TempDir;
-
-struct CliRun {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-// Runs `ragrasp <args>`; the arguments are passed to the shell as written. The OpenMP policy is set so
-// that the program does not re-execute itself to set it (that would double each run's start-up time).
-CliRun ragrasp(const std::string& args) {
-  const std::string command = std::string("OMP_WAIT_POLICY=PASSIVE '") + RAGRASP_BINARY + "' " + args + " 2>&1";
-  CliRun run;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return run;
-  char buffer[4096];
-  for (size_t n; (n = fread(buffer, 1, sizeof buffer, pipe)) > 0;) run.output.append(buffer, n);
-  const int status = pclose(pipe);
-  if (WIFEXITED(status)) run.code = WEXITSTATUS(status);
-  return run;
-}
-
-nlohmann::json read_json(const std::string& path) {
-  std::ifstream in(path);
-  EXPECT_TRUE(in) << path;
-  return nlohmann::json::parse(in);
-}
 
 size_t files_in(const std::string& dir) {
   return static_cast<size_t>(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}));
@@ -52,7 +27,7 @@ TEST(CliData, SynthThenPrepareThenAugment) {
   TempDir dir("cli_synth");
   const std::string raw = dir / "raw", prepared = dir / "prepared", augmented = dir / "augmented";
 
-  const CliRun synth = ragrasp(fmt::format("synth {} --sss 4 --nss 4 --mos 2 --seed 7 --threads 2", raw));
+  const CliRun synth = test::run_ragrasp(fmt::format("synth {} --sss 4 --nss 4 --mos 2 --seed 7 --threads 2", raw));
   ASSERT_EQ(synth.code, 0) << synth.output;
   EXPECT_NE(synth.output.find("synth: 4 single-simple, 4 single-complex, 2 multi-object images"), std::string::npos)
       << synth.output;
@@ -63,13 +38,13 @@ TEST(CliData, SynthThenPrepareThenAugment) {
     EXPECT_TRUE(fs::is_regular_file(dir / ("raw/" + std::string(f)))) << f;
   EXPECT_EQ(files_in(dir / "raw/img/single-complex"), 4u);
 
-  const CliRun prepare = ragrasp(
+  const CliRun prepare = test::run_ragrasp(
       fmt::format("prepare {} {} --test-per-subset 1 --subsets SSS,NSS,MOS --on-bad-data refuse --threads 2", raw,
                   prepared));
   ASSERT_EQ(prepare.code, 0) << prepare.output;
   EXPECT_NE(prepare.output.find("10 samples kept, 0 skipped, 0 problems"), std::string::npos) << prepare.output;
   EXPECT_NE(prepare.output.find("anchor w"), std::string::npos) << prepare.output;
-  const nlohmann::json info = read_json(prepared + "/dataset.json");
+  const nlohmann::json info = test::read_json_file(prepared + "/dataset.json");
   EXPECT_EQ(info.at("input_size"), 416);
   EXPECT_GT(info.at("anchor_w").get<double>(), info.at("anchor_h").get<double>());
   EXPECT_GT(info.at("anchor_h").get<double>(), 0.0);
@@ -87,10 +62,10 @@ TEST(CliData, SynthThenPrepareThenAugment) {
   EXPECT_EQ(image.rows, 416);
   EXPECT_EQ(image.cols, 416);
 
-  const CliRun augment = ragrasp(fmt::format("augment {} {} --seed 3 --threads 2", prepared, augmented));
+  const CliRun augment = test::run_ragrasp(fmt::format("augment {} {} --seed 3 --threads 2", prepared, augmented));
   ASSERT_EQ(augment.code, 0) << augment.output;
   EXPECT_NE(augment.output.find("augment: 64 training images (8x"), std::string::npos) << augment.output;
-  const nlohmann::json aug = read_json(augmented + "/dataset.json");
+  const nlohmann::json aug = test::read_json_file(augmented + "/dataset.json");
   EXPECT_EQ(aug.at("counts").at("single-simple").at("train").at("images"), 24);
   EXPECT_EQ(aug.at("counts").at("single-simple").at("test").at("images"), 1);
   EXPECT_DOUBLE_EQ(aug.at("anchor_w").get<double>(), info.at("anchor_w").get<double>());
@@ -106,17 +81,17 @@ TEST(CliData, PrepareRefusesOrSkipsACorruptImage) {
   test::write_text(corrupt, "not a png");
   const std::string options = "--subsets single-simple --test-per-subset 1 --threads 1";
 
-  const CliRun refuse = ragrasp(fmt::format("prepare {} {} {} --on-bad-data refuse", raw, dir / "refused", options));
+  const CliRun refuse = test::run_ragrasp(fmt::format("prepare {} {} {} --on-bad-data refuse", raw, dir / "refused", options));
   EXPECT_EQ(refuse.code, 1) << refuse.output;
   EXPECT_EQ(refuse.output.rfind("ragrasp: ", 0), 0u) << refuse.output;
   EXPECT_NE(refuse.output.find(corrupt), std::string::npos) << refuse.output;
   EXPECT_FALSE(fs::exists(dir / "refused/dataset.json"));
 
-  const CliRun skip = ragrasp(fmt::format("prepare {} {} {} --on-bad-data skip", raw, dir / "skipped", options));
+  const CliRun skip = test::run_ragrasp(fmt::format("prepare {} {} {} --on-bad-data skip", raw, dir / "skipped", options));
   ASSERT_EQ(skip.code, 0) << skip.output;
   EXPECT_NE(skip.output.find("2 samples kept, 1 skipped, 1 problems"), std::string::npos) << skip.output;
   EXPECT_NE(skip.output.find(corrupt), std::string::npos) << skip.output;
-  const nlohmann::json info = read_json(dir / "skipped/dataset.json");
+  const nlohmann::json info = test::read_json_file(dir / "skipped/dataset.json");
   ASSERT_EQ(info.at("skipped").size(), 1u);
   EXPECT_EQ(info.at("skipped")[0].at("file"), corrupt);
 }
@@ -134,17 +109,17 @@ void expect_same_sweeps(const nlohmann::json& got, const nlohmann::json& expecte
 TEST(CliData, EvaluateReproducesTheStoredCase) {
   TempDir dir("cli_eval");
   const std::string eval_case = std::string(RAGRASP_TEST_DATA) + "/eval_case";
-  const nlohmann::json expected = read_json(eval_case + "/expected.json");
+  const nlohmann::json expected = test::read_json_file(eval_case + "/expected.json");
   for (const char* labels : {"labels_txt", "labels_xml"}) {
     const std::string json = dir / (std::string(labels) + ".json"), markdown = dir / (std::string(labels) + ".md");
-    const CliRun run = ragrasp(fmt::format("evaluate --predictions {0}/predictions.csv --labels {0}/{1} --json {2} "
+    const CliRun run = test::run_ragrasp(fmt::format("evaluate --predictions {0}/predictions.csv --labels {0}/{1} --json {2} "
                                         "--markdown {3}",
                                         eval_case, labels, json, markdown));
     ASSERT_EQ(run.code, 0) << run.output;
     EXPECT_NE(run.output.find("evaluate: 200 images"), std::string::npos) << run.output;
     EXPECT_NE(run.output.find("| All | 200 | 78.0 | 77.0 | 75.0 | 71.5 | 67.5 |"), std::string::npos) << run.output;
     EXPECT_NE(run.output.find("| All | 200 | 78.0 | 74.0 | 71.5 | 69.0 | 65.0 |"), std::string::npos) << run.output;
-    expect_same_sweeps(read_json(json), expected);
+    expect_same_sweeps(test::read_json_file(json), expected);
     std::ifstream md(markdown);
     const std::string text(std::istreambuf_iterator<char>(md), {});
     EXPECT_NE(text.find("## IoU sweep"), std::string::npos) << text;
@@ -155,7 +130,7 @@ TEST(CliData, EvaluateNamesTheFileAndTheProblem) {
   TempDir dir("cli_eval_errors");
   const std::string eval_case = std::string(RAGRASP_TEST_DATA) + "/eval_case";
   const std::string missing = dir / "no_such_labels";
-  const CliRun no_labels = ragrasp(fmt::format("evaluate --predictions {}/predictions.csv --labels {} --json {}",
+  const CliRun no_labels = test::run_ragrasp(fmt::format("evaluate --predictions {}/predictions.csv --labels {} --json {}",
                                             eval_case, missing, dir / "out.json"));
   EXPECT_EQ(no_labels.code, 1);
   EXPECT_EQ(no_labels.output, fmt::format("ragrasp: {}: no such labels folder\n", missing));
@@ -163,7 +138,7 @@ TEST(CliData, EvaluateNamesTheFileAndTheProblem) {
 
   const std::string csv = dir / "bad.csv";
   test::write_text(csv, "image,cx,cy,w,h,theta_deg\n000001r,1,2,3\n");
-  const CliRun bad_csv = ragrasp(fmt::format("evaluate --predictions {} --labels {}/labels_txt --json {}", csv,
+  const CliRun bad_csv = test::run_ragrasp(fmt::format("evaluate --predictions {} --labels {}/labels_txt --json {}", csv,
                                           eval_case, dir / "out.json"));
   EXPECT_EQ(bad_csv.code, 1);
   EXPECT_NE(bad_csv.output.find(csv + ": line 2: expected 6 fields, got 4"), std::string::npos) << bad_csv.output;

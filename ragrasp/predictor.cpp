@@ -2,7 +2,6 @@
 
 #include "ragrasp/image_tensor.h"
 #include "ragrasp/registry.h"
-#include "ragrasp/weights.h"
 
 namespace ragrasp {
 
@@ -18,20 +17,22 @@ AnchorConfig anchor_config_of(const ModelConfig& model) {
 
 Predictor::Predictor(const Config& config, const std::string& weights)
     : config_(config), anchors_(anchor_config_of(config.model)), net_(build_model(config.model)) {
-  load_weights(net_, weights, config.model.name);
+  weights_ = load_weights(net_, weights, config.model.name);
+  if (torch::cuda::is_available()) device_ = torch::Device(torch::kCUDA);
+  net_->to(device_);
   net_->eval();
 }
 
 torch::Tensor Predictor::raw(const torch::Tensor& images) {
   torch::InferenceMode guard;
-  return net_->forward(images);
+  return net_->forward(images.to(device_));
 }
 
 ImageDetections Predictor::detect(const cv::Mat& bgr, int top_k, double threshold) {
   ImageDetections out;
   const int size = config_.model.input_size;
   out.letterbox = letterbox_for(ImageSize{bgr.cols, bgr.rows}, size);
-  const auto input = image_to_tensor(letterbox_image(bgr, size)).unsqueeze(0);
+  const auto input = image_to_tensor(letterbox_image(bgr, size)).unsqueeze(0).to(device_);
   torch::InferenceMode guard;
   out.detections = select_detections(decode(net_->forward(input), anchors_)[0], top_k, threshold);
   return out;

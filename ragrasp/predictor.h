@@ -9,6 +9,7 @@
 #include "models/grasp_net.h"
 #include "ragrasp/anchor_coder.h"
 #include "ragrasp/config.h"
+#include "ragrasp/weights.h"
 
 namespace ragrasp {
 
@@ -19,7 +20,8 @@ struct ImageDetections {
 
 class Predictor {
  public:
-  // Builds the config's model and loads `weights` (any kind load_weights accepts).
+  // Builds the config's model, loads `weights` (any kind load_weights accepts) and moves it to the GPU
+  // when LibTorch has CUDA and one is present.
   Predictor(const Config& config, const std::string& weights);
 
   ImageDetections detect(const cv::Mat& bgr, int top_k, double threshold);
@@ -28,11 +30,14 @@ class Predictor {
 
   const AnchorConfig& anchors() const { return anchors_; }
   const ModelConfig& model_config() const { return config_.model; }
+  const LoadSummary& weights() const { return weights_; }
 
  private:
   Config config_;
   AnchorConfig anchors_;
   models::GraspNet net_{nullptr};
+  LoadSummary weights_;
+  torch::Device device_{torch::kCPU};
 };
 
 AnchorConfig anchor_config_of(const ModelConfig& model);

@@ -26,6 +26,8 @@ struct DetectArgs {
 
 void run(const DetectArgs& args) {
   Predictor predictor(load_config(args.config), args.weights);
+  std::cout << fmt::format("weights: {} ({} tensors loaded, {} ignored) from {}\n", predictor.weights().kind,
+                           predictor.weights().loaded, predictor.weights().ignored.size(), args.weights);
   cv::Mat image = read_image(args.image);
   const auto result = predictor.detect(image, args.top_k, args.threshold);
 

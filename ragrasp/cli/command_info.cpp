@@ -65,6 +65,11 @@ void run(const InfoArgs& args) {
   }
   std::vector<ModelInfo> infos;
   for (const auto& p : paths) infos.push_back(info_for(p));
+  // Architecture by architecture, anchor counts in numeric order (RAGT-3/3 before RAGT-3/15).
+  std::sort(infos.begin(), infos.end(), [](const ModelInfo& a, const ModelInfo& b) {
+    auto family = [](const std::string& n) { return n.substr(0, n.find_last_not_of("0123456789") + 1); };
+    return std::make_pair(family(a.model), a.anchors) < std::make_pair(family(b.model), b.anchors);
+  });
   print_table(infos);
   if (!args.json.empty()) {
     nlohmann::json out;

@@ -1,5 +1,6 @@
 // ragrasp evaluate: the rectangle metric of SPEC section 5 and its two sensitivity sweeps. The boxes come
-// from a stored predictions CSV; the report (JSON, Markdown, screen) is the same whatever their source.
+// from a stored predictions CSV, or from a checkpoint run on a prepared set; the report (JSON, Markdown,
+// screen) is the same whatever their source.
 #include <array>
 #include <filesystem>
 #include <iostream>
@@ -11,6 +12,7 @@
 
 #include "ragrasp/cli/commands.h"
 #include "ragrasp/eval_report.h"
+#include "ragrasp/evaluator.h"
 #include "ragrasp/file_io.h"
 #include "ragrasp/metric.h"
 #include "ragrasp/predictions_io.h"
@@ -25,6 +27,8 @@ struct EvaluateArgs {
   // Stored-predictions mode.
   std::string predictions, labels;
   int input_size = 416;
+  // Checkpoint mode: a run folder or a ragrasp checkpoint, on a prepared set.
+  std::string checkpoint, data;
   // The report.
   std::string json, markdown;
 };
@@ -75,14 +79,24 @@ void report(const MetricAccumulator& metric, const EvaluateArgs& args, const std
 
 void add_evaluate_command(CLI::App& app) {
   auto args = std::make_shared<EvaluateArgs>();
-  auto* cmd = app.add_subcommand("evaluate", "Grasp accuracy (angle and IoU sweeps) of stored predictions");
+  auto* cmd = app.add_subcommand("evaluate",
+                                 "Grasp accuracy (angle and IoU sweeps) of stored predictions or a checkpoint");
   cmd->add_option("--predictions", args->predictions, "CSV: image,cx,cy,w,h,theta_deg in model-input pixels");
   cmd->add_option("--labels", args->labels, "Folder of label files <image>.xml (raw pixels) or <image>.txt");
   cmd->add_option("--input-size", args->input_size, "Model input side, to bring XML labels to it")
       ->capture_default_str();
+  cmd->add_option("--checkpoint", args->checkpoint, "Run folder (its best.ckpt) or ragrasp checkpoint to score");
+  cmd->add_option("--data", args->data, "Prepared set for --checkpoint (default: the run's own test images)");
   cmd->add_option("--json", args->json, "Write the sweeps as JSON")->required();
   cmd->add_option("--markdown", args->markdown, "Write the sweep tables as Markdown");
   cmd->callback([args] {
+    if (!args->checkpoint.empty()) {
+      if (!args->predictions.empty()) throw CLI::ValidationError("give --predictions or --checkpoint, not both");
+      const EvalOptions options{8, 1, torch::cuda::is_available() ? torch::kCUDA : torch::kCPU};
+      const CheckpointEvaluation e = evaluate_checkpoint(args->checkpoint, args->data, options);
+      report(e.metric, *args, fmt::format("{} ({}, epoch {}) on {}", e.checkpoint, e.model, e.epoch, e.data));
+      return;
+    }
     if (args->predictions.empty() || args->labels.empty()) throw CLI::ValidationError("give --predictions and --labels");
     report(run_predictions_mode(*args), *args,
            fmt::format("predictions {} against labels {}", args->predictions, args->labels));

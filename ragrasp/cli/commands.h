@@ -10,5 +10,6 @@ void add_synth_command(CLI::App& app);
 void add_prepare_command(CLI::App& app);
 void add_augment_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
+void add_train_command(CLI::App& app);
 
 }  // namespace ragrasp::cli

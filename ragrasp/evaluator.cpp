@@ -1,0 +1,161 @@
+#include "ragrasp/evaluator.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "datasets/grasp_drawing.h"
+#include "datasets/nbmod_reader.h"
+#include "ragrasp/checkpoint.h"
+#include "ragrasp/config.h"
+#include "ragrasp/file_io.h"
+#include "ragrasp/grasp_batches.h"
+#include "ragrasp/image_tensor.h"
+#include "ragrasp/predictor.h"
+#include "ragrasp/registry.h"
+#include "ragrasp/run_folder.h"
+
+namespace ragrasp {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kDrawnSize = 416;  // small model inputs are enlarged to this for the detection images
+
+Grasp scaled(Grasp g, double f) {
+  g.cx *= f, g.cy *= f, g.w *= f, g.h *= f;
+  return g;
+}
+
+// The config a checkpoint was trained with: the run's config.yaml beside it, else the copy inside it.
+Config checkpoint_config(const std::string& checkpoint, const CheckpointMeta& meta) {
+  const fs::path beside = fs::path(checkpoint).parent_path() / "config.yaml";
+  if (fs::is_regular_file(beside)) return load_config(beside.string());
+  // load_config reads files only.
+  const fs::path tmp = fs::temp_directory_path() / fmt::format("ragrasp-config-{}.yaml", getpid());
+  write_file_atomically(tmp.string(), meta.config_yaml);
+  try {
+    Config config = load_config(tmp.string());
+    fs::remove(tmp);
+    config.path = checkpoint;
+    return config;
+  } catch (...) {
+    fs::remove(tmp);
+    throw;
+  }
+}
+
+}  // namespace
+
+std::string subset_code(const std::string& folder) {
+  static const char* const codes[] = {"SSS", "NSS", "MOS"};
+  const auto& folders = nbmod_subsets();
+  for (std::size_t i = 0; i < folders.size() && i < 3; ++i)
+    if (folders[i] == folder) return codes[i];
+  return folder;
+}
+
+std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                       const AnchorConfig& anchors, const EvalOptions& options) {
+  std::vector<Detection> out(samples.size());
+  if (samples.empty()) return out;
+  BatchOptions batch_options;
+  batch_options.batch_size = options.batch_size;
+  batch_options.shuffle = false;
+  batch_options.workers = options.workers;
+  GraspBatches batches(samples, batch_options);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  batches.start_epoch(0);
+  while (auto batch = batches.next()) {
+    const torch::Tensor decoded = decode(net->forward(batch->images.to(options.device)), anchors).cpu();
+    for (std::size_t i = 0; i < batch->indices.size(); ++i)
+      out[batch->indices[i]] = select_detections(decoded[static_cast<int64_t>(i)], 1).front();
+  }
+  return out;
+}
+
+MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                 const AnchorConfig& anchors, const EvalOptions& options) {
+  const std::vector<Detection> best = best_detections(net, samples, anchors, options);
+  MetricAccumulator metric;
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    metric.add(best[i].grasp, samples[i].grasps, subset_code(samples[i].subset));
+  return metric;
+}
+
+std::vector<std::string> write_detection_images(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                                const AnchorConfig& anchors, const std::string& dir, int count,
+                                                const EvalOptions& options) {
+  std::vector<PreparedSample> picked;
+  const std::size_t n = std::min<std::size_t>(samples.size(), static_cast<std::size_t>(std::max(count, 0)));
+  for (std::size_t i = 0; i < n; ++i) picked.push_back(samples[i * samples.size() / n]);
+  const std::vector<Detection> best = best_detections(net, picked, anchors, options);
+  fs::create_directories(dir);
+  std::vector<std::string> written;
+  const GraspStyle label_style{{150, 150, 150}, {150, 150, 150}, 1};
+  for (std::size_t i = 0; i < picked.size(); ++i) {
+    const PreparedSample& s = picked[i];
+    cv::Mat image = read_image(s.image_path);
+    const double f = std::max(1.0, std::ceil(static_cast<double>(kDrawnSize) / image.cols));
+    if (f > 1) cv::resize(image, image, {}, f, f, cv::INTER_LINEAR);
+    for (const Grasp& g : s.grasps) draw_grasp(image, scaled(g, f), label_style);
+    draw_grasp(image, scaled(best[i].grasp, f));
+    const bool correct = is_correct(best[i].grasp, s.grasps);
+    const std::string caption = fmt::format("{} {} conf {:.2f} {}", subset_code(s.subset), s.stem, best[i].confidence,
+                                            correct ? "correct" : "wrong");
+    int baseline = 0;
+    const cv::Size text = cv::getTextSize(caption, cv::FONT_HERSHEY_SIMPLEX, 0.55, 1, &baseline);
+    cv::rectangle(image, cv::Rect(4, 4, text.width + 8, text.height + baseline + 8), cv::Scalar(255, 255, 255),
+                  cv::FILLED);
+    cv::putText(image, caption, {8, 8 + text.height}, cv::FONT_HERSHEY_SIMPLEX, 0.55,
+                correct ? cv::Scalar(0, 140, 0) : cv::Scalar(0, 0, 220), 1, cv::LINE_AA);
+    std::vector<uchar> png;
+    cv::imencode(".png", image, png);
+    const std::string path = (fs::path(dir) / fmt::format("{}_{}.png", s.subset, s.stem)).string();
+    write_file_atomically(path, std::string(png.begin(), png.end()));
+    written.push_back(path);
+  }
+  return written;
+}
+
+CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const std::string& data,
+                                         const EvalOptions& options) {
+  const bool is_run = fs::is_directory(run_or_file);
+  CheckpointEvaluation out;
+  out.checkpoint = is_run ? (fs::path(run_or_file) / "best.ckpt").string() : run_or_file;
+  if (!fs::is_regular_file(out.checkpoint))
+    throw std::runtime_error(fmt::format("{}: no such checkpoint", out.checkpoint));
+  const CheckpointMeta meta = read_checkpoint_meta(out.checkpoint);
+  const Config config = checkpoint_config(out.checkpoint, meta);
+  out.data = data;
+  std::size_t test_limit = 0;
+  if (out.data.empty()) {
+    const fs::path run = is_run ? fs::path(run_or_file) : fs::path(out.checkpoint).parent_path();
+    const RunRecord record = read_run_record(run.string());
+    out.data = record.data;
+    test_limit = record.test_limit;
+  }
+  const PreparedDataset set = load_prepared(out.data);
+  if (set.info.input_size != config.model.input_size)
+    throw std::runtime_error(fmt::format("{}: prepared at {} px, but {} takes {} px", out.data, set.info.input_size,
+                                         out.checkpoint, config.model.input_size));
+  models::GraspNet net = build_model(config.model);
+  load_checkpoint(out.checkpoint, net, nullptr, config.model.name);
+  net->to(options.device);
+  out.model = meta.model;
+  out.epoch = meta.epoch;
+  // The anchors the model was trained with (recorded in the checkpoint), whatever the evaluation set's mean.
+  AnchorConfig anchors = anchor_config_of(config.model);
+  anchors.anchor_w = meta.anchor_w, anchors.anchor_h = meta.anchor_h;
+  out.metric = evaluate_model(net, first_per_subset(set.test, test_limit), anchors, options);
+  return out;
+}
+
+}  // namespace ragrasp

@@ -1,0 +1,51 @@
+#pragma once
+// A model on a test split (SPEC section 5): the single most confident box of each image against all of
+// its labels, collected by subset under the paper's codes (SSS, NSS, MOS).
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "datasets/prepare.h"
+#include "models/grasp_net.h"
+#include "ragrasp/anchor_coder.h"
+#include "ragrasp/metric.h"
+
+namespace ragrasp {
+
+// "single-simple" -> "SSS", "single-complex" -> "NSS", "multi-object" -> "MOS"; other names unchanged.
+std::string subset_code(const std::string& folder);
+
+struct EvalOptions {
+  int batch_size = 8;
+  int workers = 1;
+  torch::Device device = torch::kCPU;
+};
+
+// The most confident grasp of each sample, in the samples' order (the model is put in eval mode).
+std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                       const AnchorConfig& anchors, const EvalOptions& options);
+
+MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                 const AnchorConfig& anchors, const EvalOptions& options);
+
+// Draws `count` samples spread over the list (every subset gets its share), the labels thin and grey, the
+// most confident grasp in the paper's colours, into <dir>/<subset>_<stem>.png, enlarged to at least
+// 416 pixels. Returns the files written.
+std::vector<std::string> write_detection_images(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                                const AnchorConfig& anchors, const std::string& dir, int count,
+                                                const EvalOptions& options);
+
+// The same metric for a ragrasp checkpoint: `run_or_file` is a run folder (its best.ckpt and
+// config.yaml) or a checkpoint file (the config beside it, else the one stored in it). `data` is a
+// prepared set, all of whose test images are scored; empty: the run's own test images (the data set and
+// test limit recorded in its run.json).
+struct CheckpointEvaluation {
+  std::string checkpoint, model, data;
+  int epoch = 0;
+  MetricAccumulator metric;
+};
+CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const std::string& data,
+                                         const EvalOptions& options);
+
+}  // namespace ragrasp

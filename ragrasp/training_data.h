@@ -1,0 +1,23 @@
+#pragma once
+// Where `ragrasp train --data DIR` finds its prepared set: DIR itself when it is one (dataset.json), a
+// raw NBMOD tree (img/ and label/) prepared once into DIR/prepared-<size> and reused after, or, without
+// --data, the built-in default: synthetic NBMOD scenes generated into data/synthetic and prepared there.
+#include <cstddef>
+#include <iosfwd>
+#include <string>
+
+namespace ragrasp {
+
+struct SyntheticDefault {
+  std::string root = "data/synthetic";
+  int images_per_subset = 600;  // SSS and NSS each
+  std::size_t test_per_subset = 100;
+  unsigned seed = 42;
+};
+
+// Returns the prepared set's folder; prepares (and generates) it first when needed, telling `log` what it
+// did. Throws std::runtime_error when DIR is neither kind, or when a prepared DIR has another input size.
+std::string resolve_training_data(const std::string& data, int input_size, std::ostream& log,
+                                  const SyntheticDefault& synthetic = {});
+
+}  // namespace ragrasp

@@ -1,0 +1,145 @@
+// The training data pipeline: every sample once per epoch, the same batches whatever the worker count,
+// images and labels as the augmentation makes them.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+
+#include "ragrasp/grasp_batches.h"
+#include "ragrasp/image_tensor.h"
+#include "tiny_training_set.h"
+
+namespace ragrasp {
+namespace {
+
+std::vector<PreparedSample> training_samples() { return load_prepared(testing::TinyTrainingSet::get().prepared).train; }
+
+BatchOptions augmented(int workers, int batch_size = 3) {
+  BatchOptions o;
+  o.batch_size = batch_size;
+  o.seed = 11;
+  o.workers = workers;
+  o.augment = AugmentConfig{AugmentMode::online};
+  return o;
+}
+
+std::vector<Batch> epoch(GraspBatches& batches, int e) {
+  std::vector<Batch> out;
+  batches.start_epoch(e);
+  while (auto b = batches.next()) out.push_back(std::move(*b));
+  return out;
+}
+
+bool same_labels(const std::vector<Grasp>& a, const std::vector<Grasp>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].cx != b[i].cx || a[i].cy != b[i].cy || a[i].w != b[i].w || a[i].h != b[i].h || a[i].theta != b[i].theta)
+      return false;
+  return true;
+}
+
+TEST(GraspBatches, EverySampleOncePerEpochInShuffledBatches) {
+  const auto samples = training_samples();
+  ASSERT_EQ(samples.size(), 8u);
+  GraspBatches batches(samples, augmented(2));
+  EXPECT_EQ(batches.batches(), 3u);
+  std::vector<std::vector<std::size_t>> orders;
+  for (int e = 1; e <= 3; ++e) {
+    std::vector<std::size_t> seen;
+    const auto got = epoch(batches, e);
+    ASSERT_EQ(got.size(), 3u);
+    for (const Batch& b : got) {
+      EXPECT_EQ(b.images.size(0), static_cast<int64_t>(b.indices.size()));
+      EXPECT_EQ(b.labels.size(), b.indices.size());
+      EXPECT_EQ(b.images.sizes().slice(1).vec(), (std::vector<int64_t>{3, testing::kTinyInput, testing::kTinyInput}));
+      seen.insert(seen.end(), b.indices.begin(), b.indices.end());
+    }
+    EXPECT_EQ(got.back().indices.size(), 2u);  // 8 = 3 + 3 + 2
+    EXPECT_EQ(seen, batches.epoch_order(e));
+    std::vector<std::size_t> sorted = seen;
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t i = 0; i < sorted.size(); ++i) EXPECT_EQ(sorted[i], i);
+    orders.push_back(seen);
+  }
+  EXPECT_TRUE(orders[0] != orders[1] || orders[1] != orders[2]) << "the order should change between epochs";
+}
+
+TEST(GraspBatches, SameBatchesWhateverTheWorkerCount) {
+  const auto samples = training_samples();
+  GraspBatches one(samples, augmented(1)), three(samples, augmented(3));
+  for (int e : {1, 2}) {
+    const auto a = epoch(one, e), b = epoch(three, e);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].indices, b[i].indices);
+      EXPECT_TRUE(torch::equal(a[i].images, b[i].images)) << "epoch " << e << " batch " << i;
+      for (std::size_t j = 0; j < a[i].labels.size(); ++j) EXPECT_TRUE(same_labels(a[i].labels[j], b[i].labels[j]));
+    }
+  }
+}
+
+TEST(GraspBatches, ImagesAndLabelsAreTheSamplesAugmentation) {
+  const auto samples = training_samples();
+  const BatchOptions options = augmented(2);
+  GraspBatches batches(samples, options);
+  int changed = 0;
+  for (const Batch& b : epoch(batches, 4)) {
+    for (std::size_t j = 0; j < b.indices.size(); ++j) {
+      const PreparedSample& s = samples[b.indices[j]];
+      auto rng = sample_rng(options.seed, 4, b.indices[j]);
+      const AugmentSample expected =
+          augment_online({read_image(s.image_path), cv::Mat(), s.grasps}, *options.augment, rng);
+      EXPECT_TRUE(torch::equal(b.images[static_cast<int64_t>(j)], image_to_tensor(expected.image))) << s.stem;
+      EXPECT_TRUE(same_labels(b.labels[j], expected.grasps)) << s.stem;
+      changed += !same_labels(b.labels[j], s.grasps) ||
+                 !torch::equal(b.images[static_cast<int64_t>(j)], image_to_tensor(read_image(s.image_path)));
+    }
+  }
+  EXPECT_GT(changed, 0) << "online augmentation should change some samples";
+}
+
+TEST(GraspBatches, WithoutAugmentationInOrderAsStored) {
+  const auto samples = training_samples();
+  BatchOptions options;
+  options.batch_size = 5;
+  options.shuffle = false;
+  GraspBatches batches(samples, options);
+  const auto got = epoch(batches, 1);
+  ASSERT_EQ(got.size(), 2u);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const Batch& b = got[i / 5];
+    EXPECT_EQ(b.indices[i % 5], i);
+    EXPECT_TRUE(
+        torch::equal(b.images[static_cast<int64_t>(i % 5)], image_to_tensor(read_image(samples[i].image_path))));
+    EXPECT_TRUE(same_labels(b.labels[i % 5], samples[i].grasps));
+  }
+}
+
+TEST(GraspBatches, AnUnreadableImageIsNamed) {
+  auto samples = training_samples();
+  samples[1].image_path = testing::TinyTrainingSet::get().root + "/missing.png";
+  BatchOptions options;
+  options.batch_size = 2;
+  options.shuffle = false;
+  GraspBatches batches(samples, options);
+  batches.start_epoch(1);
+  try {
+    batches.next();
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.png"), std::string::npos) << e.what();
+  }
+}
+
+TEST(GraspBatches, FirstPerSubsetKeepsEachSubsetsShare) {
+  const auto samples = training_samples();
+  const auto limited = first_per_subset(samples, 3);
+  ASSERT_EQ(limited.size(), 6u);
+  std::map<std::string, int> count;
+  for (const auto& s : limited) ++count[s.subset];
+  for (const auto& [subset, n] : count) EXPECT_EQ(n, 3) << subset;
+  EXPECT_EQ(first_per_subset(samples, 0).size(), samples.size());
+}
+
+}  // namespace
+}  // namespace ragrasp

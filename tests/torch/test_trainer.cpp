@@ -1,0 +1,219 @@
+// The training loop on a tiny synthetic set at 64 px: the loss falls, a killed-and-resumed run ends where
+// an uninterrupted one does, the run folder holds what it promises, and a bad checkpoint is named.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "cli_runner.h"
+#include "ragrasp/anchor_coder.h"
+#include "ragrasp/checkpoint.h"
+#include "ragrasp/file_io.h"
+#include "ragrasp/grasp_batches.h"
+#include "ragrasp/grasp_loss.h"
+#include "ragrasp/predictor.h"
+#include "ragrasp/registry.h"
+#include "ragrasp/trainer.h"
+#include "tiny_training_set.h"
+
+namespace ragrasp {
+namespace {
+
+namespace fs = std::filesystem;
+
+// RAGT-3/3 with a slim head (the backbone is the real MobileViT-S), so that steps and checkpoints are quick.
+std::string tiny_config(const std::string& dir, int epochs) {
+  fs::create_directories(dir);
+  const std::string path = dir + "/tiny.yaml";
+  std::ofstream(path) << "base: " << fs::absolute(RAGRASP_TEST_DATA "/../../configs/ragt-3-3.yaml").string() << "\n"
+                      << "model:\n  name: TINY-RAGT/3\n  input_size: " << testing::kTinyInput << "\n"
+                      << "  head:\n    downsample1_hidden: 32\n    downsample1_out: 32\n    convset1_out: 32\n"
+                      << "    downsample2_hidden: 32\n    downsample2_out: 32\n    width: 32\n    ffn_dim: 64\n"
+                      << "train:\n  batch_size: 4\n  epochs: " << epochs << "\n  seed: 5\n";
+  return path;
+}
+
+TrainSettings quiet_settings(const std::string& out_root, std::ostringstream& log) {
+  TrainSettings s;
+  s.out_root = out_root;
+  s.threads = 2;
+  s.workers = 2;
+  s.detection_images = 2;
+  s.log = &log;
+  return s;
+}
+
+RunRecord tiny_record() {
+  RunRecord r;
+  r.data = testing::TinyTrainingSet::get().prepared;
+  r.train_limit = 3;  // 6 training images: batches of 4 and 2
+  r.test_limit = 1;
+  return r;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(Trainer, LossFallsOverAFewStepsOnATinyBatch) {
+  torch::set_num_threads(2);
+  torch::manual_seed(3);
+  const Config config = load_config(tiny_config(testing::TinyTrainingSet::get().root + "/steps", 1));
+  auto net = build_model(config.model);
+  net->train();
+  torch::optim::AdamW optimizer(net->parameters(), torch::optim::AdamWOptions(1e-3).betas({0.9, 0.99}));
+  BatchOptions options;
+  options.batch_size = 4;
+  options.shuffle = false;
+  GraspBatches batches(load_prepared(testing::TinyTrainingSet::get().prepared).train, options);
+  batches.start_epoch(1);
+  const Batch batch = *batches.next();
+  const AnchorConfig anchors = anchor_config_of(config.model);
+  const AnchorTargets targets = encode_targets(batch.labels, anchors);
+  const LossWeights weights{config.train.lambda_pos, config.train.lambda_neg, config.train.lambda_reg};
+  std::vector<double> losses;
+  for (int step = 0; step < 8; ++step) {
+    const LossTerms terms = grasp_loss(net->forward(batch.images), targets, weights);
+    optimizer.zero_grad();
+    terms.total.backward();
+    optimizer.step();
+    losses.push_back(terms.total.item<double>());
+  }
+  EXPECT_LT(losses.back(), 0.7 * losses.front()) << "losses: " << ::testing::PrintToString(losses);
+}
+
+void expect_same_final_weights(const std::string& straight, const std::string& resumed) {
+  const Config config = load_config(straight + "/config.yaml");
+  auto a = build_model(config.model), b = build_model(config.model);
+  const CheckpointMeta ma = load_checkpoint(straight + "/last.ckpt", a, nullptr, config.model.name);
+  const CheckpointMeta mb = load_checkpoint(resumed + "/last.ckpt", b, nullptr, config.model.name);
+  EXPECT_EQ(ma.epoch, 2);
+  EXPECT_EQ(mb.epoch, 2);
+  const auto pa = a->named_parameters(), pb = b->named_parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  double worst = 0;
+  for (const auto& p : pa) worst = std::max(worst, (p.value() - pb[p.key()]).abs().max().item<double>());
+  const auto ba = a->named_buffers(), bb = b->named_buffers();
+  for (const auto& p : ba)
+    if (p.value().is_floating_point()) worst = std::max(worst, (p.value() - bb[p.key()]).abs().max().item<double>());
+  EXPECT_LE(worst, 1e-6);
+  // The second epoch's table row agrees as well (losses and accuracies, not the timings).
+  const auto ra = read_epochs_csv(straight + "/epochs.csv"), rb = read_epochs_csv(resumed + "/epochs.csv");
+  ASSERT_EQ(ra.size(), 2u);
+  ASSERT_EQ(rb.size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(ra[i].epoch, rb[i].epoch);
+    EXPECT_NEAR(ra[i].loss, rb[i].loss, 1e-5 * std::max(1.0, ra[i].loss));
+    EXPECT_EQ(ra[i].mean_acc, rb[i].mean_acc);
+  }
+  EXPECT_EQ(load_config(resumed + "/config.yaml").train.epochs, 2);
+}
+
+void expect_complete_run_folder(const fs::path& dir, const std::string& log) {
+  EXPECT_EQ(dir.filename().string(), "tiny-ragt-3-1");
+  const std::string csv = read_text(dir / "epochs.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "epoch,loss,loss_pos,loss_neg,loss_reg,sss_acc,nss_acc,mean_acc,images_per_s,seconds");
+  const auto rows = read_epochs_csv(dir / "epochs.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(rows[i].epoch, i + 1);
+    EXPECT_GT(rows[i].loss, 0);
+    EXPECT_GT(rows[i].images_per_s, 0);
+    EXPECT_GE(rows[i].mean_acc, 0);
+    EXPECT_LE(rows[i].mean_acc, 1);
+  }
+  const cv::Mat curves = cv::imread((dir / "curves.png").string());
+  ASSERT_FALSE(curves.empty());
+  EXPECT_GT(curves.cols, curves.rows);
+
+  EXPECT_EQ(read_checkpoint_meta(dir / "last.ckpt").epoch, 2);
+  const CheckpointMeta best = read_checkpoint_meta(dir / "best.ckpt");
+  EXPECT_GE(best.epoch, 1);
+  EXPECT_EQ(best.model, "TINY-RAGT/3");
+
+  // The resolved config reads back, with the data set's anchors and the input size used.
+  const Config used = load_config(dir / "config.yaml");
+  const DatasetInfo info = read_dataset_info(testing::TinyTrainingSet::get().prepared + "/dataset.json");
+  EXPECT_EQ(used.model.anchor_w, info.anchor_w);
+  EXPECT_EQ(used.model.anchor_h, info.anchor_h);
+  EXPECT_EQ(used.model.input_size, testing::kTinyInput);
+  EXPECT_EQ(used.model.head.at("width"), 32);
+  EXPECT_EQ(best.anchor_w, info.anchor_w);
+  EXPECT_TRUE(fs::is_regular_file(dir / "dataset.json"));
+  EXPECT_EQ(read_run_record(dir.string()).train_limit, 3u);
+
+  const std::string md = read_text(dir / "results.md");
+  for (const char* part :
+       {"| Model | SSS (%) | NSS (%) | Mean (%) |", "| TINY-RAGT/3 |", "## Angle sweep", "## IoU sweep"})
+    EXPECT_NE(md.find(part), std::string::npos) << part << "\n" << md;
+  std::ifstream json_in(dir / "results.json");
+  const auto json = nlohmann::json::parse(json_in);
+  EXPECT_EQ(json.at("sss").at("images"), 1);
+  EXPECT_EQ(json.at("nss").at("images"), 1);
+  EXPECT_EQ(json.at("epoch"), best.epoch);
+  int drawn = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "detections"))
+    drawn += !cv::imread(entry.path().string()).empty();
+  EXPECT_EQ(drawn, 2);
+  EXPECT_NE(log.find("images/s"), std::string::npos) << log;
+}
+
+// Two epochs straight, and one epoch then a resume to two: one test, so that the runs are trained once.
+TEST(Trainer, ResumedRunEqualsUninterruptedOneAndTheRunFolderIsComplete) {
+  const std::string root = testing::TinyTrainingSet::get().root + "/runs";
+  std::ostringstream log1, log2, log3;
+  const std::string straight =
+      train_new_run(load_config(tiny_config(root + "/cfg2", 2)), tiny_record(), quiet_settings(root, log1)).run_dir;
+  const std::string resumed =
+      train_new_run(load_config(tiny_config(root + "/cfg1", 1)), tiny_record(), quiet_settings(root, log2)).run_dir;
+  const TrainResult result = resume_run(resumed, 2, quiet_settings(root, log3));
+  EXPECT_EQ(result.epochs, 2);
+  EXPECT_NE(log3.str().find("resumed"), std::string::npos) << log3.str();
+  expect_same_final_weights(straight, resumed);
+  expect_complete_run_folder(straight, log1.str());
+
+  // evaluate --checkpoint scores the run's best.ckpt on the data it recorded, as results.json says.
+  const std::string json = root + "/evaluate.json";
+  const test::CliRun cli = test::run_ragrasp("evaluate --checkpoint '" + straight + "' --json '" + json + "'");
+  ASSERT_EQ(cli.code, 0) << cli.output;
+  const auto results = test::read_json_file(straight + "/results.json");
+  const auto evaluated = test::read_json_file(json);
+  EXPECT_EQ(evaluated.at("images"), 2);
+  EXPECT_EQ(evaluated.at("angle_sweep"), results.at("overall").at("angle_sweep"));
+}
+
+TEST(Trainer, ResumeFromACorruptCheckpointNamesTheFile) {
+  // A run folder as train_new_run leaves it, with a checkpoint cut short (a disk that filled up).
+  const fs::path dir = fs::path(testing::TinyTrainingSet::get().root) / "corrupt-run";
+  fs::remove_all(dir);
+  const Config config = load_config(tiny_config(dir.string(), 1));
+  write_file_atomically((dir / "config.yaml").string(), resolved_config_yaml(config));
+  write_run_record(dir.string(), tiny_record());
+  write_file_atomically((dir / "epochs.csv").string(), epochs_csv({EpochRow{1}}));
+  std::ofstream(dir / "last.ckpt", std::ios::binary) << "PK\x03\x04 not the rest of a zip archive";
+  std::ostringstream log;
+  try {
+    resume_run(dir.string(), 2, quiet_settings(dir.parent_path().string(), log));
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find((dir / "last.ckpt").string()), std::string::npos) << e.what();
+  }
+  // The command line says the same, and fails; so it does when the checkpoint is missing.
+  const test::CliRun cli = test::run_ragrasp("train --resume '" + dir.string() + "' --epochs 2 --threads 2");
+  EXPECT_EQ(cli.code, 1) << cli.output;
+  EXPECT_NE(cli.output.find((dir / "last.ckpt").string()), std::string::npos) << cli.output;
+  fs::remove(dir / "last.ckpt");
+  const test::CliRun missing = test::run_ragrasp("train --resume '" + dir.string() + "'");
+  EXPECT_EQ(missing.code, 1) << missing.output;
+  EXPECT_NE(missing.output.find((dir / "last.ckpt").string()), std::string::npos) << missing.output;
+}
+
+}  // namespace
+}  // namespace ragrasp

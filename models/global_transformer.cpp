@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "models/attention.h"
+
 namespace ragrasp::models {
 
 namespace F = torch::nn::functional;
@@ -37,15 +39,8 @@ TokenAttentionImpl::TokenAttentionImpl(int64_t dim, int64_t heads, double dropou
 }
 
 torch::Tensor TokenAttentionImpl::forward(const torch::Tensor& x) {
-  const int64_t batch = x.size(0), tokens = x.size(1), dim = x.size(2);
-  const int64_t head_dim = dim / heads_;
-  auto qkv = torch::linear(x, in_proj_weight, in_proj_bias).reshape({batch, tokens, 3, heads_, head_dim})
-                 .permute({2, 0, 3, 1, 4});
-  auto query = qkv[0] * (1.0 / std::sqrt(static_cast<double>(head_dim)));
-  auto attention = torch::softmax(torch::matmul(query, qkv[1].transpose(-1, -2)), -1);
-  attention = F::dropout(attention, F::DropoutFuncOptions().p(dropout_).training(is_training()));
-  auto out = torch::matmul(attention, qkv[2]).transpose(1, 2).reshape({batch, tokens, dim});
-  return out_proj->forward(out);
+  const auto qkv = torch::linear(x, in_proj_weight, in_proj_bias);
+  return out_proj->forward(fused_attention(qkv, heads_, dropout_, is_training()));
 }
 
 EncoderLayerImpl::EncoderLayerImpl(const EncoderLayerOptions& o) : dropout_(o.dropout()) {

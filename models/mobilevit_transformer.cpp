@@ -1,6 +1,6 @@
 #include "models/mobilevit_transformer.h"
 
-#include <cmath>
+#include "models/attention.h"
 
 namespace ragrasp::models {
 
@@ -11,14 +11,8 @@ PatchAttentionImpl::PatchAttentionImpl(int64_t dim, int64_t heads) : heads_(head
 }
 
 torch::Tensor PatchAttentionImpl::forward(const torch::Tensor& x) {
-  const int64_t batch = x.size(0), tokens = x.size(1), dim = x.size(2);
-  const int64_t head_dim = dim / heads_;
-  // [B, N, 3, heads, hd] -> [3, B, heads, N, hd]
-  auto qkv = qkv_proj->forward(x).reshape({batch, tokens, 3, heads_, head_dim}).permute({2, 0, 3, 1, 4});
-  auto query = qkv[0] * (1.0 / std::sqrt(static_cast<double>(head_dim)));
-  auto attention = torch::softmax(torch::matmul(query, qkv[1].transpose(-1, -2)), -1);
-  auto out = torch::matmul(attention, qkv[2]).transpose(1, 2).reshape({batch, tokens, dim});
-  return out_proj->forward(out);
+  // ml-cvnets' MobileViT attention has no dropout on its weights.
+  return out_proj->forward(fused_attention(qkv_proj->forward(x), heads_));
 }
 
 MobileViTTransformerImpl::MobileViTTransformerImpl(const MobileViTTransformerOptions& o) {

@@ -88,8 +88,6 @@ class Section {
     return Section(self[key], file_, path(key));
   }
 
-  const YAML::Node& node() const { return node_; }
-
   // Every key that was not read is unknown.
   void finish() const {
     if (!present_) return;

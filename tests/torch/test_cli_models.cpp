@@ -54,7 +54,7 @@ TEST(CliInfo, BadConfigIsNamed) {
 // The same boxes through the CLI as the authors' code computes (shared/reference/ragt33_parity_expected.json).
 TEST(CliDetect, ParityThroughTheCli) {
   const char* weights = std::getenv("RAGRASP_PARITY_WEIGHTS");
-  if (!weights || !*weights) GTEST_SKIP() << "RAGRASP_PARITY_WEIGHTS is unset (see .ci/run)";
+  if (!weights || !*weights) GTEST_SKIP() << "RAGRASP_PARITY_WEIGHTS is unset: scripts/test.sh sets it when ../shared/reference holds ragt33_parity_weights.pth";
   const std::string json = temp("detect.json"), png = temp("detect.png");
   const std::string image = kData + "/example_sss_000009r_416.png";
   const auto run = run_ragrasp("detect --config " + kConfigs + "/ragt-3-3.yaml --weights " + weights + " --image " +
@@ -79,7 +79,7 @@ TEST(CliDetect, ParityThroughTheCli) {
 // An image of another size is letterboxed in and the boxes mapped back with --original-coords.
 TEST(CliDetect, OriginalCoordinatesOfAnotherSize) {
   const char* weights = std::getenv("RAGRASP_PARITY_WEIGHTS");
-  if (!weights || !*weights) GTEST_SKIP() << "RAGRASP_PARITY_WEIGHTS is unset (see .ci/run)";
+  if (!weights || !*weights) GTEST_SKIP() << "RAGRASP_PARITY_WEIGHTS is unset: scripts/test.sh sets it when ../shared/reference holds ragt33_parity_weights.pth";
   // 640x480 with the 416 example scaled into its top-left 640x640 square: the letterbox undoes it exactly.
   cv::Mat example = cv::imread(kData + "/example_sss_000009r_416.png"), big;
   cv::resize(example, big, cv::Size(640, 640), 0, 0, cv::INTER_CUBIC);

@@ -150,7 +150,7 @@ TEST(Weights, CheckpointRoundTripAndRefusals) {
 
 TEST(Weights, ParityCheckpointRefusesAnotherModel) {
   const char* path = std::getenv("RAGRASP_PARITY_WEIGHTS");
-  if (!path || !*path) GTEST_SKIP() << "RAGRASP_PARITY_WEIGHTS is unset (see .ci/run)";
+  if (!path || !*path) GTEST_SKIP() << "RAGRASP_PARITY_WEIGHTS is unset: scripts/test.sh sets it when ../shared/reference holds ragt33_parity_weights.pth";
   auto nine = build_model(load_config(kConfigs + "/ragt-3-9.yaml").model);
   EXPECT_THROW(load_weights(nine, path, "RAGT-3/9"), std::runtime_error);
   auto rast = build_model(load_config(kConfigs + "/rast-3.yaml").model);

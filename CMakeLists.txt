@@ -35,6 +35,7 @@ set(RAGRASP_BASE_CORE_SOURCES
   ragrasp/eval_report.cpp
   ragrasp/runtime.cpp
   ragrasp/file_io.cpp
+  ragrasp/label_weighting.cpp
 )
 file(GLOB RAGRASP_DATASET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/datasets/*.cpp)
 add_library(ragrasp_base STATIC ${RAGRASP_BASE_CORE_SOURCES} ${RAGRASP_DATASET_SOURCES})

@@ -82,7 +82,7 @@ void copy_file(const std::string& from, const std::string& to) {
 
 void copy_sample(const PreparedSample& s, const std::string& out_root) {
   copy_file(s.image_path, prepared_image_path(out_root, s.subset, s.stem));
-  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), s.grasps);
+  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), s.grasps, &s.centre_offsets);
   if (!s.depth_path.empty())
     copy_file(s.depth_path,
               prepared_depth_path(out_root, s.subset, s.stem, fs::path(s.depth_path).extension().string()));
@@ -98,12 +98,13 @@ void augment_sample(const PreparedSample& s, const std::string& out_root, const 
     if (sample.depth.empty()) throw std::runtime_error(fmt::format("{}: depth does not decode", s.depth_path));
   }
   sample.grasps = s.grasps;
+  sample.centre_offsets = s.centre_offsets;
   for (const AugmentStep& step : config.steps) {
     const std::string stem = fmt::format("{}_{}", s.stem, transform_name(step.transform));
     std::mt19937_64 rng(stream_seed(config.seed, s.subset + "/" + stem));
     const AugmentSample out = apply_transform(sample, step.transform, rng, config);
     write_image(prepared_image_path(out_root, s.subset, stem), out.image);
-    write_txt_labels(prepared_label_path(out_root, s.subset, stem), out.grasps);
+    write_txt_labels(prepared_label_path(out_root, s.subset, stem), out.grasps, &out.centre_offsets);
     if (!out.depth.empty())
       write_image(prepared_depth_path(out_root, s.subset, stem, fs::path(s.depth_path).extension().string()),
                   out.depth);
@@ -252,6 +253,7 @@ AugmentSample apply_transform(const AugmentSample& sample, Transform t, std::mt1
   if (!sample.depth.empty() && sample.depth.size() != image.size())
     throw std::invalid_argument("augment: depth and image sizes differ");
   AugmentSample out;
+  out.centre_offsets = sample.centre_offsets;
   if (is_geometric(t)) {
     if (image.rows != image.cols)
       throw std::invalid_argument(
@@ -276,7 +278,7 @@ AugmentSample augment_online(const AugmentSample& sample, const AugmentConfig& c
     cumulative += step.probability;
     if (u < cumulative) return apply_transform(sample, step.transform, rng, config);
   }
-  return AugmentSample{sample.image.clone(), sample.depth.clone(), sample.grasps};
+  return AugmentSample{sample.image.clone(), sample.depth.clone(), sample.grasps, sample.centre_offsets};
 }
 
 OfflineAugmentResult augment_offline(const std::string& prepared_root, const std::string& out_root,

@@ -44,6 +44,7 @@ struct AugmentSample {
   cv::Mat image;              // S x S, 8-bit, 3 channels for PCA lighting
   cv::Mat depth;              // optional (empty): moves with the geometric transforms, untouched otherwise
   std::vector<Grasp> grasps;  // model-input pixels
+  std::vector<double> centre_offsets;  // one per grasp or empty; every transform keeps them (and the order)
 };
 
 struct AugmentStep {

@@ -92,13 +92,22 @@ Grasp xml_grasp(const std::string& path, const tinyxml2::XMLElement& object, int
   return g;
 }
 
-// The readers reject non-finite values, so the writers refuse to produce them.
-void check_finite(const std::string& path, const std::vector<Grasp>& grasps) {
+void check_centre_offset(const std::string& path, double offset, const std::string& where) {
+  if (!(offset >= 0 && offset <= 1))
+    throw error(path, fmt::format("{}: centre offset {} is outside [0, 1]", where, offset));
+}
+
+// The readers reject non-finite values and bad centre offsets, so the writers refuse to produce them.
+void check_writable(const std::string& path, const std::vector<Grasp>& grasps, const std::vector<double>& offsets) {
   for (size_t i = 0; i < grasps.size(); ++i) {
     const Grasp& g = grasps[i];
     for (double v : {g.cx, g.cy, g.w, g.h, g.theta})
       if (!std::isfinite(v)) throw error(path, fmt::format("cannot write grasp {}: non-finite value", i));
   }
+  if (offsets.empty()) return;
+  if (offsets.size() != grasps.size())
+    throw error(path, fmt::format("cannot write {} centre offsets for {} grasps", offsets.size(), grasps.size()));
+  for (size_t i = 0; i < offsets.size(); ++i) check_centre_offset(path, offsets[i], fmt::format("grasp {}", i));
 }
 
 }  // namespace
@@ -116,15 +125,25 @@ XmlLabels read_xml_labels(const std::string& path) {
     labels.filename = std::string(trim(name->GetText()));
   if (const tinyxml2::XMLElement* size = root->FirstChildElement("size"))
     labels.size = ImageSize{xml_size_field(path, *size, "width"), xml_size_field(path, *size, "height")};
-  int index = 0;
+  int index = 0, with_offset = 0;
   for (const tinyxml2::XMLElement* object = root->FirstChildElement("object"); object;
-       object = object->NextSiblingElement("object"))
-    labels.grasps.push_back(xml_grasp(path, *object, index++));
+       object = object->NextSiblingElement("object"), ++index) {
+    labels.grasps.push_back(xml_grasp(path, *object, index));
+    if (!object->FirstChildElement("centre_offset")) continue;
+    const std::string where = fmt::format("object {} (line {})", index, object->GetLineNum());
+    const double offset = xml_number(path, *object, "centre_offset", where);
+    check_centre_offset(path, offset, where);
+    labels.centre_offsets.resize(labels.grasps.size());
+    labels.centre_offsets.back() = offset;
+    ++with_offset;
+  }
+  if (with_offset > 0 && with_offset != index)
+    throw error(path, fmt::format("{} of {} objects have a <centre_offset>: all or none must", with_offset, index));
   return labels;
 }
 
 void write_xml_labels(const std::string& path, const XmlLabels& labels) {
-  check_finite(path, labels.grasps);
+  check_writable(path, labels.grasps, labels.centre_offsets);
   // "{}" prints the shortest text that reads back to the same double, so a round trip is exact.
   std::string xml = "<annotation>\n";
   if (!labels.filename.empty()) {
@@ -135,44 +154,65 @@ void write_xml_labels(const std::string& path, const XmlLabels& labels) {
   if (labels.size.width > 0 || labels.size.height > 0)
     xml += fmt::format("  <size>\n    <width>{}</width>\n    <height>{}</height>\n  </size>\n", labels.size.width,
                        labels.size.height);
-  for (const Grasp& g : labels.grasps)
+  for (size_t i = 0; i < labels.grasps.size(); ++i) {
+    const Grasp& g = labels.grasps[i];
     xml += fmt::format(
         "  <object>\n    <type>robndbox</type>\n    <name>grasp</name>\n    <robndbox>\n      <cx>{}</cx>\n"
-        "      <cy>{}</cy>\n      <w>{}</w>\n      <h>{}</h>\n      <angle>{}</angle>\n    </robndbox>\n"
-        "  </object>\n",
+        "      <cy>{}</cy>\n      <w>{}</w>\n      <h>{}</h>\n      <angle>{}</angle>\n    </robndbox>\n",
         g.cx, g.cy, g.w, g.h, g.theta);
+    if (!labels.centre_offsets.empty())
+      xml += fmt::format("    <centre_offset>{}</centre_offset>\n", labels.centre_offsets[i]);
+    xml += "  </object>\n";
+  }
   xml += "</annotation>\n";
   write_file_atomically(path, xml);
 }
 
-std::vector<Grasp> read_txt_labels(const std::string& path) {
+std::vector<Grasp> read_txt_labels(const std::string& path, std::vector<double>* centre_offsets) {
   std::istringstream in(read_file(path));
   std::vector<Grasp> grasps;
+  std::vector<double> offsets;
+  std::size_t columns = 0;  // of the first line; every line must have as many
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
     std::istringstream fields(line);
     std::vector<std::string> tokens;
     for (std::string token; fields >> token;) tokens.push_back(token);
     if (tokens.empty()) continue;
-    if (tokens.size() != 5)
-      throw error(path, fmt::format("line {}: expected 5 values 'cx cy w h theta_rad', got {}", number,
-                                    tokens.size()));
-    double v[5];
-    for (int i = 0; i < 5; ++i) {
+    if (tokens.size() != 5 && tokens.size() != 6)
+      throw error(path, fmt::format("line {}: expected 5 values 'cx cy w h theta_rad' (and an optional centre "
+                                    "offset), got {}", number, tokens.size()));
+    if (columns == 0) columns = tokens.size();
+    if (tokens.size() != columns)
+      throw error(path, fmt::format("line {}: {} values, but the first line has {}", number, tokens.size(), columns));
+    double v[6];
+    for (std::size_t i = 0; i < tokens.size(); ++i) {
       if (!parse_number(tokens[i], v[i]))
         throw error(path, fmt::format("line {}: value {} is not a number: '{}'", number, i + 1, tokens[i]));
       if (!std::isfinite(v[i]))
         throw error(path, fmt::format("line {}: value {} is not finite: '{}'", number, i + 1, tokens[i]));
     }
     grasps.push_back(Grasp{v[0], v[1], v[2], v[3], v[4]});
+    if (columns == 6) {
+      check_centre_offset(path, v[5], fmt::format("line {}", number));
+      offsets.push_back(v[5]);
+    }
   }
+  if (centre_offsets) *centre_offsets = std::move(offsets);
   return grasps;
 }
 
-void write_txt_labels(const std::string& path, const std::vector<Grasp>& grasps) {
-  check_finite(path, grasps);
+void write_txt_labels(const std::string& path, const std::vector<Grasp>& grasps,
+                      const std::vector<double>* centre_offsets) {
+  static const std::vector<double> none;
+  const std::vector<double>& offsets = centre_offsets ? *centre_offsets : none;
+  check_writable(path, grasps, offsets);
   std::string text;
-  for (const Grasp& g : grasps) text += fmt::format("{} {} {} {} {}\n", g.cx, g.cy, g.w, g.h, g.theta);
+  for (size_t i = 0; i < grasps.size(); ++i) {
+    const Grasp& g = grasps[i];
+    text += fmt::format("{} {} {} {} {}", g.cx, g.cy, g.w, g.h, g.theta);
+    text += offsets.empty() ? "\n" : fmt::format(" {}\n", offsets[i]);
+  }
   write_file_atomically(path, text);
 }
 

@@ -1,6 +1,11 @@
 #pragma once
 // Grasp label files: roLabelImg XML (NBMOD, pixels of the raw image) and the authors' intermediate TXT
 // (one "cx cy w h theta_rad" line per grasp, model-input space).
+//
+// Both may carry one more value per grasp, its centre offset: how far the grasp lies from the middle of
+// its object along the object's long axis, 0 at the middle and 1 at a tip (round fruit: 0). Weighted
+// grasp labels (ragrasp/label_weighting.h) are computed from it. The synthetic scenes write it as
+// <centre_offset> inside each <object> and as a sixth TXT column; NBMOD's own files have none.
 #include <string>
 #include <vector>
 
@@ -16,16 +21,22 @@ struct XmlLabels {
   std::string filename;   // <filename>, empty when absent
   ImageSize size;         // <size>, zero when absent
   std::vector<Grasp> grasps;
+  std::vector<double> centre_offsets;  // one per grasp, or empty when the file has none
 };
 
 // Reads a roLabelImg XML file. Throws std::runtime_error naming the file and the problem
-// (unreadable, malformed XML, a missing or non-numeric field, NaN or infinite values).
+// (unreadable, malformed XML, a missing or non-numeric field, NaN or infinite values, a centre offset
+// outside [0, 1], or centre offsets on some objects only).
 XmlLabels read_xml_labels(const std::string& path);
 // Writes a roLabelImg XML file atomically (temporary file, then rename).
 void write_xml_labels(const std::string& path, const XmlLabels& labels);
 
-// Reads the authors' TXT format. Throws std::runtime_error naming the file and line on bad input.
-std::vector<Grasp> read_txt_labels(const std::string& path);
-void write_txt_labels(const std::string& path, const std::vector<Grasp>& grasps);
+// Reads the authors' TXT format; lines of six values carry a centre offset, which goes to
+// `centre_offsets` when given (cleared first; left empty when the file has five values a line). Throws
+// std::runtime_error naming the file and line on bad input, or when lines of five and six values mix.
+std::vector<Grasp> read_txt_labels(const std::string& path, std::vector<double>* centre_offsets = nullptr);
+// Writes five values a line, or six when `centre_offsets` is given and not empty (one per grasp).
+void write_txt_labels(const std::string& path, const std::vector<Grasp>& grasps,
+                      const std::vector<double>* centre_offsets = nullptr);
 
 }  // namespace ragrasp

@@ -26,6 +26,7 @@ struct NbmodSample {
   std::string depth_path;  // empty when the sample has no depth image
   ImageSize image_size;
   std::vector<Grasp> grasps;  // raw-image pixels, as written in the XML (no swap, no wrap)
+  std::vector<double> centre_offsets;  // one per grasp when the XML has them, else empty
 };
 
 struct NbmodReaderOptions {

@@ -52,7 +52,7 @@ std::vector<Grasp> prepare_sample(const NbmodSample& s, const std::string& out_r
   std::vector<Grasp> grasps;
   grasps.reserve(s.grasps.size());
   for (const Grasp& g : s.grasps) grasps.push_back(to_model_space(g, box));
-  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), grasps);
+  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), grasps, &s.centre_offsets);
   return grasps;
 }
 
@@ -210,10 +210,10 @@ PreparedDataset load_prepared(const std::string& root, const std::string& split_
       std::vector<PreparedSample>& out = list == &s.train ? set.train : set.test;
       for (const std::string& stem : *list) {
         PreparedSample sample{
-            subset, stem, prepared_image_path(root, subset, stem), find_prepared_depth(root, subset, stem), {}};
+            subset, stem, prepared_image_path(root, subset, stem), find_prepared_depth(root, subset, stem), {}, {}};
         if (!fs::is_regular_file(sample.image_path))
           throw std::runtime_error(fmt::format("{}: image named by the split is missing", sample.image_path));
-        sample.grasps = read_txt_labels(prepared_label_path(root, subset, stem));
+        sample.grasps = read_txt_labels(prepared_label_path(root, subset, stem), &sample.centre_offsets);
         out.push_back(std::move(sample));
       }
     }

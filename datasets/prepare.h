@@ -5,7 +5,8 @@
 //   images/<subset>/<stem>.png    letterboxed to input_size x input_size (area interpolation)
 //   depth/<subset>/<stem>.<ext>   letterboxed with INTER_NEAREST_EXACT (pixel centres), same extension as
 //                                 the raw depth (optional)
-//   labels/<subset>/<stem>.txt    the authors' TXT format, model-input pixels, w >= h, theta in [0, pi)
+//   labels/<subset>/<stem>.txt    the authors' TXT format, model-input pixels, w >= h, theta in [0, pi),
+//                                 and each grasp's centre offset when the raw labels have them
 //   split.json                    the seeded split (datasets/split.h)
 //   dataset.json                  input size, anchors, counts, skipped files; written last, so its
 //                                 presence means the set is complete
@@ -67,6 +68,7 @@ struct PreparedSample {
   std::string image_path;
   std::string depth_path;     // empty when the set has no depth for it
   std::vector<Grasp> grasps;  // model-input pixels
+  std::vector<double> centre_offsets;  // one per grasp when the labels have them, else empty
 };
 
 struct PreparedDataset {

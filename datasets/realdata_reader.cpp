@@ -147,7 +147,7 @@ void export_as_nbmod(const std::vector<RealSample>& samples, const std::string& 
     if (image.empty()) throw std::runtime_error(fmt::format("{}: image does not decode", s.image_path));
     copy_file(s.image_path, (img / (s.stem + "r.png")).string());
     write_xml_labels((label / (s.stem + "r.xml")).string(),
-                     XmlLabels{s.stem + "r.png", ImageSize{image.cols, image.rows}, s.grasps});
+                     XmlLabels{s.stem + "r.png", ImageSize{image.cols, image.rows}, s.grasps, {}});
     if (!s.depth_path.empty()) {
       fs::create_directories(depth);
       copy_file(s.depth_path, (depth / (s.stem + "d" + fs::path(s.depth_path).extension().string())).string());

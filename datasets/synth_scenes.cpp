@@ -373,6 +373,7 @@ class SceneBuilder {
       f.cls = b.info().cls;
       f.centre = b.origin;
       f.axis = wrap_pi(b.theta);
+      f.half_length = b.half_length;
       for (int k = 0; k <= 40; ++k) f.spine.push_back(b.spine_point(-1 + k / 20.0));
       f.grasps = kept_[i];
       f.candidates = static_cast<int>(fruits_[i].candidates.size());
@@ -526,6 +527,18 @@ std::vector<Grasp> SynthScene::grasps() const {
   return all;
 }
 
+std::vector<double> SynthScene::centre_offsets() const {
+  std::vector<double> all;
+  for (const SynthFruit& f : fruits) {
+    const double ux = std::cos(f.axis), uy = std::sin(f.axis);
+    for (const Grasp& g : f.grasps) {
+      const double along = std::fabs((g.cx - f.centre.x) * ux + (g.cy - f.centre.y) * uy);
+      all.push_back(f.cls == FruitClass::Round || f.half_length <= 0 ? 0.0 : std::min(1.0, along / f.half_length));
+    }
+  }
+  return all;
+}
+
 SynthScene render_scene(SynthSubset subset, int index, uint64_t seed) {
   SynthRng rng(mix64(mix64(seed, static_cast<uint64_t>(subset) + 1), static_cast<uint64_t>(index)));
   thread_local Workspace workspace;
@@ -572,6 +585,7 @@ SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOption
       labels.filename = job.stem;
       labels.size = {kSynthWidth, kSynthHeight};
       labels.grasps = scene.grasps();
+      labels.centre_offsets = scene.centre_offsets();
       write_xml_labels((fs::path(root) / "label" / sub / (job.stem + ".xml")).string(), labels);
       Stats& s = stats[j];
       s.fruits = static_cast<int>(scene.fruits.size());

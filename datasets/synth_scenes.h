@@ -26,6 +26,7 @@ struct SynthFruit {
   FruitClass cls = FruitClass::Round;
   Point2 centre;                 // round fruit: the centre of its star of grasps; long fruit: the spine's middle
   double axis = 0;               // direction of the long axis, radians in [0, pi)
+  double half_length = 0;        // from the middle to a tip along the axis, pixels
   std::vector<Point2> spine;     // the centreline from end to end, image pixels
   std::vector<Grasp> grasps;     // its labels, canonical, raw-image pixels
   int candidates = 0;            // grasps proposed before obstacles and the image border removed some
@@ -41,6 +42,9 @@ struct SynthScene {
 
   // Every label of the scene, fruit by fruit.
   std::vector<Grasp> grasps() const;
+  // The centre offset of each of those labels (datasets/label_io.h): the distance of its centre from the
+  // fruit's middle along the long axis, over the half length, capped at 1; 0 for round fruit.
+  std::vector<double> centre_offsets() const;
 };
 
 // Renders image `index` of a subset. The same arguments give the same pixels and labels on every run.
@@ -63,7 +67,7 @@ struct SynthSummary {
 };
 
 // Writes the NBMOD layout under root: img/<subset>/<stem>.png (8-bit RGB), the depth images (16-bit
-// millimetres) and label/<subset>/<stem>.xml (roLabelImg, radians, raw pixels). Stems number the images
+// millimetres) and label/<subset>/<stem>.xml (roLabelImg, radians, raw pixels, each grasp's centre offset). Stems number the images
 // across subsets, six digits and 'r': single-simple 000000r.., then single-complex, then multi-object.
 // The files do not depend on the number of threads. Throws std::runtime_error when a file cannot be written.
 SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOptions& options);

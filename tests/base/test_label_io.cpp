@@ -162,7 +162,8 @@ TEST_F(LabelIo, TxtErrorsNameTheFileAndLine) {
   const auto read = [](const std::string& p) { read_txt_labels(p); };
   expect_error(read, (dir_ / "missing.txt").string(), "cannot open");
   expect_error(read, write("short.txt", "1 2 3 4 0.5\n1 2 3 4\n"), "line 2: expected 5 values");
-  expect_error(read, write("long.txt", "1 2 3 4 0.5 6\n"), "line 1: expected 5 values");
+  expect_error(read, write("long.txt", "1 2 3 4 0.5 0.2 7\n"), "line 1: expected 5 values");
+  expect_error(read, write("offset.txt", "1 2 3 4 0.5 6\n"), "line 1: centre offset 6 is outside [0, 1]");
   expect_error(read, write("text.txt", "1 2 3 4 0.5\n\n1 2 x 4 0.5\n"), "line 3: value 3 is not a number: 'x'");
   expect_error(read, write("comma.txt", "1,2 3 4 0.5 6\n"), "line 1: value 1 is not a number: '1,2'");
   expect_error(read, write("nan.txt", "1 2 3 4 nan\n"), "line 1: value 5 is not finite");

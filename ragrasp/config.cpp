@@ -167,6 +167,13 @@ void read_train(Section s, TrainConfig& t) {
   o.read<double>("eps", t.optimizer.eps, positive<double>(), "a positive number");
   o.read<double>("weight_decay", t.optimizer.weight_decay, [](const double& v) { return v >= 0; }, "a number >= 0");
   o.finish();
+  Section w = s.child("label_weights");
+  w.read<bool>("enabled", t.label_weights.enabled);
+  w.read<double>("centre_zone", t.label_weights.centre_zone, [](const double& v) { return v >= 0 && v <= 1; },
+                 "in [0, 1]");
+  w.read<double>("outer_weight", t.label_weights.outer_weight, [](const double& v) { return v > 0 && v <= 1; },
+                 "in (0, 1]");
+  w.finish();
   s.finish();
 }
 

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "ragrasp/label_weighting.h"
+
 namespace ragrasp {
 
 class ConfigError : public std::runtime_error {
@@ -37,6 +39,7 @@ struct TrainConfig {
   double lambda_pos = 2.0, lambda_neg = 0.024, lambda_reg = 10.0;
   OptimizerConfig optimizer;
   unsigned seed = 42;
+  LabelWeighting label_weights;  // off unless the config turns it on
 };
 
 struct Config {

@@ -44,7 +44,7 @@ std::mt19937_64 sample_rng(std::uint64_t seed, int epoch, std::size_t index) {
 }
 
 AugmentSample load_sample(const PreparedSample& sample, const AugmentConfig* augment, std::mt19937_64& rng) {
-  AugmentSample s{read_image(sample.image_path), cv::Mat(), sample.grasps};
+  AugmentSample s{read_image(sample.image_path), cv::Mat(), sample.grasps, sample.centre_offsets};
   return augment ? augment_online(s, *augment, rng) : s;
 }
 
@@ -128,6 +128,7 @@ Batch GraspBatches::build(std::size_t batch, int epoch, const std::vector<std::s
     }
     write_image_tensor(s.image, out.images[static_cast<int64_t>(i - begin)]);
     out.labels.push_back(std::move(s.grasps));
+    out.centre_offsets.push_back(std::move(s.centre_offsets));
     out.indices.push_back(index);
   }
   return out;

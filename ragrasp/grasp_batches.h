@@ -22,6 +22,7 @@ namespace ragrasp {
 struct Batch {
   torch::Tensor images;                    // [B, 3, S, S] float, CPU
   std::vector<std::vector<Grasp>> labels;  // per image, model-input pixels
+  std::vector<std::vector<double>> centre_offsets;  // per image: one per label, or empty when the set has none
   std::vector<std::size_t> indices;        // each image's index among the pipeline's samples
 };
 

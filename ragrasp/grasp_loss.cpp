@@ -20,13 +20,15 @@ LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, con
   // this needs no host synchronisation on the count.
   const auto n_pos = pos.sum().clamp_min(1), n_neg = neg.sum().clamp_min(1);
 
-  const auto bce = torch::binary_cross_entropy_with_logits(confidence, pos, {}, {}, at::Reduction::None);
+  // The confidence target of a positive is its label's weight: 1 for plain labels, less for the outer
+  // grasps of weighted labels (ragrasp/label_weighting.h); 0 elsewhere.
+  const auto weight = targets.weight.to(raw.device(), type) * pos;
+  const auto bce = torch::binary_cross_entropy_with_logits(confidence, weight, {}, {}, at::Reduction::None);
   LossTerms terms;
   terms.pos = (bce * pos).sum() / n_pos;
   terms.neg = (bce * neg).sum() / n_neg;
 
   const auto target = targets.offsets.to(raw.device(), type);
-  const auto weight = targets.weight.to(raw.device(), type) * pos;  // 0 on negatives
   const auto squared = (offsets - target).square().sum(2);  // [N, k, Hg, Wg]
   terms.reg = (squared * weight).sum() / (5 * n_pos);
 

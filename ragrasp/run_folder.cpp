@@ -141,6 +141,9 @@ std::string resolved_config_yaml(const Config& c) {
       "    weight_decay: {}\n",
       t.seed, number(t.optimizer.lr), number(t.optimizer.beta1), number(t.optimizer.beta2), number(t.optimizer.eps),
       number(t.optimizer.weight_decay));
+  out += fmt::format("  label_weights:\n    enabled: {}\n    centre_zone: {}\n    outer_weight: {}\n",
+                     t.label_weights.enabled, number(t.label_weights.centre_zone),
+                     number(t.label_weights.outer_weight));
   return out;
 }
 

@@ -17,6 +17,7 @@
 #include "ragrasp/file_io.h"
 #include "ragrasp/grasp_batches.h"
 #include "ragrasp/grasp_loss.h"
+#include "ragrasp/label_weighting.h"
 #include "ragrasp/predictor.h"
 #include "ragrasp/progress_bar.h"
 #include "ragrasp/registry.h"
@@ -72,6 +73,9 @@ class TrainingRun {
     if (train_.empty()) throw std::runtime_error(fmt::format("{}: no training images", record_.data));
     if (test_.empty()) throw std::runtime_error(fmt::format("{}: no test images", record_.data));
     anchors_ = anchor_config_of(config_.model);
+    // Weighted labels need every training label's centre offset: refuse now rather than mid-epoch.
+    if (config_.train.label_weights.enabled)
+      for (const PreparedSample& s : train_) sample_label_weights(s.centre_offsets, s);
     torch::manual_seed(config_.train.seed);
     net_ = build_model(config_.model);
   }
@@ -149,6 +153,12 @@ class TrainingRun {
         torch::optim::AdamWOptions(o.lr).betas({o.beta1, o.beta2}).eps(o.eps).weight_decay(o.weight_decay));
   }
 
+  // The weights of one training sample's labels (train.label_weights); `offsets` come with its labels.
+  std::vector<float> sample_label_weights(const std::vector<double>& offsets, const PreparedSample& s) const {
+    return label_weights(offsets, s.grasps.size(), config_.train.label_weights,
+                         prepared_label_path(data_.root, s.subset, s.stem));
+  }
+
   EvalOptions eval_options() const { return {config_.train.batch_size, settings_.workers, settings_.device}; }
 
   CheckpointMeta meta(int epoch) const {
@@ -183,7 +193,12 @@ class TrainingRun {
       data_wait += seconds_since(wait_start);
       if (!batch) break;
       const auto n = static_cast<double>(batch->indices.size());
-      const AnchorTargets targets = encode_targets(batch->labels, anchors_);
+      std::vector<std::vector<float>> label_weights;
+      if (config_.train.label_weights.enabled)
+        for (std::size_t b = 0; b < batch->labels.size(); ++b)
+          label_weights.push_back(sample_label_weights(batch->centre_offsets[b], train_[batch->indices[b]]));
+      const AnchorTargets targets =
+          encode_targets(batch->labels, anchors_, config_.train.label_weights.enabled ? &label_weights : nullptr);
       const torch::Tensor raw = net_->forward(batch->images.to(settings_.device));
       const LossTerms terms = grasp_loss(raw, targets, weights);
       optimizer_->zero_grad();

@@ -65,6 +65,22 @@ TEST_F(ConfigFiles, WrongTypeAndImpossibleValues) {
   EXPECT_NE(error_of("n.yaml", "train:\n  epochs: 3\n").find("model.name"), std::string::npos);
 }
 
+TEST_F(ConfigFiles, LabelWeightsAreOffByDefaultAndChecked) {
+  const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
+  EXPECT_FALSE(plain.train.label_weights.enabled);
+  const auto c = load_config(write(
+      "w.yaml", "base: base.yaml\nmodel:\n  name: X\ntrain:\n  label_weights:\n    enabled: true\n    outer_weight: 0.5\n"));
+  EXPECT_TRUE(c.train.label_weights.enabled);
+  EXPECT_EQ(c.train.label_weights.outer_weight, 0.5);
+  EXPECT_EQ(c.train.label_weights.centre_zone, 0.5);
+  EXPECT_NE(error_of("z.yaml", "model:\n  name: X\ntrain:\n  label_weights:\n    outer_weight: 0\n")
+                .find("key 'train.label_weights.outer_weight' is not allowed: in (0, 1]"),
+            std::string::npos);
+  EXPECT_NE(error_of("y.yaml", "model:\n  name: X\ntrain:\n  label_weights:\n    weight: 0.6\n")
+                .find("key 'train.label_weights.weight' is not a known key"),
+            std::string::npos);
+}
+
 TEST_F(ConfigFiles, MissingFilesAreNamed) {
   try {
     load_config((dir_ / "absent.yaml").string());

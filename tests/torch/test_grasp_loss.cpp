@@ -93,14 +93,15 @@ TEST(GraspLoss, NoPositivesGivesZeroNotNaN) {
   EXPECT_TRUE(torch::isfinite(raw.grad()).all().item<bool>());
 }
 
-TEST(GraspLoss, WeightsScaleTheRegression) {
+TEST(GraspLoss, WeightsScaleTheRegressionAndSetTheConfidenceTarget) {
   HandCase c;
-  c.targets.weight[0][0][0][0] = 2;
-  c.targets.weight[0][1][1][1] = 0.5;
+  c.targets.weight[0][0][0][0] = 0.5;  // positive 1, logit 2
+  c.targets.weight[0][1][1][1] = 1;    // positive 2, logit 0
   const auto t = grasp_loss(c.raw, c.targets, LossWeights{2, 0.5, 10});
-  EXPECT_NEAR(t.reg.item<double>(), 0.45, 1e-6);  // (2 * 1.25 + 0.5 * 4) / 10: still divided by 5 per positive
-  EXPECT_NEAR(t.pos.item<double>(), kL1, 1e-6);   // the confidence terms ignore weights
-  EXPECT_NEAR(t.neg.item<double>(), kL2, 1e-6);
+  EXPECT_NEAR(t.reg.item<double>(), 0.4625, 1e-6);  // (0.5 * 1.25 + 1 * 4) / 10: still divided by 5 per positive
+  // BCE with target y is softplus(x) - y x: (softplus(2) - 0.5 * 2 + ln 2) / 2.
+  EXPECT_NEAR(t.pos.item<double>(), (std::log1p(std::exp(2.0)) - 1 + std::log(2.0)) / 2, 1e-6);
+  EXPECT_NEAR(t.neg.item<double>(), kL2, 1e-6);  // negatives keep target 0
 }
 
 TEST(GraspLoss, RegressionGradientsOnlyOnPositiveOffsets) {
@@ -140,7 +141,7 @@ TEST(GraspLoss, RandomCaseMatchesTheFormula) {
   AnchorTargets t;
   t.positive = torch::rand({n, k, g, g}) < 0.3;
   t.offsets = torch::randn({n, k, 5, g, g}) * t.positive.unsqueeze(2);
-  t.weight = (torch::rand({n, k, g, g}) + 0.5) * t.positive;
+  t.weight = (torch::rand({n, k, g, g}) * 0.5 + 0.5) * t.positive;  // weighted labels: in [0.5, 1]
   const auto l = grasp_loss(raw, t, LossWeights{2, 0.024, 10});
 
   const auto raw_d = raw.to(torch::kDouble), offsets_d = t.offsets.to(torch::kDouble);
@@ -161,7 +162,7 @@ TEST(GraspLoss, RandomCaseMatchesTheFormula) {
             ++n_neg;
             continue;
           }
-          l1 += softplus(-x);
+          l1 += softplus(x) - w[b][a][i][j] * x;  // BCE with the label's weight as its target
           ++n_pos;
           for (int f = 0; f < 5; ++f) l3 += w[b][a][i][j] * std::pow(r[b][a * 6 + 1 + f][i][j] - o[b][a][f][i][j], 2);
         }

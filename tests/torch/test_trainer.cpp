@@ -17,6 +17,7 @@
 #include "ragrasp/predictor.h"
 #include "ragrasp/registry.h"
 #include "ragrasp/trainer.h"
+#include "datasets/label_io.h"
 #include "tiny_training_set.h"
 
 namespace ragrasp {
@@ -213,6 +214,34 @@ TEST(Trainer, ResumeFromACorruptCheckpointNamesTheFile) {
   const test::CliRun missing = test::run_ragrasp("train --resume '" + dir.string() + "'");
   EXPECT_EQ(missing.code, 1) << missing.output;
   EXPECT_NE(missing.output.find((dir / "last.ckpt").string()), std::string::npos) << missing.output;
+}
+
+// Weighted grasp labels train on the synthetic scenes (which carry centre offsets), are recorded in the
+// run's config, and are refused, naming a label file, on a set whose labels have no offsets.
+TEST(Trainer, WeightedLabelsNeedCentreOffsets) {
+  const fs::path root = fs::path(testing::TinyTrainingSet::get().root) / "weighted";
+  fs::remove_all(root);
+  const std::string path = tiny_config(root.string(), 1);
+  std::ofstream(path, std::ios::app) << "  label_weights:\n    enabled: true\n    outer_weight: 0.6\n";
+  std::ostringstream log;
+  const TrainResult result = train_new_run(load_config(path), tiny_record(), quiet_settings(root.string(), log));
+  EXPECT_EQ(result.epochs, 1);
+  EXPECT_TRUE(load_config(result.run_dir + "/config.yaml").train.label_weights.enabled);
+
+  // The same set with plain five-column labels.
+  const fs::path plain = root / "plain-set";
+  fs::copy(testing::TinyTrainingSet::get().prepared, plain, fs::copy_options::recursive);
+  for (const auto& entry : fs::recursive_directory_iterator(plain / "labels"))
+    if (entry.is_regular_file()) write_txt_labels(entry.path().string(), read_txt_labels(entry.path().string()));
+  RunRecord record = tiny_record();
+  record.data = plain.string();
+  try {
+    train_new_run(load_config(path), record, quiet_settings(root.string(), log));
+    FAIL() << "weighted labels without centre offsets accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find((plain / "labels").string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("centre offset"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

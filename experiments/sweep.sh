@@ -1,0 +1,137 @@
+#!/usr/bin/env bash
+# Trains and evaluates a set of model configs one after another and writes the paper's tables for them:
+# Table 3 (SSS, NSS and mean accuracy per model) with a plot of accuracy against the number of anchors,
+# and Tables 4 to 7 (the sensitivity sweeps) for the models named by --sensitivity.
+#
+#   bash experiments/sweep.sh [options] [CONFIG...]
+#
+# CONFIG: model configs; default: the architecture's five (--arch, default ragt-3: configs/ragt-3-*.yaml).
+# Options (defaults are the quick scale for a 2-core CPU; for the paper's scale on a GPU give e.g.
+# --data /data/NBMOD --input-size 416 --epochs 30 --batch-size 0 --train-limit 0 --test-limit 0):
+#   --arch A            ragt-2, ragt-3, rast or rara (the configs named configs/<A>-*.yaml)
+#   --data DIR          raw NBMOD tree or prepared set; default: the built-in synthetic scenes
+#   --epochs N          epochs per model (default 4)
+#   --input-size S      model input (default 128)
+#   --batch-size B      batch size; 0: each config's own (default 8)
+#   --train-limit N     training images per subset; 0: all (default 0)
+#   --test-limit N      test images per subset; 0: all (default 0)
+#   --threads T         torch threads (default: all cores)
+#   --sensitivity NAME  also write the sensitivity tables of this model (repeatable; default: the first)
+#   --out DIR           the sweep folder (default experiments/sweeps/<arch>-<input size>)
+# The sweep folder holds runs/<model>/ (each model's run folder), logs/<model>.log, models.tsv (one line per
+# model: status done/failed/pending, its run folder or the reason it failed, seconds), run-info.md (command,
+# data, machine, wall time) and report.md with accuracy_vs_anchors.png (ragrasp report sweep).
+# A failed model is recorded and the sweep goes on; a rerun skips finished models and resumes a model
+# whose run was stopped. RAGRASP_BIN names the executable (default build/ragrasp).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+arch=ragt-3 data="" epochs=4 size=128 batch=8 train_limit=0 test_limit=0 threads="" out=""
+sensitivity=() configs=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --arch) arch=$2; shift 2 ;;
+    --data) data=$2; shift 2 ;;
+    --epochs) epochs=$2; shift 2 ;;
+    --input-size) size=$2; shift 2 ;;
+    --batch-size) batch=$2; shift 2 ;;
+    --train-limit) train_limit=$2; shift 2 ;;
+    --test-limit) test_limit=$2; shift 2 ;;
+    --threads) threads=$2; shift 2 ;;
+    --sensitivity) sensitivity+=("$2"); shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
+    -*) echo "sweep.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
+    *) configs+=("$1"); shift ;;
+  esac
+done
+if [ ${#configs[@]} -eq 0 ]; then
+  # Numeric order of the anchor counts: ragt-3-1, -3, -4, -9, -15.
+  mapfile -t configs < <(ls configs/"$arch"-*.yaml 2>/dev/null | sort -t- -k3,3n -k4,4n)
+  [ ${#configs[@]} -gt 0 ] || { echo "sweep.sh: no configs/$arch-*.yaml" >&2; exit 2; }
+fi
+out=${out:-experiments/sweeps/$arch-$size}
+bin=${RAGRASP_BIN:-build/ragrasp}
+[ -x "$bin" ] || { echo "sweep.sh: $bin is not built (bash scripts/setup.sh)" >&2; exit 1; }
+for c in "${configs[@]}"; do [ -f "$c" ] || { echo "sweep.sh: $c: no such config" >&2; exit 2; }; done
+mkdir -p "$out/runs" "$out/logs"
+
+model_name() { sed -n 's/^  name: *//p' "$1" | head -n 1 | tr -d "\"'"; }
+slug() { basename "$1" .yaml; }
+
+# models.tsv is rewritten whole after every model (a temporary file, then a rename), so that a killed
+# sweep leaves a readable table.
+declare -A status where seconds
+tsv="$out/models.tsv"
+if [ -f "$tsv" ]; then
+  while IFS=$'\t' read -r name config st run secs; do
+    [ "$name" = model ] && continue
+    status[$config]=$st where[$config]=$run seconds[$config]=$secs
+  done < "$tsv"
+fi
+write_tsv() {
+  {
+    printf 'model\tconfig\tstatus\trun\tseconds\n'
+    for c in "${configs[@]}"; do
+      printf '%s\t%s\t%s\t%s\t%s\n' "$(model_name "$c")" "$c" "${status[$c]:-pending}" "${where[$c]:-}" \
+        "${seconds[$c]:-0}"
+    done
+  } > "$tsv.tmp"
+  mv "$tsv.tmp" "$tsv"
+}
+write_tsv
+
+started=$(date +%s)
+flags=(--epochs "$epochs" --input-size "$size" --train-limit "$train_limit" --test-limit "$test_limit")
+[ "$batch" != 0 ] && flags+=(--batch-size "$batch")
+[ -n "$data" ] && flags+=(--data "$data")
+[ -n "$threads" ] && flags+=(--threads "$threads")
+for c in "${configs[@]}"; do
+  name=$(model_name "$c") s=$(slug "$c")
+  run="$out/runs/$s/$s-1"
+  if [ "${status[$c]:-}" = done ] && [ -f "$run/results.json" ]; then
+    echo "sweep.sh: $name done before, skipped"
+    continue
+  fi
+  echo "sweep.sh: $name ($c) -> $run"
+  t0=$(date +%s)
+  if [ -f "$run/last.ckpt" ]; then
+    cmd=("$bin" train "$c" --resume "$run" --epochs "$epochs")
+    [ -n "$threads" ] && cmd+=(--threads "$threads")
+  else
+    rm -rf "$out/runs/$s"
+    cmd=("$bin" train "$c" --out "$out/runs/$s" "${flags[@]}")
+  fi
+  if "${cmd[@]}" 2>&1 | tee "$out/logs/$s.log" && [ -f "$run/results.json" ]; then
+    status[$c]=done where[$c]=$run
+  else
+    status[$c]=failed
+    where[$c]=$(grep -v '^epoch ' "$out/logs/$s.log" | tail -n 1 | tr '\t' ' ' | cut -c1-300)
+    echo "sweep.sh: $name failed: ${where[$c]}" >&2
+  fi
+  seconds[$c]=$(( ${seconds[$c]:-0} + $(date +%s) - t0 ))
+  write_tsv
+done
+wall=$(( $(date +%s) - started ))
+
+{
+  echo "# Sweep: $(for c in "${configs[@]}"; do model_name "$c"; done | paste -sd, - | sed 's/,/, /g')"
+  echo
+  echo "- Command: \`bash experiments/sweep.sh $*\` (epochs $epochs, input $size px, batch ${batch/#0/per config}," \
+       "train limit $train_limit, test limit $test_limit per subset; 0 = all)"
+  echo "- Data: ${data:-the built-in synthetic scenes (data/synthetic, made by ragrasp synth)}"
+  echo "- Machine: $(nproc) cores, $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -n 1)," \
+       "$(awk '/MemTotal/ {printf "%.0f GiB", $2 / 1048576}' /proc/meminfo);" \
+       "ragrasp at commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
+  echo "- Wall time of this invocation: $((wall / 60)) min $((wall % 60)) s; per model (all invocations):"
+  for c in "${configs[@]}"; do
+    echo "  - $(model_name "$c"): ${status[$c]:-pending}, $(( ${seconds[$c]:-0} / 60 )) min $(( ${seconds[$c]:-0} % 60 )) s"
+  done
+  echo "- Finished: $(date -u '+%Y-%m-%d %H:%M UTC')"
+} > "$out/run-info.md"
+
+[ ${#sensitivity[@]} -eq 0 ] && sensitivity=("$(model_name "${configs[0]}")")
+report=("$bin" report sweep "$out")
+for m in "${sensitivity[@]}"; do report+=(--sensitivity "$m"); done
+"${report[@]}"
+echo "sweep.sh: $out/report.md, $out/accuracy_vs_anchors.png, $out/run-info.md"

@@ -26,6 +26,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+invocation="bash experiments/sweep.sh${*:+ $*}"
 arch=ragt-3 data="" epochs=4 size=128 batch=8 train_limit=0 test_limit=0 threads="" out=""
 sensitivity=() configs=()
 while [ $# -gt 0 ]; do
@@ -117,7 +118,7 @@ wall=$(( $(date +%s) - started ))
 {
   echo "# Sweep: $(for c in "${configs[@]}"; do model_name "$c"; done | paste -sd, - | sed 's/,/, /g')"
   echo
-  echo "- Command: \`bash experiments/sweep.sh $*\` (epochs $epochs, input $size px, batch ${batch/#0/per config}," \
+  echo "- Command: \`$invocation\` (epochs $epochs, input $size px, batch ${batch/#0/per config}," \
        "train limit $train_limit, test limit $test_limit per subset; 0 = all)"
   echo "- Data: ${data:-the built-in synthetic scenes (data/synthetic, made by ragrasp synth)}"
   echo "- Machine: $(nproc) cores, $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -n 1)," \

@@ -3,7 +3,6 @@
 #include <string>
 
 #include "models/conv_layer.h"
-#include "models/res_block.h"
 
 namespace ragrasp::models {
 
@@ -46,10 +45,17 @@ torch::Tensor DownsampleConvImpl::forward(const torch::Tensor& x) { return convd
 DetectorImpl::DetectorImpl(const DetectorOptions& o) {
   detector = torch::nn::Sequential();
   push_res_blocks(detector, o.in(), o.blocks());
-  detector->push_back("conv2_1x1", conv2d(o.in(), o.outputs(), 1, 1, 1, /*bias=*/true));
+  for (size_t i = 0; i < detector->size(); ++i) blocks_.emplace_back(detector->ptr<ResBlockImpl>(i));
+  last_conv_ = conv2d(o.in(), o.outputs(), 1, 1, 1, /*bias=*/true);
+  detector->push_back("conv2_1x1", last_conv_);
   register_module("detector", detector);
 }
 
-torch::Tensor DetectorImpl::forward(const torch::Tensor& x) { return detector->forward(x); }
+torch::Tensor DetectorImpl::forward(const torch::Tensor& x, FeatureTaps* taps) {
+  auto y = x;
+  for (auto& block : blocks_) y = block->forward(y);
+  tap(taps, "head.detector.conv_input", y);
+  return last_conv_->forward(y);
+}
 
 }  // namespace ragrasp::models

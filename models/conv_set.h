@@ -3,6 +3,9 @@
 // Registered as the authors do: a Sequential `convset` of res_conv_block1..n, conv_3x3, bn, act.
 #include <torch/torch.h>
 
+#include "models/feature_taps.h"
+#include "models/res_block.h"
+
 namespace ragrasp::models {
 
 struct ConvSetOptions {
@@ -43,7 +46,8 @@ class DownsampleConvImpl : public torch::nn::Module {
 TORCH_MODULE(DownsampleConv);
 
 // Detector: `blocks` ResBlock(C, C/2), then a 1x1 conv with bias C -> 6k raw logits; the Sequential
-// `detector` of res_conv_block1..n and conv2_1x1.
+// `detector` of res_conv_block1..n and conv2_1x1. The input of that conv is the point
+// head.detector.conv_input of models/feature_taps.h.
 struct DetectorOptions {
   DetectorOptions(int64_t in, int64_t outputs) : in_(in), outputs_(outputs) {}
   TORCH_ARG(int64_t, in);
@@ -54,10 +58,13 @@ struct DetectorOptions {
 class DetectorImpl : public torch::nn::Module {
  public:
   explicit DetectorImpl(const DetectorOptions& options);
-  torch::Tensor forward(const torch::Tensor& x);
+  torch::Tensor forward(const torch::Tensor& x, FeatureTaps* taps = nullptr);
 
  private:
   torch::nn::Sequential detector{nullptr};
+  // The Sequential's children, held again (not registered twice) to run them one by one.
+  std::vector<ResBlock> blocks_;
+  torch::nn::Conv2d last_conv_{nullptr};
 };
 TORCH_MODULE(Detector);
 

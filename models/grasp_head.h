@@ -3,13 +3,15 @@
 // anchor map [N, 6k, Hg, Wg] out (SPEC section 3).
 #include <torch/torch.h>
 
+#include "models/feature_taps.h"
 #include "models/mobilevit_backbone.h"
 
 namespace ragrasp::models {
 
 class GraspHeadImpl : public torch::nn::Module {
  public:
-  virtual torch::Tensor forward(const BackboneFeatures& features) = 0;
+  // `taps`, when given, records the head's named points (models/feature_taps.h).
+  virtual torch::Tensor forward(const BackboneFeatures& features, FeatureTaps* taps) = 0;
   // The grid stride in input pixels: 32 for RAGT, 16 for RARA and RAST.
   virtual int64_t stride() const = 0;
 };

@@ -11,7 +11,8 @@ namespace ragrasp::models {
 class GraspNetImpl : public torch::nn::Module {
  public:
   GraspNetImpl(MobileViTBackbone backbone, std::shared_ptr<GraspHeadImpl> head);
-  torch::Tensor forward(const torch::Tensor& images);
+  // `taps`, when given, records the named points of models/feature_taps.h; the output is the same.
+  torch::Tensor forward(const torch::Tensor& images, FeatureTaps* taps = nullptr);
   int64_t stride() const { return head_->stride(); }
 
   MobileViTBackbone backbone() const { return backbone_; }

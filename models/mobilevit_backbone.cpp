@@ -25,12 +25,20 @@ MobileViTBackboneImpl::MobileViTBackboneImpl(const MobileViTBackboneOptions& o) 
   layer_5 = register_module("layer_5", vit_stage(kChannelsS16, kChannelsS32, 240, 480, 3, o.dropout()));
 }
 
-BackboneFeatures MobileViTBackboneImpl::forward(const torch::Tensor& x) {
+BackboneFeatures MobileViTBackboneImpl::forward(const torch::Tensor& x, FeatureTaps* taps) {
   BackboneFeatures f;
-  auto y = layer_2->forward(layer_1->forward(conv_1->forward(x)));
+  auto y = conv_1->forward(x);
+  tap(taps, "backbone.conv_1", y);
+  y = layer_1->forward(y);
+  tap(taps, "backbone.layer_1", y);
+  y = layer_2->forward(y);
+  tap(taps, "backbone.layer_2", y);
   f.s8 = layer_3->forward(y);
+  tap(taps, "backbone.layer_3", f.s8);
   f.s16 = layer_4->forward(f.s8);
+  tap(taps, "backbone.layer_4", f.s16);
   f.s32 = layer_5->forward(f.s16);
+  tap(taps, "backbone.layer_5", f.s32);
   return f;
 }
 

@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include "models/conv_layer.h"
+#include "models/feature_taps.h"
 
 namespace ragrasp::models {
 
@@ -18,7 +19,7 @@ struct MobileViTBackboneOptions {
 class MobileViTBackboneImpl : public torch::nn::Module {
  public:
   explicit MobileViTBackboneImpl(const MobileViTBackboneOptions& options = {});
-  BackboneFeatures forward(const torch::Tensor& x);
+  BackboneFeatures forward(const torch::Tensor& x, FeatureTaps* taps = nullptr);
 
   static constexpr int64_t kChannelsS8 = 96, kChannelsS16 = 128, kChannelsS32 = 160;
 

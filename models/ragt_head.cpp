@@ -23,11 +23,17 @@ RagtHeadImpl::RagtHeadImpl(const RagtHeadOptions& o) : options(o) {
       "detector", Detector(DetectorOptions(o.width(), 6 * o.anchors()).blocks(o.detector_blocks())));
 }
 
-torch::Tensor RagtHeadImpl::forward(const BackboneFeatures& f) {
+torch::Tensor RagtHeadImpl::forward(const BackboneFeatures& f, FeatureTaps* taps) {
   auto x = f.s16;
-  if (options.s8_path()) x = convset1->forward(torch::cat({conv_downsampling1->forward(f.s8), f.s16}, 1));
+  if (options.s8_path()) {
+    x = convset1->forward(torch::cat({conv_downsampling1->forward(f.s8), f.s16}, 1));
+    tap(taps, "head.convset1", x);
+  }
   x = convset2->forward(torch::cat({conv_downsampling2->forward(x), f.s32}, 1));
-  return detector->forward(transformer_encoder->forward(x));
+  tap(taps, "head.convset2", x);
+  x = transformer_encoder->forward(x);
+  tap(taps, "head.transformer_encoder", x);
+  return detector->forward(x, taps);
 }
 
 }  // namespace ragrasp::models

@@ -28,7 +28,7 @@ struct RagtHeadOptions {
 class RagtHeadImpl : public GraspHeadImpl {
  public:
   explicit RagtHeadImpl(const RagtHeadOptions& options);
-  torch::Tensor forward(const BackboneFeatures& features) override;
+  torch::Tensor forward(const BackboneFeatures& features, FeatureTaps* taps) override;
   int64_t stride() const override { return 32; }
 
   RagtHeadOptions options;

@@ -14,9 +14,14 @@ RaraHeadImpl::RaraHeadImpl(const RaraHeadOptions& o) {
       "detector", Detector(DetectorOptions(kTrunkChannels, 6 * o.anchors()).blocks(o.detector_blocks())));
 }
 
-torch::Tensor RaraHeadImpl::forward(const BackboneFeatures& f) {
-  auto trunk = convset->forward(upsample_concat(f)) * region_attention->forward(f.s32);
-  return detector->forward(res_sppf->forward(trunk));
+torch::Tensor RaraHeadImpl::forward(const BackboneFeatures& f, FeatureTaps* taps) {
+  const auto trunk = convset->forward(upsample_concat(f));
+  tap(taps, "head.convset", trunk);
+  const auto attention = region_attention->forward(f.s32);
+  tap(taps, "head.region_attention", attention);
+  const auto x = res_sppf->forward(trunk * attention);
+  tap(taps, "head.res_sppf", x);
+  return detector->forward(x, taps);
 }
 
 }  // namespace ragrasp::models

@@ -21,7 +21,7 @@ struct RaraHeadOptions {
 class RaraHeadImpl : public GraspHeadImpl {
  public:
   explicit RaraHeadImpl(const RaraHeadOptions& options);
-  torch::Tensor forward(const BackboneFeatures& features) override;
+  torch::Tensor forward(const BackboneFeatures& features, FeatureTaps* taps) override;
   int64_t stride() const override { return 16; }
 
  private:

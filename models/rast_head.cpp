@@ -1,5 +1,7 @@
 #include "models/rast_head.h"
 
+#include <string>
+
 #include "models/stride16_trunk.h"
 
 namespace ragrasp::models {
@@ -16,8 +18,15 @@ RastHeadImpl::RastHeadImpl(const RastHeadOptions& o) {
       "detector", Detector(DetectorOptions(kTrunkChannels, 6 * o.anchors()).blocks(o.detector_blocks())));
 }
 
-torch::Tensor RastHeadImpl::forward(const BackboneFeatures& f) {
-  return detector->forward(semi_transformer->forward(convset->forward(upsample_concat(f))));
+torch::Tensor RastHeadImpl::forward(const BackboneFeatures& f, FeatureTaps* taps) {
+  auto x = convset->forward(upsample_concat(f));
+  tap(taps, "head.convset", x);
+  // Block by block (what semi_transformer->forward does) so that each block's output can be recorded.
+  for (size_t i = 0; i < semi_transformer->size(); ++i) {
+    x = semi_transformer->at<SemiTransformerBlockImpl>(i).forward(x);
+    if (taps) taps->record("head.semi_transformer." + std::to_string(i), x);
+  }
+  return detector->forward(x, taps);
 }
 
 }  // namespace ragrasp::models

@@ -22,7 +22,7 @@ struct RastHeadOptions {
 class RastHeadImpl : public GraspHeadImpl {
  public:
   explicit RastHeadImpl(const RastHeadOptions& options);
-  torch::Tensor forward(const BackboneFeatures& features) override;
+  torch::Tensor forward(const BackboneFeatures& features, FeatureTaps* taps) override;
   int64_t stride() const override { return 16; }
 
  private:

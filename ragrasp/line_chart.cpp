@@ -72,8 +72,11 @@ cv::Mat draw_line_chart(const LineChart& chart, cv::Size size) {
   const bool log_y = chart.log_y;
   const auto usable = [log_y](double v) { return std::isfinite(v) && (!log_y || v > 0); };
 
+  const auto x_of = [&chart](const ChartSeries& s) -> const std::vector<double>& { return s.x.empty() ? chart.x : s.x; };
   Range xr{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
   for (double x : chart.x) xr = {std::min(xr.lo, x), std::max(xr.hi, x)};
+  for (const auto& s : chart.series)
+    for (double x : s.x) xr = {std::min(xr.lo, x), std::max(xr.hi, x)};
   xr = padded(xr, false);
   Range yr{chart.y_lo, chart.y_hi};
   if (!(yr.lo < yr.hi)) {
@@ -111,7 +114,7 @@ cv::Mat draw_line_chart(const LineChart& chart, cv::Size size) {
     put_text(image, text, {area.x - 8 - text_size(text).width, py + 5});
   }
   std::vector<double> xticks = linear_ticks(xr);
-  // Epochs are whole numbers: no ticks between them.
+  // Epochs and anchor counts are whole numbers: no ticks between them.
   xticks.erase(
       std::remove_if(xticks.begin(), xticks.end(), [](double t) { return std::fabs(t - std::round(t)) > 1e-9; }),
       xticks.end());
@@ -145,12 +148,13 @@ cv::Mat draw_line_chart(const LineChart& chart, cv::Size size) {
       if (points.size() > 1) cv::polylines(image, points, false, s.colour, 2, cv::LINE_AA);
       points.clear();
     };
-    for (std::size_t i = 0; i < s.y.size() && i < chart.x.size(); ++i) {
+    const std::vector<double>& xs = x_of(s);
+    for (std::size_t i = 0; i < s.y.size() && i < xs.size(); ++i) {
       if (!usable(s.y[i])) {
         flush();
         continue;
       }
-      const cv::Point2d p = to_px(chart.x[i], s.y[i]);
+      const cv::Point2d p = to_px(xs[i], s.y[i]);
       const cv::Point q(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
       cv::circle(image, q, 3, s.colour, cv::FILLED, cv::LINE_AA);
       points.push_back(q);

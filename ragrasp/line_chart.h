@@ -1,6 +1,6 @@
 #pragma once
 // A line chart drawn with OpenCV: axes with ticks and numbers, axis labels, a title and a legend. Used
-// for a run's training curves.
+// for a run's training curves and a sweep's accuracy against the number of anchors.
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -11,6 +11,7 @@ struct ChartSeries {
   std::string name;
   std::vector<double> y;  // one value per x; non-finite values (and <= 0 on a log axis) are left out
   cv::Scalar colour;      // BGR
+  std::vector<double> x = {};  // this series' own x values; empty: the chart's
 };
 
 struct LineChart {

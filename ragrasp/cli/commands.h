@@ -11,5 +11,6 @@ void add_prepare_command(CLI::App& app);
 void add_augment_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_train_command(CLI::App& app);
+void add_report_command(CLI::App& app);
 
 }  // namespace ragrasp::cli

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   ragrasp::cli::add_augment_command(app);
   ragrasp::cli::add_evaluate_command(app);
   ragrasp::cli::add_train_command(app);
+  ragrasp::cli::add_report_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -36,6 +36,9 @@ set(RAGRASP_BASE_CORE_SOURCES
   ragrasp/runtime.cpp
   ragrasp/file_io.cpp
   ragrasp/label_weighting.cpp
+  ragrasp/image_folder.cpp
+  ragrasp/feature_similarity.cpp
+  ragrasp/contact_sheet.cpp
 )
 file(GLOB RAGRASP_DATASET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/datasets/*.cpp)
 add_library(ragrasp_base STATIC ${RAGRASP_BASE_CORE_SOURCES} ${RAGRASP_DATASET_SOURCES})

@@ -12,5 +12,7 @@ void add_augment_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_report_command(CLI::App& app);
+void add_explain_command(CLI::App& app);
+void add_similarity_command(CLI::App& app);
 
 }  // namespace ragrasp::cli

@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
   ragrasp::cli::add_evaluate_command(app);
   ragrasp::cli::add_train_command(app);
   ragrasp::cli::add_report_command(app);
+  ragrasp::cli::add_explain_command(app);
+  ragrasp::cli::add_similarity_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

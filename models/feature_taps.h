@@ -7,12 +7,12 @@
 //   RAST: head.convset, head.semi_transformer.0, head.semi_transformer.1
 //   RARA: head.convset, head.region_attention (the attention map), head.res_sppf
 //   every head: head.detector.conv_input, the input of the Detector's last (1x1) conv
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <torch/torch.h>
 
 namespace ragrasp::models {
 

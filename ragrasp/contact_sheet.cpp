@@ -28,10 +28,12 @@ void draw_tile(cv::Mat& sheet, const SheetTile& t, cv::Point at, int tile) {
   cv::rectangle(sheet, cv::Rect(at.x, at.y, tile, tile), kBackdrop, cv::FILLED);
   if (!t.image.empty()) {
     const double scale = std::min(static_cast<double>(tile) / t.image.cols, static_cast<double>(tile) / t.image.rows);
-    const cv::Size size(std::max(1, static_cast<int>(t.image.cols * scale)), std::max(1, static_cast<int>(t.image.rows * scale)));
+    const cv::Size size(std::max(1, static_cast<int>(t.image.cols * scale)),
+                        std::max(1, static_cast<int>(t.image.rows * scale)));
     cv::Mat thumb;
     cv::resize(t.image, thumb, size, 0, 0, cv::INTER_AREA);
-    thumb.copyTo(sheet(cv::Rect(at.x + (tile - size.width) / 2, at.y + (tile - size.height) / 2, size.width, size.height)));
+    thumb.copyTo(
+        sheet(cv::Rect(at.x + (tile - size.width) / 2, at.y + (tile - size.height) / 2, size.width, size.height)));
   }
   put_text(sheet, t.name, {at.x, at.y + tile + 14}, tile);
   put_text(sheet, t.note, {at.x, at.y + tile + 29}, tile);

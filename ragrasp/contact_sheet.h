@@ -8,7 +8,7 @@
 namespace ragrasp {
 
 struct SheetTile {
-  cv::Mat image;  // 8-bit BGR, any size: shown as a thumbnail with its aspect kept
+  cv::Mat image;           // 8-bit BGR, any size: shown as a thumbnail with its aspect kept
   std::string name, note;  // the two caption lines (e.g. the file name and the score)
 };
 

@@ -1,8 +1,9 @@
 #pragma once
 // Eigen-CAM (Muhammad and Yeasin, 2020): where a layer looks, as the projection of its activation onto
 // the activation's first principal direction, without gradients or class scores.
-#include <opencv2/core.hpp>
 #include <torch/torch.h>
+
+#include <opencv2/core.hpp>
 
 namespace ragrasp {
 

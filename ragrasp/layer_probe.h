@@ -1,11 +1,10 @@
 #pragma once
 // A model run for analysis (explain, similarity): the activation of one named point of the forward pass
 // (models/feature_taps.h) for an image, together with the grasps that the same pass detects.
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "ragrasp/predictor.h"
 

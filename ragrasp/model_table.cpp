@@ -23,7 +23,8 @@ std::optional<BenchBest> read_bench_best(const std::string& path, const std::str
     for (const auto& row : json.at("rows")) {
       if (row.at("batch").get<int>() != 1) continue;
       const double speed = row.at("images_per_s").get<double>();
-      if (!best || speed > best->images_per_s) best = BenchBest{row.at("path").get<std::string>(), input, speed, device};
+      if (!best || speed > best->images_per_s)
+        best = BenchBest{row.at("path").get<std::string>(), input, speed, device};
     }
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(fmt::format("{}: not a ragrasp bench file ({})", path, e.what()));
@@ -43,8 +44,9 @@ std::string model_table_markdown(const std::vector<ModelTableRow>& rows) {
       "as the paper's thop does; images/s: the fastest path of `ragrasp bench` at batch 1 on this machine. The "
       "paper measured on an NVIDIA A40.\n\n",
       sizes);
-  md += "| Model | Parameters (M) | GMACs | Images/s | Measured with | Paper parameters (M) | Paper GMACs | "
-        "Paper images/s (A40) |\n|---|---|---|---|---|---|---|---|\n";
+  md +=
+      "| Model | Parameters (M) | GMACs | Images/s | Measured with | Paper parameters (M) | Paper GMACs | "
+      "Paper images/s (A40) |\n|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : rows) {
     md += fmt::format("| {} | {:.2f} | {:.2f} |", r.info.model, r.info.parameters / 1e6, r.info.macs.counted() / 1e9);
     md += r.bench ? fmt::format(" {:.1f} | {}, {} px{} |", r.bench->images_per_s, r.bench->path, r.bench->input,

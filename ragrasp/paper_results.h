@@ -13,9 +13,9 @@ struct PaperModelSize {
   double parameters_m, gmacs, images_per_s;
 };
 inline constexpr std::array<PaperModelSize, 4> kPaperTable2{{{"RARA-3", 17.96, 13.45, 815.2},
-                                                              {"RAST-3", 19.64, 10.55, 669.6},
-                                                              {"RAGT-2/3", 17.94, 6.88, 844.0},
-                                                              {"RAGT-3/3", 17.77, 8.39, 742.4}}};
+                                                             {"RAST-3", 19.64, 10.55, 669.6},
+                                                             {"RAGT-2/3", 17.94, 6.88, 844.0},
+                                                             {"RAGT-3/3", 17.77, 8.39, 742.4}}};
 
 // Table 3, in %.
 struct PaperAccuracy {
@@ -23,9 +23,9 @@ struct PaperAccuracy {
   double sss, nss, mean;
 };
 inline constexpr std::array<PaperAccuracy, 4> kPaperTable3{{{"RARA-3", 98.2, 94.8, 96.5},
-                                                             {"RAST-9", 97.6, 97.2, 97.4},
-                                                             {"RAGT-2/3", 98.6, 98.0, 98.3},
-                                                             {"RAGT-3/3", 99.2, 98.8, 99.0}}};
+                                                            {"RAST-9", 97.6, 97.2, 97.4},
+                                                            {"RAGT-2/3", 98.6, 98.0, 98.3},
+                                                            {"RAGT-3/3", 99.2, 98.8, 99.0}}};
 
 // The sensitivity sweeps of RAGT-3/3, the mean of SSS and NSS in %, at kAngleSweepDeg and kIouSweep.
 inline constexpr const char* kPaperSweepModel = "RAGT-3/3";

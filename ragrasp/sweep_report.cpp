@@ -139,12 +139,11 @@ std::string runs_table(const std::vector<SweepModel>& models) {
       "|---|---|---|---|---|---|---|---|\n";
   for (const SweepModel& m : models) {
     const bool done = m.line.status == SweepStatus::kDone;
-    table += fmt::format(
-        "| {} | {} | {} | {} | {} | {} | {} | {} |\n", cell(m.line.model), cell(m.line.config),
-        m.anchors > 0 ? std::to_string(m.anchors) : "-", status_name(m.status), done ? cell(m.line.run) : "",
-        m.results ? fmt::format("{} ({})", m.epochs, m.epoch) : "",
-        m.results ? fmt::format("{} / {}", m.results->sss.images, m.results->nss.images) : "",
-        m.line.seconds ? fmt::format("{:.2f}", *m.line.seconds / 3600.0) : "-");
+    table += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} |\n", cell(m.line.model), cell(m.line.config),
+                         m.anchors > 0 ? std::to_string(m.anchors) : "-", status_name(m.status),
+                         done ? cell(m.line.run) : "", m.results ? fmt::format("{} ({})", m.epochs, m.epoch) : "",
+                         m.results ? fmt::format("{} / {}", m.results->sss.images, m.results->nss.images) : "",
+                         m.line.seconds ? fmt::format("{:.2f}", *m.line.seconds / 3600.0) : "-");
   }
   return table;
 }
@@ -160,9 +159,8 @@ std::string sensitivity_sections(const std::vector<SweepModel>& models, const st
   std::vector<std::string> notes;
   bool paper_model = false;
   for (const std::string& name : names) {
-    const auto it = std::find_if(models.begin(), models.end(), [&](const SweepModel& m) {
-      return same_model(m.line.model, name);
-    });
+    const auto it =
+        std::find_if(models.begin(), models.end(), [&](const SweepModel& m) { return same_model(m.line.model, name); });
     if (it == models.end()) {
       std::string known;
       for (const SweepModel& m : models) known += (known.empty() ? "" : ", ") + m.line.model;
@@ -179,7 +177,8 @@ std::string sensitivity_sections(const std::vector<SweepModel>& models, const st
   if (!tables.empty())
     md += angle_sweep_markdown(tables) + (paper_model ? paper_sweep_row(kPaperAngleSweepMean) : "") + "\n";
   md += "## Sensitivity to the IoU threshold (angle <= 30 deg)\n\n";
-  if (!tables.empty()) md += iou_sweep_markdown(tables) + (paper_model ? paper_sweep_row(kPaperIouSweepMean) : "") + "\n";
+  if (!tables.empty())
+    md += iou_sweep_markdown(tables) + (paper_model ? paper_sweep_row(kPaperIouSweepMean) : "") + "\n";
   for (const std::string& note : notes) md += note;
   return md;
 }
@@ -196,7 +195,8 @@ std::vector<SweepLine> read_sweep_tsv(const std::string& path) {
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open (not a sweep folder?)", path));
   std::string line;
   if (!std::getline(in, line) || line != kTsvHeader)
-    throw std::runtime_error(fmt::format("{}:1: expected the header {}", path, "model<TAB>config<TAB>status<TAB>run<TAB>seconds"));
+    throw std::runtime_error(
+        fmt::format("{}:1: expected the header {}", path, "model<TAB>config<TAB>status<TAB>run<TAB>seconds"));
   std::vector<SweepLine> out;
   for (int number = 2; std::getline(in, line); ++number) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -279,13 +279,12 @@ cv::Mat accuracy_vs_anchors_chart(const std::vector<SweepModel>& models) {
   for (const SweepModel& m : models) {
     if (!m.results || !m.architecture || m.anchors <= 0) continue;
     const auto& r = *m.results;
-    points[*m.architecture].push_back({m.anchors, 100 * r.sss.accuracy(), 100 * r.nss.accuracy(),
-                                       100 * mean_of_subsets({r.sss, r.nss}).accuracy()});
+    points[*m.architecture].push_back(
+        {m.anchors, 100 * r.sss.accuracy(), 100 * r.nss.accuracy(), 100 * mean_of_subsets({r.sss, r.nss}).accuracy()});
   }
   for (auto& [architecture, list] : points)
-    std::stable_sort(list.begin(), list.end(), [](const AnchorPoint& a, const AnchorPoint& b) {
-      return a.anchors < b.anchors;
-    });
+    std::stable_sort(list.begin(), list.end(),
+                     [](const AnchorPoint& a, const AnchorPoint& b) { return a.anchors < b.anchors; });
   const auto column = [](const std::vector<AnchorPoint>& list, double AnchorPoint::*field) {
     std::vector<double> x, y;
     for (const AnchorPoint& p : list) x.push_back(p.anchors), y.push_back(p.*field);
@@ -293,21 +292,19 @@ cv::Mat accuracy_vs_anchors_chart(const std::vector<SweepModel>& models) {
   };
   const cv::Size panel(640, 420);
   if (points.size() <= 1) {
-    std::string name = "Accuracy";
-    LineChart chart{"", "anchors", "accuracy (%)", {}, {}};
+    LineChart chart{"Accuracy against anchors", "anchors", "accuracy (%)", {}, {}};
     if (!points.empty()) {
       for (const auto& style : kArchitectures)
-        if (style.architecture == points.begin()->first) name = style.name;
+        if (style.architecture == points.begin()->first)
+          chart.title = std::string(style.name) + ": accuracy against anchors";
       const auto& list = points.begin()->second;
-      for (const auto& [label, field, colour] :
-           {std::tuple{"mean", &AnchorPoint::mean, cv::Scalar(40, 40, 40)},
-            std::tuple{"SSS", &AnchorPoint::sss, cv::Scalar(200, 120, 0)},
-            std::tuple{"NSS", &AnchorPoint::nss, cv::Scalar(0, 0, 200)}}) {
+      for (const auto& [label, field, colour] : {std::tuple{"mean", &AnchorPoint::mean, cv::Scalar(40, 40, 40)},
+                                                 std::tuple{"SSS", &AnchorPoint::sss, cv::Scalar(200, 120, 0)},
+                                                 std::tuple{"NSS", &AnchorPoint::nss, cv::Scalar(0, 0, 200)}}) {
         auto [x, y] = column(list, field);
         chart.series.push_back({label, y, colour, x});
       }
     }
-    chart.title = name + " against anchors (angle <= 30 deg, IoU >= 0.25)";
     return draw_line_chart(chart, panel);
   }
   std::vector<cv::Mat> panels;

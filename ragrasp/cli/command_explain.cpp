@@ -1,10 +1,10 @@
 // ragrasp explain: where a layer of a trained model looks. Eigen-CAM heatmaps of the layer, overlaid on each
 // image with the model's most confident grasp.
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <iostream>
 #include <memory>
-
-#include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "datasets/grasp_drawing.h"
@@ -56,16 +56,17 @@ void run(const ExplainArgs& args) {
       const Detection& best = probed.detections.detections.front();
       const Grasp g = to_image_space(best.grasp, probed.detections.letterbox);
       draw_grasp(picture, g);
-      grasp = fmt::format("grasp {:.3f} at ({:.1f}, {:.1f}), {:.1f} deg", best.confidence, g.cx, g.cy, g.theta * 180 / kPi);
+      grasp =
+          fmt::format("grasp {:.3f} at ({:.1f}, {:.1f}), {:.1f} deg", best.confidence, g.cx, g.cy, g.theta * 180 / kPi);
     }
     const std::string png = (fs::path(args.out) / (fs::path(path).stem().string() + "_eigencam.png")).string();
     std::vector<uchar> bytes;
     cv::imencode(".png", picture, bytes);
     write_file_atomically(png, std::string(bytes.begin(), bytes.end()));
-    std::cout << fmt::format("{}: {} [{}], {} -> {}\n", path, args.layer,
-                             shape_text(std::vector<int64_t>(probed.activation.sizes().begin(),
-                                                             probed.activation.sizes().end())),
-                             grasp, png);
+    std::cout << fmt::format(
+        "{}: {} [{}], {} -> {}\n", path, args.layer,
+        shape_text(std::vector<int64_t>(probed.activation.sizes().begin(), probed.activation.sizes().end())), grasp,
+        png);
   }
 }
 

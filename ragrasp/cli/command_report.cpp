@@ -1,11 +1,11 @@
 // ragrasp report sweep | models: a sweep of trained models in the layout of the paper's Tables 3 to 7, and
 // the model zoo's sizes and speeds in the layout of its Table 2.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <memory>
-
-#include <fmt/format.h>
 
 #include "ragrasp/cli/commands.h"
 #include "ragrasp/config.h"

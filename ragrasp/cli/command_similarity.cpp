@@ -1,11 +1,11 @@
 // ragrasp similarity: the representation study. The flattened features of one layer for every image of a
 // folder, and for each query image the most and least similar of them by cosine similarity, as a contact
 // sheet and a CSV.
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <iostream>
 #include <memory>
-
-#include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "ragrasp/cli/commands.h"
@@ -51,7 +51,8 @@ void run(const SimilarityArgs& args) {
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     const auto f = features(probe, read_image(candidates[i]), args.layer);
     for (std::size_t q = 0; q < args.queries.size(); ++q)
-      if (!fs::equivalent(candidates[i], args.queries[q])) scores[q].push_back({i, cosine_similarity(query_features[q], f)});
+      if (!fs::equivalent(candidates[i], args.queries[q]))
+        scores[q].push_back({i, cosine_similarity(query_features[q], f)});
   }
 
   fs::create_directories(args.out);
@@ -67,8 +68,8 @@ void run(const SimilarityArgs& args) {
       const Similarity& low = ranked[ranked.size() - 1 - r];
       least.push_back(tile(candidates[low.index], fmt::format("cos {:.4f}", low.cosine)));
     }
-    const std::string title = fmt::format("{}: cosine similarity of {} over {} images", fs::path(query).filename().string(),
-                                          args.layer, ranked.size());
+    const std::string title = fmt::format("{}: cosine similarity of {} over {} images",
+                                          fs::path(query).filename().string(), args.layer, ranked.size());
     std::vector<uchar> bytes;
     cv::imencode(".png", draw_contact_sheet(title, tile(query, "query"), most, least), bytes);
     // The query's index keeps two queries of the same name apart.
@@ -90,7 +91,8 @@ void run(const SimilarityArgs& args) {
 
 void add_similarity_command(CLI::App& app) {
   auto args = std::make_shared<SimilarityArgs>();
-  auto* cmd = app.add_subcommand("similarity", "Images of a folder ranked by the cosine similarity of a layer's features");
+  auto* cmd =
+      app.add_subcommand("similarity", "Images of a folder ranked by the cosine similarity of a layer's features");
   cmd->add_option("config", args->config, "Model config (YAML)")->required();
   cmd->add_option("--weights", args->weights, "ragrasp checkpoint or the authors' .pth")->required();
   cmd->add_option("--images", args->images, "Folder of the images to rank")->required();

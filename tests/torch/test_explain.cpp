@@ -54,13 +54,16 @@ TEST(FeatureTaps, EveryHeadNamesItsPointsAndKeepsItsOutput) {
     std::vector<std::string> points;
     int64_t detector_width, grid;
   } cases[] = {
-      {"ragt-3-3.yaml", with_backbone({"head.convset1", "head.convset2", "head.transformer_encoder",
-                                       "head.detector.conv_input"}), 240, 2},
+      {"ragt-3-3.yaml",
+       with_backbone({"head.convset1", "head.convset2", "head.transformer_encoder", "head.detector.conv_input"}), 240,
+       2},
       {"ragt-2-3.yaml", with_backbone({"head.convset2", "head.transformer_encoder", "head.detector.conv_input"}), 0, 2},
-      {"rast-9.yaml", with_backbone({"head.convset", "head.semi_transformer.0", "head.semi_transformer.1",
-                                     "head.detector.conv_input"}), 288, 4},
-      {"rara-3.yaml", with_backbone({"head.convset", "head.region_attention", "head.res_sppf",
-                                     "head.detector.conv_input"}), 288, 4},
+      {"rast-9.yaml",
+       with_backbone(
+           {"head.convset", "head.semi_transformer.0", "head.semi_transformer.1", "head.detector.conv_input"}),
+       288, 4},
+      {"rara-3.yaml",
+       with_backbone({"head.convset", "head.region_attention", "head.res_sppf", "head.detector.conv_input"}), 288, 4},
   };
   torch::NoGradGuard no_grad;
   for (const auto& c : cases) {
@@ -219,13 +222,14 @@ TEST(CliSimilarity, SheetsAndScoresOfEachQuery) {
   const std::string dir = temp_dir("similarity");
   const TinyModel m = tiny_model(dir);
   fs::create_directories(dir + "/images");
-  for (int i = 0; i < 4; ++i) cv::imwrite(dir + "/images/scene" + std::to_string(i) + ".png", noise_image(64, 64, 10 + i));
+  for (int i = 0; i < 4; ++i)
+    cv::imwrite(dir + "/images/scene" + std::to_string(i) + ".png", noise_image(64, 64, 10 + i));
   // A copy of scene2 from outside the folder: scene2 is its most similar image, at cosine 1.
   cv::imwrite(dir + "/copy.png", noise_image(64, 64, 12));
 
-  const auto run = run_ragrasp("similarity " + m.config + " --weights " + m.weights + " --images " + dir +
-                               "/images --query " + dir + "/copy.png " + dir + "/images/scene0.png --top 2 --out " +
-                               dir + "/out");
+  const auto run =
+      run_ragrasp("similarity " + m.config + " --weights " + m.weights + " --images " + dir + "/images --query " + dir +
+                  "/copy.png " + dir + "/images/scene0.png --top 2 --out " + dir + "/out");
   ASSERT_EQ(run.code, 0) << run.output;
   std::ifstream csv(dir + "/out/similarity.csv");
   std::vector<std::string> lines;
@@ -235,7 +239,8 @@ TEST(CliSimilarity, SheetsAndScoresOfEachQuery) {
   EXPECT_EQ(lines[0], "query,rank,image,cosine");
   EXPECT_EQ(lines[1], dir + "/copy.png,1," + dir + "/images/scene2.png,1.000000");
   EXPECT_EQ(lines[5].rfind(dir + "/images/scene0.png,1,", 0), 0u);
-  for (size_t i = 5; i < 8; ++i) EXPECT_EQ(lines[i].find("images/scene0.png", lines[i].find(',') + 1), std::string::npos);
+  for (size_t i = 5; i < 8; ++i)
+    EXPECT_EQ(lines[i].find("images/scene0.png", lines[i].find(',') + 1), std::string::npos);
 
   // Two columns of results after the query: 10 + 3 * 170 wide, 30 + 2 * (22 + 160 + 34) + 10 high.
   for (const char* sheet : {"/out/1-copy_similar.png", "/out/2-scene0_similar.png"}) {

@@ -111,8 +111,9 @@ TEST(SweepReport, Table3RunsAndChartOfAMixedSweep) {
   const std::string md = read_text(dir + "/report.md");
 
   EXPECT_TRUE(has_line(md, "# Sweep report: " + fs::path(dir).filename().string())) << md;
-  EXPECT_TRUE(has_line(md, "7 models: 3 done, 3 failed, 1 pending. Accuracy of the most confident grasp of each "
-                           "test image, correct within 30 deg and at IoU >= 0.25 of some label (SPEC section 5)."))
+  EXPECT_TRUE(has_line(md,
+                       "7 models: 3 done, 3 failed, 1 pending. Accuracy of the most confident grasp of each "
+                       "test image, correct within 30 deg and at IoU >= 0.25 of some label (SPEC section 5)."))
       << md;
   const std::string table3 =
       "## Accuracy (the paper's Table 3)\n\n"
@@ -123,7 +124,8 @@ TEST(SweepReport, Table3RunsAndChartOfAMixedSweep) {
       "| RAST-9 | 97.6 | 97.2 | 97.4 |\n"
       "| RARA-1 | failed: out of memory \\| killed | | |\n"
       "| RAGT-3/15 | pending | | |\n"
-      "| RAGT-3/1 | failed: " + dir + "/runs/ragt-3-1-1/results.json: missing (the run did not finish?) | | |\n";
+      "| RAGT-3/1 | failed: " +
+      dir + "/runs/ragt-3-1-1/results.json: missing (the run did not finish?) | | |\n";
   EXPECT_NE(md.find(table3), std::string::npos) << md;
   // The unparsable file is named, with the parser's own words after it.
   EXPECT_NE(md.find("| RAGT-3/4 | failed: " + dir + "/runs/ragt-3-4-1/results.json: not a results file ("),
@@ -137,12 +139,15 @@ TEST(SweepReport, Table3RunsAndChartOfAMixedSweep) {
       "| RAST-9 | 97.6 | 97.2 | 97.4 |\n";
   EXPECT_NE(md.find(paper), std::string::npos) << md;
   EXPECT_TRUE(has_line(md, "![Accuracy against the number of anchors](accuracy_vs_anchors.png)"));
-  EXPECT_TRUE(has_line(md, "| Model | Config | Anchors | Status | Run | Epochs (best) | Test images SSS / NSS | Hours |"));
-  EXPECT_TRUE(has_line(md, "| RAGT-3/3 | " + kConfigs + "/ragt-3-3.yaml | 3 | done | runs/ragt-3-3-1 | 30 (12) | "
+  EXPECT_TRUE(
+      has_line(md, "| Model | Config | Anchors | Status | Run | Epochs (best) | Test images SSS / NSS | Hours |"));
+  EXPECT_TRUE(has_line(md, "| RAGT-3/3 | " + kConfigs +
+                               "/ragt-3-3.yaml | 3 | done | runs/ragt-3-3-1 | 30 (12) | "
                                "500 / 500 | 1.25 |"))
       << md;
   // Without a config.yaml in its run, the anchors come from the tsv's config.
-  EXPECT_TRUE(has_line(md, "| RAGT-3/9 | " + kConfigs + "/ragt-3-9.yaml | 9 | done | runs/ragt-3-9-1 | 30 (12) | "
+  EXPECT_TRUE(has_line(md, "| RAGT-3/9 | " + kConfigs +
+                               "/ragt-3-9.yaml | 9 | done | runs/ragt-3-9-1 | 30 (12) | "
                                "500 / 500 | 1.50 |"))
       << md;
   EXPECT_TRUE(has_line(md, "| RARA-1 | " + kConfigs + "/rara-1.yaml | 1 | failed |  |  |  | 0.02 |")) << md;
@@ -194,7 +199,8 @@ TEST(SweepReport, SensitivityTablesOfSeveralModels) {
         try {
           write_sweep_report(dir, {"RAGT-2/3"});
         } catch (const std::runtime_error& e) {
-          EXPECT_NE(std::string(e.what()).find("--sensitivity RAGT-2/3: no such model in the sweep"), std::string::npos);
+          EXPECT_NE(std::string(e.what()).find("--sensitivity RAGT-2/3: no such model in the sweep"),
+                    std::string::npos);
           throw;
         }
       },
@@ -278,7 +284,8 @@ TEST(ModelTable, Table2RowsWithAndWithoutBench) {
             "| RAGT-3/1 | 17.74 | 8.38 | - | - | | | |\n");
 
   // No batch-1 row: no speed. Another model's file, or one that does not parse: an error naming it.
-  std::ofstream(bench) << R"({"model": "RAGT-3/3", "input": 416, "rows": [{"path": "eager", "batch": 8, "images_per_s": 3}]})";
+  std::ofstream(bench)
+      << R"({"model": "RAGT-3/3", "input": 416, "rows": [{"path": "eager", "batch": 8, "images_per_s": 3}]})";
   EXPECT_FALSE(read_bench_best(bench, "RAGT-3/3").has_value());
   try {
     read_bench_best(bench, "RAST-9");

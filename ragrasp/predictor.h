@@ -1,7 +1,5 @@
 #pragma once
-// Running a trained model on images of any size: the SPEC section 2 letterbox in, decoded grasps out,
-// through an InferenceEngine (by default the optimised TorchScript path, on the GPU when there is one).
-#include <memory>
+// Running a trained model on images of any size: the SPEC section 2 letterbox in, decoded grasps out.
 #include <string>
 #include <vector>
 
@@ -11,7 +9,6 @@
 #include "models/grasp_net.h"
 #include "ragrasp/anchor_coder.h"
 #include "ragrasp/config.h"
-#include "ragrasp/inference_engine.h"
 #include "ragrasp/weights.h"
 
 namespace ragrasp {
@@ -23,8 +20,9 @@ struct ImageDetections {
 
 class Predictor {
  public:
-  // Builds the config's model, loads `weights` (any kind load_weights accepts) and prepares the engine.
-  Predictor(const Config& config, const std::string& weights, const InferenceOptions& options = default_options());
+  // Builds the config's model, loads `weights` (any kind load_weights accepts) and moves it to the GPU
+  // when LibTorch has CUDA and one is present.
+  Predictor(const Config& config, const std::string& weights);
 
   ImageDetections detect(const cv::Mat& bgr, int top_k, double threshold);
   // The raw head output for a batch of model-ready images [N, 3, S, S].
@@ -33,21 +31,15 @@ class Predictor {
   const AnchorConfig& anchors() const { return anchors_; }
   const ModelConfig& model_config() const { return config_.model; }
   const LoadSummary& weights() const { return weights_; }
-  const InferenceEngine& engine() const { return *engine_; }
-
-  // The optimised TorchScript path on default_inference_device().
-  static InferenceOptions default_options();
 
  private:
   Config config_;
   AnchorConfig anchors_;
+  models::GraspNet net_{nullptr};
   LoadSummary weights_;
-  std::unique_ptr<InferenceEngine> engine_;
+  torch::Device device_{torch::kCPU};
 };
 
 AnchorConfig anchor_config_of(const ModelConfig& model);
-// The anchors a weights file was trained with: a ragrasp checkpoint records them; for other files (the
-// authors' state dict, an ImageNet backbone) they are the config's.
-AnchorConfig anchor_config_of_weights(const ModelConfig& model, const std::string& weights);
 
 }  // namespace ragrasp

@@ -78,10 +78,10 @@ GlobalTransformerImpl::GlobalTransformerImpl(const GlobalTransformerOptions& o) 
 }
 
 torch::Tensor GlobalTransformerImpl::forward(const torch::Tensor& x) {
-  const int64_t batch = x.size(0), channels = x.size(1), height = x.size(2), width = x.size(3);
+  const int64_t channels = x.size(1), height = x.size(2), width = x.size(3);  // batch -1: traceable
   auto tokens = position_encoding->forward(x.flatten(2).transpose(1, 2));
   tokens = transformer_encoder->forward(tokens);
-  return tokens.transpose(1, 2).reshape({batch, channels, height, width});
+  return tokens.transpose(1, 2).reshape({-1, channels, height, width});
 }
 
 }  // namespace ragrasp::models

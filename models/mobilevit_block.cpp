@@ -26,7 +26,8 @@ MobileViTBlockImpl::MobileViTBlockImpl(const MobileViTBlockOptions& o) : options
 
 torch::Tensor MobileViTBlockImpl::forward(const torch::Tensor& x) {
   auto fm = local_rep->forward(x);
-  const int64_t batch = fm.size(0), dim = fm.size(1), height = fm.size(2), width = fm.size(3);
+  // The batch is left as -1 in every reshape so that a traced graph (ragrasp export) takes any batch size.
+  const int64_t dim = fm.size(1), height = fm.size(2), width = fm.size(3);
   const int64_t p = options.patch();
   // Sizes that are not a multiple of the patch are resized up to one and back, as ml-cvnets does.
   const int64_t new_h = (height + p - 1) / p * p, new_w = (width + p - 1) / p * p;
@@ -37,9 +38,9 @@ torch::Tensor MobileViTBlockImpl::forward(const torch::Tensor& x) {
   const int64_t nh = new_h / p, nw = new_w / p;
   // [B, d, nh, p, nw, p] -> [B, p, p, nh, nw, d] -> [B*p*p, nh*nw, d]: tokens at the same position inside
   // each patch form one sequence.
-  auto patches = fm.reshape({batch, dim, nh, p, nw, p}).permute({0, 3, 5, 2, 4, 1}).reshape({batch * p * p, nh * nw, dim});
+  auto patches = fm.reshape({-1, dim, nh, p, nw, p}).permute({0, 3, 5, 2, 4, 1}).reshape({-1, nh * nw, dim});
   patches = global_rep->forward(patches);
-  fm = patches.reshape({batch, p, p, nh, nw, dim}).permute({0, 5, 3, 1, 4, 2}).reshape({batch, dim, new_h, new_w});
+  fm = patches.reshape({-1, p, p, nh, nw, dim}).permute({0, 5, 3, 1, 4, 2}).reshape({-1, dim, new_h, new_w});
   if (resized)
     fm = F::interpolate(fm, F::InterpolateFuncOptions().size(std::vector<int64_t>{height, width})
                                 .mode(torch::kBilinear).align_corners(false));

@@ -9,4 +9,12 @@ namespace ragrasp {
 // in place (or the user chose one).
 void ensure_openmp_policy(int argc, char** argv);
 
+// glibc's malloc hands large freed blocks back to the kernel (munmap, heap trimming), so every forward pass
+// faults its activations and attention maps in again: a 416 px RAGT-3/3 pass took ~47,000 page faults
+// (~180 MB). On these virtual machines that cost up to 3-4x the pass's time while other jobs ran (little on
+// an idle machine). This keeps freed memory in the process (no mmap for large blocks, no trimming); the
+// peak stays reserved. RAGRASP_DEFAULT_MALLOC=1 leaves glibc's defaults (for comparisons). Returns whether
+// it applied.
+bool keep_freed_memory();
+
 }  // namespace ragrasp

@@ -6,6 +6,7 @@
 
 int main(int argc, char** argv) {
   ragrasp::ensure_openmp_policy(argc, argv);
+  ragrasp::keep_freed_memory();
   CLI::App app{"ragrasp: rotation-anchor grasp detection (RA-GraspNet) on LibTorch"};
   app.require_subcommand(1);
   ragrasp::cli::add_info_command(app);

@@ -61,7 +61,7 @@ std::string subset_code(const std::string& folder) {
   return folder;
 }
 
-std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+std::vector<Detection> best_detections(const RawForward& forward, const std::vector<PreparedSample>& samples,
                                        const AnchorConfig& anchors, const EvalOptions& options) {
   std::vector<Detection> out(samples.size());
   if (samples.empty()) return out;
@@ -70,24 +70,44 @@ std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<
   batch_options.shuffle = false;
   batch_options.workers = options.workers;
   GraspBatches batches(samples, batch_options);
-  net->eval();
   torch::NoGradGuard no_grad;
   batches.start_epoch(0);
   while (auto batch = batches.next()) {
-    const torch::Tensor decoded = decode(net->forward(batch->images.to(options.device)), anchors).cpu();
+    const torch::Tensor decoded = decode(forward(batch->images), anchors).cpu();
     for (std::size_t i = 0; i < batch->indices.size(); ++i)
       out[batch->indices[i]] = select_detections(decoded[static_cast<int64_t>(i)], 1).front();
   }
   return out;
 }
 
-MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
-                                 const AnchorConfig& anchors, const EvalOptions& options) {
-  const std::vector<Detection> best = best_detections(net, samples, anchors, options);
+std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                       const AnchorConfig& anchors, const EvalOptions& options) {
+  net->eval();
+  return best_detections([&](const torch::Tensor& images) { return net->forward(images.to(options.device)); },
+                         samples, anchors, options);
+}
+
+namespace {
+
+MetricAccumulator score(const std::vector<Detection>& best, const std::vector<PreparedSample>& samples) {
   MetricAccumulator metric;
   for (std::size_t i = 0; i < samples.size(); ++i)
     metric.add(best[i].grasp, samples[i].grasps, subset_code(samples[i].subset));
   return metric;
+}
+
+}  // namespace
+
+MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                 const AnchorConfig& anchors, const EvalOptions& options) {
+  return score(best_detections(net, samples, anchors, options), samples);
+}
+
+MetricAccumulator evaluate_model(InferenceEngine& engine, const std::vector<PreparedSample>& samples,
+                                 const AnchorConfig& anchors, const EvalOptions& options) {
+  return score(best_detections([&](const torch::Tensor& images) { return engine.raw(images); }, samples, anchors,
+                               options),
+               samples);
 }
 
 std::vector<std::string> write_detection_images(models::GraspNet& net, const std::vector<PreparedSample>& samples,
@@ -148,13 +168,16 @@ CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const s
                                          out.checkpoint, config.model.input_size));
   models::GraspNet net = build_model(config.model);
   load_checkpoint(out.checkpoint, net, nullptr, config.model.name);
-  net->to(options.device);
   out.model = meta.model;
   out.epoch = meta.epoch;
   // The anchors the model was trained with (recorded in the checkpoint), whatever the evaluation set's mean.
   AnchorConfig anchors = anchor_config_of(config.model);
   anchors.anchor_w = meta.anchor_w, anchors.anchor_h = meta.anchor_h;
-  out.metric = evaluate_model(net, first_per_subset(set.test, test_limit), anchors, options);
+  InferenceOptions inference = options.inference;
+  inference.device = options.device;
+  InferenceEngine engine(config.model, net, anchors, inference);
+  out.engine = engine.description();
+  out.metric = evaluate_model(engine, first_per_subset(set.test, test_limit), anchors, options);
   return out;
 }
 

@@ -3,12 +3,14 @@
 // its labels, collected by subset under the paper's codes (SSS, NSS, MOS).
 #include <torch/torch.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "datasets/prepare.h"
 #include "models/grasp_net.h"
 #include "ragrasp/anchor_coder.h"
+#include "ragrasp/inference_engine.h"
 #include "ragrasp/metric.h"
 
 namespace ragrasp {
@@ -20,13 +22,23 @@ struct EvalOptions {
   int batch_size = 8;
   int workers = 1;
   torch::Device device = torch::kCPU;
+  // How evaluate_checkpoint runs the model (its device is `device`): by default the optimised TorchScript
+  // path. The functions that take a GraspNet run it eagerly, as the trainer does between epochs.
+  InferenceOptions inference{};
 };
+
+// The raw head output [N, 6k, Hg, Wg] of a batch of model-ready images.
+using RawForward = std::function<torch::Tensor(const torch::Tensor& images)>;
 
 // The most confident grasp of each sample, in the samples' order (the model is put in eval mode).
 std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
                                        const AnchorConfig& anchors, const EvalOptions& options);
+std::vector<Detection> best_detections(const RawForward& forward, const std::vector<PreparedSample>& samples,
+                                       const AnchorConfig& anchors, const EvalOptions& options);
 
 MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                 const AnchorConfig& anchors, const EvalOptions& options);
+MetricAccumulator evaluate_model(InferenceEngine& engine, const std::vector<PreparedSample>& samples,
                                  const AnchorConfig& anchors, const EvalOptions& options);
 
 // Draws `count` samples spread over the list (every subset gets its share), the labels thin and grey, the
@@ -42,6 +54,7 @@ std::vector<std::string> write_detection_images(models::GraspNet& net, const std
 // test limit recorded in its run.json).
 struct CheckpointEvaluation {
   std::string checkpoint, model, data;
+  std::string engine;  // how the model ran (InferenceEngine::description)
   int epoch = 0;
   MetricAccumulator metric;
 };

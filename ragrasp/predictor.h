@@ -1,5 +1,7 @@
 #pragma once
-// Running a trained model on images of any size: the SPEC section 2 letterbox in, decoded grasps out.
+// Running a trained model on images of any size: the SPEC section 2 letterbox in, decoded grasps out,
+// through an InferenceEngine (by default the optimised TorchScript path, on the GPU when there is one).
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -9,6 +11,7 @@
 #include "models/grasp_net.h"
 #include "ragrasp/anchor_coder.h"
 #include "ragrasp/config.h"
+#include "ragrasp/inference_engine.h"
 #include "ragrasp/weights.h"
 
 namespace ragrasp {
@@ -20,9 +23,8 @@ struct ImageDetections {
 
 class Predictor {
  public:
-  // Builds the config's model, loads `weights` (any kind load_weights accepts) and moves it to the GPU
-  // when LibTorch has CUDA and one is present.
-  Predictor(const Config& config, const std::string& weights);
+  // Builds the config's model, loads `weights` (any kind load_weights accepts) and prepares the engine.
+  Predictor(const Config& config, const std::string& weights, const InferenceOptions& options = default_options());
 
   ImageDetections detect(const cv::Mat& bgr, int top_k, double threshold);
   // The raw head output for a batch of model-ready images [N, 3, S, S].
@@ -31,15 +33,21 @@ class Predictor {
   const AnchorConfig& anchors() const { return anchors_; }
   const ModelConfig& model_config() const { return config_.model; }
   const LoadSummary& weights() const { return weights_; }
+  const InferenceEngine& engine() const { return *engine_; }
+
+  // The optimised TorchScript path on default_inference_device().
+  static InferenceOptions default_options();
 
  private:
   Config config_;
   AnchorConfig anchors_;
-  models::GraspNet net_{nullptr};
   LoadSummary weights_;
-  torch::Device device_{torch::kCPU};
+  std::unique_ptr<InferenceEngine> engine_;
 };
 
 AnchorConfig anchor_config_of(const ModelConfig& model);
+// The anchors a weights file was trained with: a ragrasp checkpoint records them; for other files (the
+// authors' state dict, an ImageNet backbone) they are the config's.
+AnchorConfig anchor_config_of_weights(const ModelConfig& model, const std::string& weights);
 
 }  // namespace ragrasp

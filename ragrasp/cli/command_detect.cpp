@@ -9,6 +9,7 @@
 
 #include "datasets/grasp_drawing.h"
 #include "ragrasp/cli/commands.h"
+#include "ragrasp/cli/inference_flags.h"
 #include "ragrasp/file_io.h"
 #include "ragrasp/image_tensor.h"
 #include "ragrasp/predictor.h"
@@ -22,12 +23,14 @@ struct DetectArgs {
   int top_k = 0;
   double threshold = 0.5;
   bool original_coords = false;
+  InferenceFlags flags;
 };
 
 void run(const DetectArgs& args) {
-  Predictor predictor(load_config(args.config), args.weights);
+  Predictor predictor(load_config(args.config), args.weights, args.flags.options());
   std::cout << fmt::format("weights: {} ({} tensors loaded, {} ignored) from {}\n", predictor.weights().kind,
                            predictor.weights().loaded, predictor.weights().ignored.size(), args.weights);
+  std::cout << "inference: " << predictor.engine().description() << "\n";
   cv::Mat image = read_image(args.image);
   const auto result = predictor.detect(image, args.top_k, args.threshold);
 
@@ -76,6 +79,7 @@ void add_detect_command(CLI::App& app) {
   cmd->add_option("--json", args->json, "Write the detections as JSON");
   cmd->add_flag("--original-coords", args->original_coords,
                 "JSON coordinates in the image's own pixels instead of model-input pixels");
+  args->flags.add_to(cmd);
   cmd->callback([args] { run(*args); });
 }
 

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "ragrasp/cli/commands.h"
+#include "ragrasp/cli/inference_flags.h"
 #include "ragrasp/eval_report.h"
 #include "ragrasp/evaluator.h"
 #include "ragrasp/file_io.h"
@@ -29,6 +30,7 @@ struct EvaluateArgs {
   int input_size = 416;
   // Checkpoint mode: a run folder or a ragrasp checkpoint, on a prepared set.
   std::string checkpoint, data;
+  InferenceFlags flags;  // how the checkpoint runs
   // The report.
   std::string json, markdown;
 };
@@ -89,11 +91,15 @@ void add_evaluate_command(CLI::App& app) {
   cmd->add_option("--data", args->data, "Prepared set for --checkpoint (default: the run's own test images)");
   cmd->add_option("--json", args->json, "Write the sweeps as JSON")->required();
   cmd->add_option("--markdown", args->markdown, "Write the sweep tables as Markdown");
+  args->flags.add_to(cmd);
   cmd->callback([args] {
     if (!args->checkpoint.empty()) {
       if (!args->predictions.empty()) throw CLI::ValidationError("give --predictions or --checkpoint, not both");
-      const EvalOptions options{8, 1, torch::cuda::is_available() ? torch::kCUDA : torch::kCPU};
+      EvalOptions options;
+      options.inference = args->flags.options();
+      options.device = options.inference.device;
       const CheckpointEvaluation e = evaluate_checkpoint(args->checkpoint, args->data, options);
+      std::cout << "inference: " << e.engine << "\n";
       report(e.metric, *args, fmt::format("{} ({}, epoch {}) on {}", e.checkpoint, e.model, e.epoch, e.data));
       return;
     }

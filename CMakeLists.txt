@@ -66,6 +66,9 @@ target_sources(ragrasp PRIVATE ${RAGRASP_CLI_SOURCES})
 target_link_libraries(ragrasp PRIVATE ragrasp_lib CLI11::CLI11)
 target_precompile_headers(ragrasp REUSE_FROM ragrasp_lib)
 
+# The deployment example (LibTorch and OpenCV only; its folder builds on its own too). The tests run it.
+add_subdirectory(examples/best_grasp)
+
 if(RAGRASP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -14,7 +14,8 @@ if(TORCH_TEST_SOURCES)
   target_link_libraries(ragrasp_tests PRIVATE ragrasp_lib GTest::gtest_main)
   target_precompile_headers(ragrasp_tests REUSE_FROM ragrasp_lib)
   target_compile_definitions(ragrasp_tests PRIVATE RAGRASP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-                             RAGRASP_BINARY="$<TARGET_FILE:ragrasp>")
-  add_dependencies(ragrasp_tests ragrasp)
+                             RAGRASP_BINARY="$<TARGET_FILE:ragrasp>"
+                             RAGRASP_BEST_GRASP_BINARY="$<TARGET_FILE:best_grasp>")
+  add_dependencies(ragrasp_tests ragrasp best_grasp)
   gtest_discover_tests(ragrasp_tests DISCOVERY_TIMEOUT 120)
 endif()

@@ -11,6 +11,8 @@ void add_prepare_command(CLI::App& app);
 void add_augment_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_train_command(CLI::App& app);
+void add_export_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 void add_report_command(CLI::App& app);
 void add_explain_command(CLI::App& app);
 void add_similarity_command(CLI::App& app);

@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
   ragrasp::cli::add_augment_command(app);
   ragrasp::cli::add_evaluate_command(app);
   ragrasp::cli::add_train_command(app);
+  ragrasp::cli::add_export_command(app);
+  ragrasp::cli::add_bench_command(app);
   ragrasp::cli::add_report_command(app);
   ragrasp::cli::add_explain_command(app);
   ragrasp::cli::add_similarity_command(app);

@@ -1,0 +1,82 @@
+// ragrasp bench CONFIG: inference images/s and latency at batch 1 and 8 along the eager, optimised eager and
+// TorchScript paths, training images/s, and the data pipeline's cost per image. Prints figures; it is not a
+// test and nothing in it fails on time.
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "ragrasp/benchmark.h"
+#include "ragrasp/cli/commands.h"
+#include "ragrasp/cli/inference_flags.h"
+#include "ragrasp/config.h"
+#include "ragrasp/file_io.h"
+
+namespace ragrasp::cli {
+
+namespace {
+
+struct BenchArgs {
+  std::string config, weights, json, data;
+  std::vector<int> batches{1, 8};
+  std::vector<std::string> paths{"eager-default", "eager", "eager-optimized", "torchscript"};
+  InferenceFlags flags;
+  BenchOptions options;
+  bool no_train = false;
+};
+
+void run(BenchArgs& args) {
+  const Config config = load_config(args.config);
+  BenchOptions o = args.options;
+  o.inference = args.flags.options();
+  o.threads = args.flags.threads;
+  o.batches = args.batches;
+  o.paths = args.paths;
+  for (const std::string& p : o.paths)
+    if (p != "eager-default") parse_inference_path(p);  // names a bad path before any work
+  for (int b : o.batches)
+    if (b < 1) throw std::invalid_argument(fmt::format("--batches: {} is not a batch size", b));
+  if (args.no_train) o.train_batch = 0;
+  o.data = args.data;
+  const BenchReport report = run_benchmark(config, args.weights, o, std::cout);
+  std::cout << "\n" << bench_table(report);
+  if (!args.json.empty()) {
+    write_file_atomically(args.json, bench_json(report).dump(1) + "\n");
+    std::cout << "written: " << args.json << "\n";
+  }
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto args = std::make_shared<BenchArgs>();
+  auto* cmd = app.add_subcommand("bench", "Inference and training speed of a model on this machine");
+  cmd->add_option("config", args->config, "Model config (YAML)")->required();
+  cmd->add_option("--weights", args->weights, "Weights to run (default: random; speed does not depend on them)");
+  cmd->add_option("--batches", args->batches, "Inference batch sizes")->delimiter(',')->capture_default_str();
+  cmd->add_option("--paths", args->paths,
+                  "Inference paths: eager-default (LibTorch's own thread count), eager, eager-optimized, torchscript")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--seconds", args->options.min_seconds, "Least time per row, after warm-up")->capture_default_str();
+  cmd->add_option("--min-runs", args->options.min_iterations, "Least timed runs per row")->capture_default_str();
+  cmd->add_option("--max-runs", args->options.max_iterations, "Most timed runs per row")->capture_default_str();
+  cmd->add_option("--train-batch", args->options.train_batch, "Batch size of the training measurement")
+      ->capture_default_str();
+  cmd->add_option("--train-steps", args->options.train_steps, "Timed training steps (after two warm-up steps)")
+      ->capture_default_str();
+  cmd->add_flag("--no-train", args->no_train, "Skip the training measurement");
+  cmd->add_option("--data", args->data,
+                  "Prepared set or raw NBMOD tree for the data pipeline (default: a few synthetic scenes)");
+  cmd->add_option("--data-images", args->options.data_images, "Images timed through the data pipeline")
+      ->capture_default_str();
+  cmd->add_option("--profile", args->options.profile_top,
+                  "Profile each path at batch 1 and list its N largest operators")
+      ->capture_default_str();
+  cmd->add_option("--json", args->json, "Write the figures as JSON");
+  args->flags.add_to(cmd, /*with_path=*/false);
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace ragrasp::cli

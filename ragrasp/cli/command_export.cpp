@@ -1,0 +1,99 @@
+// ragrasp export CONFIG --weights W --out FILE.pt [--decode]: a TorchScript archive of the model in eval
+// mode, frozen (BatchNorm folded), loadable by torch::jit::load and torch.jit.load without ragrasp, checked
+// against the eager model before it is reported done.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "ragrasp/cli/commands.h"
+#include "ragrasp/config.h"
+#include "ragrasp/inference_engine.h"
+#include "ragrasp/predictor.h"
+#include "ragrasp/registry.h"
+#include "ragrasp/torchscript_export.h"
+#include "ragrasp/weights.h"
+
+namespace ragrasp::cli {
+
+namespace {
+
+constexpr double kTolerance = 1e-4;
+
+struct ExportArgs {
+  std::string config, weights, out;
+  bool decode = false;
+  bool no_freeze = false;
+  bool no_check = false;
+};
+
+// The archive, loaded back as a user would (and optimised for inference as the engine does), against the
+// eager model on two random images.
+double check_against_eager(const Config& config, const ArchiveInfo& info, const std::string& weights,
+                           const std::string& archive) {
+  models::GraspNet net = build_model(config.model);
+  load_weights(net, weights, config.model.name);
+  net->eval();
+  const AnchorConfig anchors = anchor_config_of_weights(config.model, weights);
+  torch::manual_seed(7);
+  const auto images = torch::rand({2, 3, info.input_size, info.input_size});
+  torch::Tensor want, got;
+  {
+    torch::InferenceMode guard;
+    want = net->forward(images);
+    if (info.decoded) want = decode(want, anchors);
+  }
+  torch::jit::Module loaded = load_archive(archive);
+  loaded.eval();
+  {
+    torch::InferenceMode guard;
+    got = loaded.forward({images}).toTensor();
+  }
+  if (!got.sizes().equals(want.sizes()))
+    throw std::runtime_error(fmt::format("{}: the archive returns {}, the eager model {}", archive,
+                                         c10::str(got.sizes()), c10::str(want.sizes())));
+  // Decoded boxes hold pixels (up to the input size) and degrees: compare them relative to their scale.
+  if (info.decoded) return ((got - want).abs() / want.abs().clamp_min(1.0)).max().item<double>();
+  return (got - want).abs().max().item<double>();
+}
+
+void run(const ExportArgs& args) {
+  const Config config = load_config(args.config);
+  configure_torch_threads();
+  ExportOptions options;
+  options.decode = args.decode;
+  options.freeze = !args.no_freeze;
+  const ArchiveInfo info = export_archive(config, args.weights, args.out, options);
+  std::cout << fmt::format("export: {} ({}) -> {} ({:.1f} MB): forward(images [N, 3, {}, {}]) returns {}\n", info.model,
+                           info.frozen ? "frozen, BatchNorm folded" : "weights as attributes", args.out,
+                           static_cast<double>(std::filesystem::file_size(args.out)) / 1e6, info.input_size,
+                           info.input_size,
+                           info.decoded ? "[N, Hg*Wg*k, 6] boxes (confidence, cx, cy, w, h, theta_deg)"
+                                        : "the raw head output [N, 6k, Hg, Wg]");
+  if (args.no_check) return;
+  const double diff = check_against_eager(config, info, args.weights, args.out);
+  std::cout << fmt::format("check: the loaded archive against the eager model on 2 random images: max {} difference {:.2e}\n",
+                           info.decoded ? "relative" : "absolute", diff);
+  if (!(diff <= kTolerance))
+    throw std::runtime_error(fmt::format("{}: differs from the eager model by {:.2e} (more than {:.0e})", args.out, diff,
+                                         kTolerance));
+}
+
+}  // namespace
+
+void add_export_command(CLI::App& app) {
+  auto args = std::make_shared<ExportArgs>();
+  auto* cmd = app.add_subcommand("export", "Write a TorchScript archive of a model (torch::jit::load / torch.jit.load)");
+  cmd->add_option("config", args->config, "Model config (YAML)")->required();
+  cmd->add_option("--weights", args->weights, "ragrasp checkpoint or the authors' .pth")->required();
+  cmd->add_option("--out", args->out, "The archive to write (.pt)")->required();
+  cmd->add_flag("--decode", args->decode,
+                "forward returns decoded boxes [N, Hg*Wg*k, 6] (confidence, cx, cy, w, h, theta_deg)");
+  cmd->add_flag("--no-freeze", args->no_freeze,
+                "Keep the weights as attributes under the eager names (BatchNorm unfolded)");
+  cmd->add_flag("--no-check", args->no_check, "Skip loading the archive back and comparing it with the eager model");
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace ragrasp::cli

@@ -1,0 +1,444 @@
+// Deployment: BatchNorm folding, TorchScript tracing and freezing, the inference paths, `ragrasp export`,
+// the best_grasp example program and `ragrasp bench`. Every path must give the eager model's output (within
+// 1e-4) on random weights whose BatchNorm statistics are random too, so that folding does real work. Small
+// inputs (160 px, 64 px for the sweep over all twenty) keep the tests quick.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <torch/csrc/jit/serialization/import.h>
+
+#include "cli_runner.h"
+#include "ragrasp/batchnorm_folding.h"
+#include "ragrasp/checkpoint.h"
+#include "ragrasp/config.h"
+#include "ragrasp/fused_attention.h"
+#include "ragrasp/image_tensor.h"
+#include "ragrasp/inference_engine.h"
+#include "ragrasp/predictor.h"
+#include "ragrasp/registry.h"
+#include "ragrasp/run_folder.h"
+#include "ragrasp/torchscript_export.h"
+
+namespace ragrasp {
+namespace {
+
+namespace fs = std::filesystem;
+using test::read_json_file;
+using test::run_ragrasp;
+
+const std::string kData = RAGRASP_TEST_DATA;
+const std::string kConfigs = kData + "/../../configs";
+constexpr double kTolerance = 1e-4;
+
+std::string temp(const std::string& name) {
+  return (fs::temp_directory_path() / ("ragrasp_deploy_" + std::to_string(getpid()) + "_" + name)).string();
+}
+
+Config small_config(const std::string& name, int size = 160) {
+  Config c = load_config(kConfigs + "/" + name + ".yaml");
+  c.model.input_size = size;
+  return c;
+}
+
+// A config file at another input size, for the CLI.
+std::string small_config_file(const std::string& name, int size = 160) {
+  const std::string path = temp(name + "_" + std::to_string(size) + ".yaml");
+  std::ofstream(path) << "base: " << fs::absolute(kConfigs + "/" + name + ".yaml").string() << "\nmodel:\n  input_size: "
+                      << size << "\n";
+  return path;
+}
+
+models::GraspNet random_net(const ModelConfig& config, std::uint64_t seed = 1) {
+  torch::manual_seed(seed);
+  models::GraspNet net = build_model(config);
+  randomize_batchnorms(*net, seed + 100);
+  net->eval();
+  return net;
+}
+
+// Random weights saved as a ragrasp checkpoint.
+std::string random_checkpoint(const Config& config, const std::string& name, std::uint64_t seed = 1) {
+  models::GraspNet net = random_net(config.model, seed);
+  CheckpointMeta meta;
+  meta.model = config.model.name;
+  meta.architecture = architecture_name(config.model.architecture);
+  meta.anchors = config.model.anchors;
+  meta.input_size = config.model.input_size;
+  meta.anchor_w = config.model.anchor_w;
+  meta.anchor_h = config.model.anchor_h;
+  meta.config_yaml = resolved_config_yaml(config);
+  const std::string path = temp(name + ".ckpt");
+  save_checkpoint(path, net, nullptr, meta);
+  return path;
+}
+
+torch::Tensor eager_raw(models::GraspNet& net, const torch::Tensor& x) {
+  torch::NoGradGuard no_grad;
+  net->eval();
+  return net->forward(x);
+}
+
+double max_diff(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<double>(); }
+
+// Decoded boxes hold pixels and degrees: their difference relative to their size.
+double max_relative_diff(const torch::Tensor& a, const torch::Tensor& b) {
+  return ((a - b).abs() / b.abs().clamp_min(1.0)).max().item<double>();
+}
+
+int count_nodes(const torch::jit::Module& m, const std::string& kind) {
+  int n = 0;
+  for (const auto* node : m.get_method("forward").graph()->nodes()) n += node->kind().toQualString() == kind;
+  return n;
+}
+
+std::set<std::string> eager_names(models::GraspNet& net) {
+  std::set<std::string> names;
+  for (const auto& p : net->named_parameters()) names.insert(p.key());
+  for (const auto& b : net->named_buffers()) names.insert(b.key());
+  return names;
+}
+
+// One model of each head.
+class EveryHead : public ::testing::TestWithParam<std::string> {};
+INSTANTIATE_TEST_SUITE_P(Deploy, EveryHead, ::testing::Values("rara-3", "rast-9", "ragt-2-3", "ragt-3-3"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n) c = c == '-' ? '_' : c;
+                           return n;
+                         });
+
+TEST_P(EveryHead, FoldedCopyMatchesEagerAndLeavesTheModelAlone) {
+  const Config config = small_config(GetParam());
+  models::GraspNet net = random_net(config.model);
+  const auto names = eager_names(net);
+  const auto x = torch::rand({2, 3, 160, 160});
+  const torch::Tensor before = eager_raw(net, x);
+  FoldSummary summary;
+  models::GraspNet folded = folded_copy(config.model, net, &summary);
+  EXPECT_GT(summary.folded, 50);
+  // Only RARA's BatchNorm after its transposed convolution is not in a Sequential after a Conv2d.
+  EXPECT_EQ(summary.kept, GetParam() == "rara-3" ? 1 : 0);
+  int left = 0;
+  for (const auto& m : folded->modules()) left += dynamic_cast<torch::nn::BatchNorm2dImpl*>(m.get()) != nullptr;
+  EXPECT_EQ(left, summary.kept);
+  EXPECT_LT(max_diff(eager_raw(folded, x), before), kTolerance);
+  // The checkpoint model keeps its names and its output.
+  EXPECT_EQ(eager_names(net), names);
+  EXPECT_TRUE(torch::equal(eager_raw(net, x), before));
+}
+
+TEST_P(EveryHead, TracedModuleHoldsTheEagerNamesAndTakesAnyBatch) {
+  const Config config = small_config(GetParam());
+  models::GraspNet net = random_net(config.model);
+  const AnchorConfig anchors = anchor_config_of(config.model);
+  torch::jit::Module traced = trace_grasp_net(net, anchors, /*decode=*/false);
+  std::set<std::string> traced_names;
+  for (const auto& p : traced.named_parameters()) traced_names.insert(p.name);
+  for (const auto& b : traced.named_buffers()) traced_names.insert(b.name);
+  EXPECT_EQ(traced_names, eager_names(net));
+  // The tracer ran on a batch of one; a batch of three goes through the same graph.
+  const auto x = torch::rand({3, 3, 160, 160});
+  torch::NoGradGuard no_grad;
+  EXPECT_LT(max_diff(traced.forward({x}).toTensor(), eager_raw(net, x)), kTolerance);
+  EXPECT_TRUE(net->parameters().front().requires_grad());  // the tracer's changes are undone
+}
+
+TEST_P(EveryHead, FrozenModuleFoldsBatchNormAndMatchesEager) {
+  const Config config = small_config(GetParam());
+  models::GraspNet net = random_net(config.model);
+  const AnchorConfig anchors = anchor_config_of(config.model);
+  const torch::jit::Module frozen = freeze_grasp_module(trace_grasp_net(net, anchors, false));
+  EXPECT_GT(count_nodes(trace_grasp_net(net, anchors, false), "aten::batch_norm"), 50);
+  // freeze folds BatchNorm into ordinary convolutions; RARA's one after a transposed convolution stays.
+  EXPECT_EQ(count_nodes(frozen, "aten::batch_norm"), GetParam() == "rara-3" ? 1 : 0);
+  EXPECT_EQ(count_nodes(frozen, "aten::silu"), 0);
+  EXPECT_EQ(count_nodes(frozen, "aten::dropout"), 0);
+  const auto x = torch::rand({2, 3, 160, 160});
+  torch::jit::Module m = frozen;
+  torch::NoGradGuard no_grad;
+  EXPECT_LT(max_diff(m.forward({x}).toTensor(), eager_raw(net, x)), kTolerance);
+}
+
+TEST_P(EveryHead, EveryInferencePathMatchesEager) {
+  const Config config = small_config(GetParam());
+  models::GraspNet net = random_net(config.model);
+  const AnchorConfig anchors = anchor_config_of(config.model);
+  const auto x = torch::rand({2, 3, 160, 160});
+  const torch::Tensor want = eager_raw(net, x);
+  const torch::Tensor want_boxes = decode(want, anchors);
+  for (auto path : {InferencePath::kEager, InferencePath::kEagerOptimized, InferencePath::kTorchScript}) {
+    InferenceOptions options;
+    options.path = path;
+    InferenceEngine engine(config.model, net, anchors, options);
+    const torch::Tensor got = engine.raw(x);
+    ASSERT_EQ(got.sizes(), want.sizes()) << inference_path_name(path);
+    EXPECT_LT(max_diff(got, want), kTolerance) << engine.description();
+    EXPECT_LT(max_relative_diff(engine.decoded(x), want_boxes), kTolerance) << engine.description();
+    // The single image of a batch of one as well (the engine was warmed up at batch 1, measured at 2).
+    EXPECT_LT(max_diff(engine.raw(x.narrow(0, 1, 1)), want.narrow(0, 1, 1)), kTolerance) << engine.description();
+  }
+}
+
+// The fused CPU attention computes what the traced graph does, for MobileViT's [B, 4, N, d] and
+// transformer-sized inputs, strided views included; the engine's graph holds one per attention layer.
+TEST(FusedAttention, MatchesSoftmaxOfProducts) {
+  torch::manual_seed(5);
+  for (const auto& shape : std::vector<std::vector<int64_t>>{{2, 4, 169, 36}, {1, 4, 49, 60}, {3, 7, 5}}) {
+    const auto q = torch::randn(shape) * 2, k = torch::randn(shape), v = torch::randn(shape);
+    const auto want = torch::matmul(torch::softmax(torch::matmul(q, k.transpose(-1, -2)), -1), v);
+    EXPECT_LT(max_diff(attention(q, k, v), want), 1e-5) << c10::str(q.sizes());
+    // Permuted (non-contiguous) inputs, as the traced split of a fused qkv projection gives.
+    const auto qt = q.transpose(-1, -2).contiguous().transpose(-1, -2);
+    EXPECT_LT(max_diff(attention(qt, k, v), want), 1e-5);
+  }
+  const Config config = small_config("ragt-3-3");
+  InferenceEngine engine(config.model, random_net(config.model), anchor_config_of(config.model));
+  // MobileViT-S: 2 + 4 + 3 transformer layers; RAGT-3: 4 more.
+  EXPECT_NE(engine.description().find("13 attentions fused"), std::string::npos) << engine.description();
+}
+
+TEST(InferenceEngine, TorchScriptTakesOnlyItsInputSize) {
+  const Config config = small_config("ragt-3-3");
+  InferenceEngine engine(config.model, random_net(config.model), anchor_config_of(config.model));
+  try {
+    engine.raw(torch::rand({1, 3, 128, 128}));
+    FAIL() << "a 128 px image went through a graph traced at 160";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("traced at 160x160; got 128x128"), std::string::npos) << e.what();
+  }
+}
+
+TEST(InferenceEngine, OptionsAreCheckedAndNamed) {
+  const Config config = small_config("rast-9");
+  InferenceOptions options;
+  options.precision = Precision::kFloat16;
+  for (auto precision : {Precision::kFloat16, Precision::kBFloat16}) {
+    options.precision = precision;
+    try {
+      InferenceEngine(config.model, random_net(config.model), anchor_config_of(config.model), options);
+      FAIL() << precision_name(precision) << " ran on the CPU";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("needs a GPU"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(parse_inference_path("eager-optimized"), InferencePath::kEagerOptimized);
+  EXPECT_EQ(parse_precision("bf16"), Precision::kBFloat16);
+  try {
+    parse_inference_path("fast");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("allowed: eager, eager-optimized, torchscript"), std::string::npos);
+  }
+  if (!torch::cuda::is_available()) EXPECT_THROW(parse_device("cuda"), std::invalid_argument);
+  EXPECT_TRUE(parse_device("cpu").is_cpu());
+}
+
+// Tracing and freezing work for each of the twenty configurations (64 px keeps it quick).
+TEST(TorchScript, AllTwentyTraceFreezeAndMatchEager) {
+  int checked = 0;
+  for (const auto& entry : fs::directory_iterator(kConfigs)) {
+    if (entry.path().extension() != ".yaml") continue;
+    const Config config = small_config(entry.path().stem().string(), 64);
+    models::GraspNet net = random_net(config.model);
+    const AnchorConfig anchors = anchor_config_of(config.model);
+    torch::jit::Module frozen = freeze_grasp_module(trace_grasp_net(net, anchors, /*decode=*/true));
+    const auto x = torch::rand({2, 3, 64, 64});
+    torch::NoGradGuard no_grad;
+    const torch::Tensor want = decode(eager_raw(net, x), anchors);
+    const torch::Tensor got = frozen.forward({x}).toTensor();
+    ASSERT_EQ(got.sizes(), want.sizes()) << config.model.name;
+    EXPECT_LT(max_relative_diff(got, want), kTolerance) << config.model.name;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 20);
+}
+
+TEST(CliExport, RawArchiveLoadsWithoutRagraspAndMatchesEager) {
+  const Config config = small_config("ragt-3-3");
+  const std::string weights = random_checkpoint(config, "ragt33"), out = temp("ragt33.pt");
+  const auto run = run_ragrasp("export " + small_config_file("ragt-3-3") + " --weights " + weights + " --out " + out);
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("check: the loaded archive against the eager model"), std::string::npos) << run.output;
+  // Plain torch::jit::load, as a deployment would.
+  torch::jit::ExtraFilesMap extra{{kArchiveInfoFile, ""}};
+  torch::jit::Module loaded = torch::jit::load(out, torch::kCPU, extra);
+  const ArchiveInfo info = parse_archive_info(extra[kArchiveInfoFile], out);
+  EXPECT_EQ(info.model, "RAGT-3/3");
+  EXPECT_EQ(info.input_size, 160);
+  EXPECT_EQ(info.anchors, 3);
+  EXPECT_EQ(info.stride, 32);
+  EXPECT_FALSE(info.decoded);
+  EXPECT_TRUE(info.frozen);
+  models::GraspNet net = build_model(config.model);
+  load_checkpoint(weights, net, nullptr, "RAGT-3/3");
+  const auto x = torch::rand({3, 3, 160, 160});
+  torch::NoGradGuard no_grad;
+  EXPECT_LT(max_diff(loaded.forward({x}).toTensor(), eager_raw(net, x)), kTolerance);
+  // optimize_for_inference after loading (what the engine and the example do) keeps the output.
+  torch::jit::Module optimised = torch::jit::optimize_for_inference(loaded);
+  EXPECT_LT(max_diff(optimised.forward({x}).toTensor(), eager_raw(net, x)), kTolerance);
+  // No temporary file is left beside the archive.
+  const std::string tmp_prefix = fs::path(out).filename().string() + ".tmp.";
+  for (const auto& e : fs::directory_iterator(fs::path(out).parent_path()))
+    EXPECT_NE(e.path().filename().string().rfind(tmp_prefix, 0), 0u) << e.path();
+  fs::remove(out);
+  fs::remove(weights);
+}
+
+TEST(CliExport, UnfrozenArchiveKeepsTheEagerNames) {
+  const Config config = small_config("rara-3");
+  const std::string weights = random_checkpoint(config, "rara3"), out = temp("rara3.pt");
+  const auto run =
+      run_ragrasp("export " + small_config_file("rara-3") + " --weights " + weights + " --out " + out + " --no-freeze");
+  ASSERT_EQ(run.code, 0) << run.output;
+  ArchiveInfo info;
+  torch::jit::Module loaded = load_archive(out, &info);
+  EXPECT_FALSE(info.frozen);
+  models::GraspNet net = build_model(config.model);
+  load_checkpoint(weights, net, nullptr, "RARA-3");
+  std::set<std::string> names;
+  for (const auto& p : loaded.named_parameters()) names.insert(p.name);
+  for (const auto& b : loaded.named_buffers()) names.insert(b.name);
+  EXPECT_EQ(names, eager_names(net));
+  const auto x = torch::rand({2, 3, 160, 160});
+  torch::NoGradGuard no_grad;
+  EXPECT_LT(max_diff(loaded.forward({x}).toTensor(), eager_raw(net, x)), kTolerance);
+  fs::remove(out);
+  fs::remove(weights);
+}
+
+// --decode: the archive returns boxes, and the example program (LibTorch and OpenCV only) finds the same best
+// grasp as ragrasp's own eager model.
+TEST(CliExport, DecodedArchiveAndTheExampleProgram) {
+  const Config config = small_config("rast-9");
+  const std::string weights = random_checkpoint(config, "rast9", 3), out = temp("rast9.pt");
+  const auto run =
+      run_ragrasp("export " + small_config_file("rast-9") + " --weights " + weights + " --out " + out + " --decode");
+  ASSERT_EQ(run.code, 0) << run.output;
+  ArchiveInfo info;
+  torch::jit::Module loaded = load_archive(out, &info);
+  EXPECT_TRUE(info.decoded);
+  models::GraspNet net = build_model(config.model);
+  load_checkpoint(weights, net, nullptr, "RAST-9");
+  const AnchorConfig anchors = anchor_config_of(config.model);
+  const auto x = torch::rand({2, 3, 160, 160});
+  torch::Tensor boxes;
+  {
+    torch::NoGradGuard no_grad;
+    boxes = loaded.forward({x}).toTensor();
+  }
+  ASSERT_EQ(boxes.sizes(), (std::vector<int64_t>{2, 10 * 10 * 9, 6}));
+  EXPECT_LT(max_relative_diff(boxes, decode(eager_raw(net, x), anchors)), kTolerance);
+
+  // A 640x480 image, letterboxed by the example as by ragrasp.
+  cv::Mat example = cv::imread(kData + "/example_sss_000009r_416.png"), big;
+  cv::resize(example, big, cv::Size(640, 640), 0, 0, cv::INTER_CUBIC);
+  const std::string image = temp("wide.png"), drawn = temp("best.png");
+  cv::imwrite(image, big(cv::Rect(0, 0, 640, 480)));
+  const std::string command = std::string("'") + RAGRASP_BEST_GRASP_BINARY + "' " + out + " " + image + " " + drawn + " 2>&1";
+  std::string output;
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buffer[4096];
+  for (size_t n; (n = fread(buffer, 1, sizeof buffer, pipe)) > 0;) output.append(buffer, n);
+  ASSERT_EQ(pclose(pipe), 0) << output;
+  const auto at = output.find("best grasp: confidence");
+  ASSERT_NE(at, std::string::npos) << output;
+  double conf = 0, cx = 0, cy = 0, w = 0, h = 0, theta = 0;
+  ASSERT_EQ(std::sscanf(output.c_str() + at, "best grasp: confidence %lf cx %lf cy %lf w %lf h %lf theta %lf", &conf, &cx,
+                        &cy, &w, &h, &theta),
+            6)
+      << output;
+
+  InferenceOptions eager;
+  eager.path = InferencePath::kEager;
+  Predictor predictor(config, weights, eager);
+  const ImageDetections want = predictor.detect(cv::imread(image), 1, 0);
+  ASSERT_EQ(want.detections.size(), 1u);
+  const Grasp g = to_image_space(want.detections[0].grasp, want.letterbox);
+  EXPECT_NEAR(conf, want.detections[0].confidence, 1e-4);
+  EXPECT_NEAR(cx, g.cx, 0.02);
+  EXPECT_NEAR(cy, g.cy, 0.02);
+  EXPECT_NEAR(w, g.w, 0.02);
+  EXPECT_NEAR(h, g.h, 0.02);
+  // The example prints theta as decoded, in [0, 180]; the predictor wraps it into [0, 180).
+  EXPECT_NEAR(std::fmod(theta, 180.0), g.theta * 180.0 / kPi, 0.01);
+  const cv::Mat picture = cv::imread(drawn);
+  EXPECT_EQ(picture.cols, 640);
+  EXPECT_EQ(picture.rows, 480);
+  for (const auto& f : {out, weights, image, drawn}) fs::remove(f);
+}
+
+TEST(CliExport, ErrorsNameTheFileAndTheProblem) {
+  const std::string config = small_config_file("rast-9");
+  const std::string out = temp("never.pt");
+  auto run = run_ragrasp("export " + config + " --weights " + temp("missing.ckpt") + " --out " + out);
+  EXPECT_EQ(run.code, 1);
+  EXPECT_NE(run.output.find("missing.ckpt: no such weights file"), std::string::npos) << run.output;
+
+  const std::string other = random_checkpoint(small_config("ragt-3-3"), "other");
+  run = run_ragrasp("export " + config + " --weights " + other + " --out " + out);
+  EXPECT_EQ(run.code, 1);
+  EXPECT_NE(run.output.find("RAGT-3/3"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("RAST-9"), std::string::npos) << run.output;
+
+  const std::string weights = random_checkpoint(small_config("rast-9"), "rast9_ok");
+  const std::string nowhere = temp("no_such_folder") + "/model.pt";
+  run = run_ragrasp("export " + config + " --weights " + weights + " --out " + nowhere);
+  EXPECT_EQ(run.code, 1);
+  EXPECT_NE(run.output.find(nowhere + ": cannot write: no such folder"), std::string::npos) << run.output;
+  EXPECT_FALSE(fs::exists(out));
+
+  // Not an archive at all.
+  try {
+    load_archive(config);
+    FAIL() << "a YAML file loaded as an archive";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(config + ": not a TorchScript archive"), std::string::npos) << e.what();
+  }
+  try {
+    load_archive(temp("absent.pt"));
+    FAIL() << "a missing archive loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("absent.pt: no such archive"), std::string::npos);
+  }
+  for (const auto& f : {other, weights}) fs::remove(f);
+}
+
+TEST(CliBench, PrintsEveryPathAndWritesTheJson) {
+  const std::string json = temp("bench.json");
+  const auto run = run_ragrasp("bench " + small_config_file("ragt-2-3") +
+                               " --batches 1,2 --seconds 0 --min-runs 2 --train-batch 2 --train-steps 1 "
+                               "--data-images 2 --profile 5 --json " + json);
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("| torchscript | 1 |"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("largest operators, torchscript"), std::string::npos) << run.output;
+  const auto report = read_json_file(json);
+  EXPECT_EQ(report["model"], "RAGT-2/3");
+  EXPECT_EQ(report["input"], 160);
+  ASSERT_EQ(report["rows"].size(), 8u);
+  std::set<std::pair<std::string, int>> seen;
+  for (const auto& row : report["rows"]) {
+    seen.insert({row["path"].get<std::string>(), row["batch"].get<int>()});
+    EXPECT_GT(row["images_per_s"].get<double>(), 0);
+    EXPECT_LE(row["latency_ms_p50"].get<double>(), row["latency_ms_p95"].get<double>());
+    EXPECT_LT(row["max_abs_diff"].get<double>(), kTolerance) << row.dump();
+  }
+  for (const char* path : {"eager-default", "eager", "eager-optimized", "torchscript"})
+    for (int batch : {1, 2}) EXPECT_TRUE(seen.count({path, batch})) << path << " " << batch;
+  EXPECT_GE(report["libtorch_default_threads"].get<int>(), 1);
+  EXPECT_GT(report["train_images_per_s"].get<double>(), 0);
+  EXPECT_GT(report["data_ms_per_image"].get<double>(), 0);
+  fs::remove(json);
+}
+
+}  // namespace
+}  // namespace ragrasp

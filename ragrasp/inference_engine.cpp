@@ -232,7 +232,12 @@ InferenceEngine::InferenceEngine(const ModelConfig& config, models::GraspNet net
   if (options_.precision != Precision::kFloat32 && !device.is_cuda())
     throw std::invalid_argument(fmt::format("{} needs a GPU (--device cuda); the CPU paths run fp32",
                                             precision_name(options_.precision)));
-  channels_last_ = options_.channels_last < 0 ? device.is_cuda() : options_.channels_last == 1;
+  // Where it pays: on a GPU (cuDNN's NHWC kernels), and on the CPU for the optimised eager copy (ATen's oneDNN
+  // convolutions skip their layout reorders: ~8 % at 416 px here). The torchscript path's oneDNN groups use a
+  // blocked layout of their own, and the plain eager path stays the baseline.
+  channels_last_ = options_.channels_last < 0
+                       ? device.is_cuda() || options_.path == InferencePath::kEagerOptimized
+                       : options_.channels_last == 1;
   std::string layout = channels_last_ ? ", channels-last" : "";
   if (options_.path != InferencePath::kEager && device.is_cpu()) layout += ", denormals flushed";
   switch (options_.path) {

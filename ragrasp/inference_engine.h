@@ -3,7 +3,7 @@
 // float32:
 //   eager            the torch::nn model as trained (eval mode, inference mode)
 //   eager-optimized  a copy with BatchNorm folded into the convolutions (ragrasp/batchnorm_folding.h),
-//                    channels-last where it pays, mixed precision on request (autocast)
+//                    channels-last, denormals flushed, mixed precision on request (autocast, GPU)
 //   torchscript      traced and frozen (ragrasp/torchscript_export.h), then torch::jit::optimize_for_inference:
 //                    on the CPU the convolutions, linear layers and the elementwise ops between them run in
 //                    oneDNN's blocked layout with prepacked weights (SiLU is rewritten as x * sigmoid(x)
@@ -51,7 +51,8 @@ struct InferenceOptions {
   // fp16 / bf16 (GPU only): autocast on the eager paths; the whole traced model in that type on the
   // torchscript path. Outputs are float32 either way.
   Precision precision = Precision::kFloat32;
-  // -1: where it pays (on a GPU; on this CPU oneDNN's blocked layout already beats it), 0: off, 1: on.
+  // -1: where it pays (on a GPU; on the CPU for eager-optimized only, since the torchscript path's oneDNN
+  // groups have a blocked layout of their own), 0: off, 1: on.
   int channels_last = -1;
 };
 

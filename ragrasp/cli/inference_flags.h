@@ -25,7 +25,7 @@ struct InferenceFlags {
           ->capture_default_str();
     cmd->add_option("--device", device, "auto (the GPU when there is one), cpu, cuda, cuda:N")->capture_default_str();
     cmd->add_option("--precision", precision, "fp32, or on a GPU fp16 / bf16 (mixed precision)")->capture_default_str();
-    cmd->add_option("--channels-last", channels_last, "auto (on a GPU), on, off")->capture_default_str();
+    cmd->add_option("--channels-last", channels_last, "auto (GPU, and eager-optimized on the CPU), on, off")->capture_default_str();
     cmd->add_option("--threads", threads, "torch threads; 0: one per hardware thread")->capture_default_str();
   }
 

@@ -46,6 +46,26 @@ void synchronize(const torch::Device& device) {
   if (device.is_cuda()) torch::cuda::synchronize();
 }
 
+// GMAC/s of an n x n by n x n float product: the best of a few runs of at least a quarter second each.
+double matmul_gmacs_per_s(int n, const torch::Device& device) {
+  const auto a = torch::rand({n, n}, torch::TensorOptions(device)), b = torch::rand({n, n}, a.options());
+  auto c = torch::mm(a, b);  // warm-up: thread pool, BLAS buffers
+  synchronize(device);
+  const double macs = std::pow(static_cast<double>(n), 3);
+  double best = 0;
+  for (int trial = 0; trial < 3; ++trial) {
+    const auto start = Clock::now();
+    int runs = 0;
+    do {
+      torch::mm_out(c, a, b);
+      synchronize(device);
+      ++runs;
+    } while (ms_since(start) < 250);
+    best = std::max(best, runs * macs / (ms_since(start) / 1000.0) / 1e9);
+  }
+  return best;
+}
+
 // A prepared set for the data pipeline and the training batch: the user's, or a few synthetic scenes in a
 // temporary folder (removed again by the destructor).
 class BenchData {
@@ -264,6 +284,12 @@ BenchReport run_benchmark(const Config& config, const std::string& weights, cons
     }
   }
   engines.clear();
+  if (o.peak_size > 0) {
+    report.peak_size = o.peak_size;
+    report.peak_gmacs_per_s = matmul_gmacs_per_s(o.peak_size, device);
+    log << fmt::format("  peak: a {0}x{0} float matrix product at {1:.1f} GMAC/s\n", o.peak_size,
+                       report.peak_gmacs_per_s);
+  }
   std::stable_sort(report.rows.begin(), report.rows.end(),
                    [](const BenchRow& a, const BenchRow& b) { return a.batch < b.batch; });
 
@@ -300,6 +326,8 @@ nlohmann::ordered_json bench_json(const BenchReport& r) {
                                 {"train_batch", r.train_batch},
                                 {"train_ms_per_step", r.train_ms_per_step},
                                 {"macs_per_image", r.macs_per_image},
+                                {"peak_gmacs_per_s", r.peak_gmacs_per_s},
+                                {"peak_matmul_size", r.peak_size},
                                 {"threads", r.threads},
                                 {"libtorch_default_threads", r.default_threads},
                                 {"device", r.device},
@@ -323,8 +351,10 @@ std::string bench_table(const BenchReport& r) {
   std::string out = fmt::format("{} at {} px, {} threads, {}, {}; {:.2f} GMACs per image (convolutions, linear layers and "
                                 "attention products)\n\n",
                                 r.model, r.input, r.threads, r.device, r.precision, r.macs_per_image / 1e9);
-  out += "| path | batch | images/s | latency p50 ms | latency p95 ms | runs | GMAC/s | max abs diff vs eager |\n";
-  out += "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  const bool peak = r.peak_gmacs_per_s > 0;
+  out += fmt::format("| path | batch | images/s | latency p50 ms | latency p95 ms | runs | GMAC/s |{} max abs diff vs eager |\n",
+                     peak ? " % of peak |" : "");
+  out += fmt::format("|---|---:|---:|---:|---:|---:|---:|{}---:|\n", peak ? "---:|" : "");
   std::map<int, double> eager;
   for (const BenchRow& row : r.rows)
     if (row.path == "eager") eager[row.batch] = row.images_per_s;
@@ -332,11 +362,15 @@ std::string bench_table(const BenchReport& r) {
     std::string speed = fmt::format("{:.2f}", row.images_per_s);
     if (row.path != "eager" && eager.count(row.batch) && eager[row.batch] > 0)
       speed += fmt::format(" ({:.2f}x)", row.images_per_s / eager[row.batch]);
-    out += fmt::format("| {} | {} | {} | {:.1f} | {:.1f} | {} | {:.1f} | {:.1e} |\n", row.path, row.batch, speed,
-                       row.latency_ms_p50, row.latency_ms_p95, row.iterations, row.images_per_s * r.macs_per_image / 1e9,
-                       row.max_abs_diff);
+    const double gmacs = row.images_per_s * r.macs_per_image / 1e9;
+    const std::string share = peak ? fmt::format(" {:.0f} |", 100 * gmacs / r.peak_gmacs_per_s) : "";
+    out += fmt::format("| {} | {} | {} | {:.1f} | {:.1f} | {} | {:.1f} |{} {:.1e} |\n", row.path, row.batch, speed,
+                       row.latency_ms_p50, row.latency_ms_p95, row.iterations, gmacs, share, row.max_abs_diff);
   }
   out += "\n";
+  if (peak)
+    out += fmt::format("peak: a {0}x{0} float matrix product (torch::mm) runs at {1:.1f} GMAC/s here\n", r.peak_size,
+                       r.peak_gmacs_per_s);
   if (r.train_batch > 0)
     out += fmt::format("training at batch {}: {:.2f} images/s ({:.0f} ms per step, {:.1f} ms per image)\n",
                        r.train_batch, r.train_images_per_s, r.train_ms_per_step, r.train_ms_per_step / r.train_batch);

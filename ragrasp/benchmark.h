@@ -35,6 +35,7 @@ struct BenchOptions {
   std::string data;     // prepared set or raw NBMOD tree for the data pipeline; empty: a few synthetic scenes
   int data_images = 16; // timed through the data pipeline
   int profile_top = 0;  // > 0: profile every path at batch 1 and keep its largest operators
+  int peak_size = 2048; // side of the square float matrix product that measures the machine's peak; 0: none
   std::uint64_t seed = 42;
 };
 
@@ -59,6 +60,10 @@ struct BenchReport {
   double train_images_per_s = 0, train_ms_per_step = 0;
   double data_ms_per_image = 0;
   std::string data;
+  // Multiply-adds per second of one large float matrix product (torch::mm, `threads` threads): the practical
+  // peak of this machine, against which the model's GMAC/s are put.
+  double peak_gmacs_per_s = 0;
+  int peak_size = 0;
   std::map<std::string, std::vector<OperatorTime>> profiles;  // path -> operators by self time
 };
 

@@ -74,6 +74,9 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--profile", args->options.profile_top,
                   "Profile each path at batch 1 and list its N largest operators")
       ->capture_default_str();
+  cmd->add_option("--peak-size", args->options.peak_size,
+                  "Side of the float matrix product that measures this machine's peak GMAC/s (0: skip)")
+      ->capture_default_str();
   cmd->add_option("--json", args->json, "Write the figures as JSON");
   args->flags.add_to(cmd, /*with_path=*/false);
   cmd->callback([args] { run(*args); });

@@ -417,8 +417,9 @@ TEST(CliBench, PrintsEveryPathAndWritesTheJson) {
   const std::string json = temp("bench.json");
   const auto run = run_ragrasp("bench " + small_config_file("ragt-2-3") +
                                " --batches 1,2 --seconds 0 --min-runs 2 --train-batch 2 --train-steps 1 "
-                               "--data-images 2 --profile 5 --json " + json);
+                               "--data-images 2 --profile 5 --peak-size 256 --json " + json);
   ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("peak: a 256x256 float matrix product"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("| torchscript | 1 |"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("largest operators, torchscript"), std::string::npos) << run.output;
   const auto report = read_json_file(json);
@@ -437,6 +438,8 @@ TEST(CliBench, PrintsEveryPathAndWritesTheJson) {
   EXPECT_GE(report["libtorch_default_threads"].get<int>(), 1);
   EXPECT_GT(report["train_images_per_s"].get<double>(), 0);
   EXPECT_GT(report["data_ms_per_image"].get<double>(), 0);
+  EXPECT_GT(report["peak_gmacs_per_s"].get<double>(), 0);
+  EXPECT_EQ(report["peak_matmul_size"], 256);
   fs::remove(json);
 }
 

@@ -36,6 +36,7 @@ set(RAGRASP_BASE_CORE_SOURCES
   ragrasp/runtime.cpp
   ragrasp/file_io.cpp
   ragrasp/label_weighting.cpp
+  ragrasp/lr_schedule.cpp
   ragrasp/image_folder.cpp
   ragrasp/feature_similarity.cpp
   ragrasp/contact_sheet.cpp

@@ -166,7 +166,19 @@ void read_train(Section s, TrainConfig& t) {
   o.read<double>("beta2", t.optimizer.beta2, unit, "in [0, 1)");
   o.read<double>("eps", t.optimizer.eps, positive<double>(), "a positive number");
   o.read<double>("weight_decay", t.optimizer.weight_decay, [](const double& v) { return v >= 0; }, "a number >= 0");
+  o.read<double>("clip_grad_norm", t.optimizer.clip_grad_norm, [](const double& v) { return v >= 0; },
+                 "a number >= 0 (0: no clipping)");
   o.finish();
+  Section schedule = s.child("schedule");
+  std::string decay = lr_decay_name(t.schedule.decay);
+  schedule.read<std::string>("decay", decay, [](const std::string& d) { return d == "constant" || d == "cosine"; },
+                             "constant or cosine");
+  t.schedule.decay = parse_lr_decay(decay);
+  schedule.read<std::int64_t>("warmup_steps", t.schedule.warmup_steps, [](const std::int64_t& v) { return v >= 0; },
+                              "a number of steps >= 0");
+  schedule.read<double>("final_ratio", t.schedule.final_ratio, [](const double& v) { return v >= 0 && v <= 1; },
+                        "in [0, 1]");
+  schedule.finish();
   Section w = s.child("label_weights");
   w.read<bool>("enabled", t.label_weights.enabled);
   w.read<double>("centre_zone", t.label_weights.centre_zone, [](const double& v) { return v >= 0 && v <= 1; },

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "ragrasp/label_weighting.h"
+#include "ragrasp/lr_schedule.h"
 
 namespace ragrasp {
 
@@ -31,6 +32,7 @@ struct ModelConfig {
 
 struct OptimizerConfig {
   double lr = 1e-3, beta1 = 0.9, beta2 = 0.99, eps = 1e-8, weight_decay = 0.01;
+  double clip_grad_norm = 0;  // > 0: the gradients' global L2 norm is clipped to this before each step
 };
 
 struct TrainConfig {
@@ -38,6 +40,7 @@ struct TrainConfig {
   int epochs = 30;
   double lambda_pos = 2.0, lambda_neg = 0.024, lambda_reg = 10.0;
   OptimizerConfig optimizer;
+  LrSchedule schedule;  // the paper's: constant, no warm-up
   unsigned seed = 42;
   LabelWeighting label_weights;  // off unless the config turns it on
 };

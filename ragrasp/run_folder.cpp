@@ -138,9 +138,11 @@ std::string resolved_config_yaml(const Config& c) {
                      t.batch_size, t.epochs, number(t.lambda_pos), number(t.lambda_neg), number(t.lambda_reg));
   out += fmt::format(
       "  seed: {}\n  optimizer:\n    lr: {}\n    beta1: {}\n    beta2: {}\n    eps: {}\n"
-      "    weight_decay: {}\n",
+      "    weight_decay: {}\n    clip_grad_norm: {}\n",
       t.seed, number(t.optimizer.lr), number(t.optimizer.beta1), number(t.optimizer.beta2), number(t.optimizer.eps),
-      number(t.optimizer.weight_decay));
+      number(t.optimizer.weight_decay), number(t.optimizer.clip_grad_norm));
+  out += fmt::format("  schedule:\n    decay: {}\n    warmup_steps: {}\n    final_ratio: {}\n",
+                     lr_decay_name(t.schedule.decay), t.schedule.warmup_steps, number(t.schedule.final_ratio));
   out += fmt::format("  label_weights:\n    enabled: {}\n    centre_zone: {}\n    outer_weight: {}\n",
                      t.label_weights.enabled, number(t.label_weights.centre_zone),
                      number(t.label_weights.outer_weight));

@@ -18,6 +18,7 @@
 #include "ragrasp/grasp_batches.h"
 #include "ragrasp/grasp_loss.h"
 #include "ragrasp/label_weighting.h"
+#include "ragrasp/lr_schedule.h"
 #include "ragrasp/predictor.h"
 #include "ragrasp/progress_bar.h"
 #include "ragrasp/registry.h"
@@ -153,6 +154,15 @@ class TrainingRun {
         torch::optim::AdamWOptions(o.lr).betas({o.beta1, o.beta2}).eps(o.eps).weight_decay(o.weight_decay));
   }
 
+  // Sets the rate of the global step `step` (train.schedule) on every parameter group and returns it.
+  double set_learning_rate(std::int64_t step, std::size_t batches_per_epoch) {
+    const double lr = scheduled_lr(config_.train.optimizer.lr, config_.train.schedule, step,
+                                   static_cast<std::int64_t>(batches_per_epoch) * config_.train.epochs);
+    for (auto& group : optimizer_->param_groups())
+      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+    return lr;
+  }
+
   // The weights of one training sample's labels (train.label_weights); `offsets` come with its labels.
   std::vector<float> sample_label_weights(const std::vector<double>& offsets, const PreparedSample& s) const {
     return label_weights(offsets, s.grasps.size(), config_.train.label_weights,
@@ -201,8 +211,12 @@ class TrainingRun {
           encode_targets(batch->labels, anchors_, config_.train.label_weights.enabled ? &label_weights : nullptr);
       const torch::Tensor raw = net_->forward(batch->images.to(settings_.device));
       const LossTerms terms = grasp_loss(raw, targets, weights);
+      const double lr = set_learning_rate((epoch - 1) * static_cast<std::int64_t>(batches.batches()) + done_batches,
+                                          batches.batches());
       optimizer_->zero_grad();
       terms.total.backward();
+      if (config_.train.optimizer.clip_grad_norm > 0)
+        torch::nn::utils::clip_grad_norm_(net_->parameters(), config_.train.optimizer.clip_grad_norm);
       optimizer_->step();
       const double total = terms.total.item<double>();
       if (!std::isfinite(total))
@@ -214,7 +228,7 @@ class TrainingRun {
       ++done_batches;
       const double m = static_cast<double>(seen);
       bar.update(done_batches, seen,
-                 {{"loss", sum_total / m}, {"L1", sum_pos / m}, {"L2", sum_neg / m}, {"L3", sum_reg / m}});
+                 {{"loss", sum_total / m}, {"L1", sum_pos / m}, {"L2", sum_neg / m}, {"L3", sum_reg / m}, {"lr", lr}});
     }
     bar.finish();
     const double train_seconds = seconds_since(epoch_start);

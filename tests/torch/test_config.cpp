@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "ragrasp/config.h"
+#include "ragrasp/run_folder.h"
 
 namespace ragrasp {
 namespace {
@@ -78,6 +79,32 @@ TEST_F(ConfigFiles, LabelWeightsAreOffByDefaultAndChecked) {
             std::string::npos);
   EXPECT_NE(error_of("y.yaml", "model:\n  name: X\ntrain:\n  label_weights:\n    weight: 0.6\n")
                 .find("key 'train.label_weights.weight' is not a known key"),
+            std::string::npos);
+}
+
+TEST_F(ConfigFiles, ScheduleIsThePapersByDefaultAndChecked) {
+  const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
+  EXPECT_EQ(plain.train.schedule.decay, LrDecay::kConstant);
+  EXPECT_EQ(plain.train.schedule.warmup_steps, 0);
+  EXPECT_EQ(plain.train.optimizer.clip_grad_norm, 0);
+  const auto c = load_config(write("s.yaml",
+                                   "base: base.yaml\nmodel:\n  name: X\ntrain:\n  optimizer:\n    clip_grad_norm: 5\n"
+                                   "  schedule:\n    decay: cosine\n    warmup_steps: 40\n    final_ratio: 0.05\n"));
+  EXPECT_EQ(c.train.schedule.decay, LrDecay::kCosine);
+  EXPECT_EQ(c.train.schedule.warmup_steps, 40);
+  EXPECT_EQ(c.train.schedule.final_ratio, 0.05);
+  EXPECT_EQ(c.train.optimizer.clip_grad_norm, 5);
+  // The resolved config a run folder keeps reads back to the same schedule.
+  const auto again = load_config(write("r.yaml", resolved_config_yaml(c)));
+  EXPECT_EQ(again.train.schedule.decay, LrDecay::kCosine);
+  EXPECT_EQ(again.train.schedule.warmup_steps, 40);
+  EXPECT_EQ(again.train.schedule.final_ratio, 0.05);
+  EXPECT_EQ(again.train.optimizer.clip_grad_norm, 5);
+  EXPECT_NE(error_of("d.yaml", "model:\n  name: X\ntrain:\n  schedule:\n    decay: linear\n")
+                .find("key 'train.schedule.decay' is not allowed: constant or cosine"),
+            std::string::npos);
+  EXPECT_NE(error_of("w.yaml", "model:\n  name: X\ntrain:\n  schedule:\n    warmup: 10\n")
+                .find("key 'train.schedule.warmup' is not a known key"),
             std::string::npos);
 }
 

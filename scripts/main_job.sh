@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The main job on the built-in default: set up, generate synthetic NBMOD scenes (600 SSS + 600 NSS, 100 of
-# each held out), train RAGT-3/3 at a reduced input size that fits a 2-core CPU, evaluate, and leave the run
-# folder under runs/. Extra arguments go to `ragrasp train` (e.g. --epochs 4, --resume runs/ragt-3-3-1).
+# each held out), train RAGT-3/3 from scratch with the short-run recipe of configs/quick/ragt-3-3.yaml (128 px,
+# 18 epochs: about 27 minutes on a 2-core CPU), evaluate, and leave the run folder under runs/. Extra
+# arguments go to `ragrasp train` (e.g. --epochs 4, --resume runs/ragt-3-3-1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-build/ragrasp info configs/ragt-3-3.yaml
-build/ragrasp train configs/ragt-3-3.yaml --input-size 128 --batch-size 16 --epochs 8 "$@"
+build/ragrasp info configs/quick/ragt-3-3.yaml
+build/ragrasp train configs/quick/ragt-3-3.yaml "$@"

@@ -52,6 +52,22 @@ TEST(ModelZoo, TableOneSettings) {
   EXPECT_DOUBLE_EQ(ragt.model.anchor_w, 85.72);
 }
 
+// The main job's config (scripts/main_job.sh) is RAGT-3/3 itself, with only the training recipe changed.
+TEST(ModelZoo, QuickConfigIsRagt33WithTheMainJobsRecipe) {
+  const auto quick = load_config(kConfigs + "/quick/ragt-3-3.yaml");
+  const auto paper = load_config(kConfigs + "/ragt-3-3.yaml");
+  EXPECT_EQ(quick.model.name, "RAGT-3/3");
+  EXPECT_EQ(quick.model.architecture, paper.model.architecture);
+  EXPECT_EQ(quick.model.anchors, 3);
+  EXPECT_EQ(quick.model.head, paper.model.head);
+  EXPECT_EQ(quick.model.input_size, 128);
+  EXPECT_EQ(quick.train.schedule.decay, LrDecay::kCosine);
+  EXPECT_GT(quick.train.schedule.warmup_steps, 0);
+  EXPECT_GT(quick.train.optimizer.clip_grad_norm, 0);
+  EXPECT_EQ(paper.train.schedule.decay, LrDecay::kConstant);
+  EXPECT_EQ(paper.train.schedule.warmup_steps, 0);
+}
+
 // Every config runs a forward pass at 416 and at 160 with the grid its stride gives.
 TEST(ModelZoo, EveryModelRunsAtTwoInputSizes) {
   torch::NoGradGuard no_grad;

@@ -10,7 +10,7 @@ model:
   input_size: 128   # a 4x4 grid at stride 32
 train:
   batch_size: 8
-  epochs: 18
+  epochs: 25
   lambda_pos: 2
   lambda_neg: 1
   lambda_reg: 0.2

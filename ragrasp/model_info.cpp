@@ -1,5 +1,7 @@
 #include "ragrasp/model_info.h"
 
+#include "ragrasp/tracing_guard.h"
+
 #include <torch/csrc/jit/frontend/tracer.h>
 
 namespace ragrasp {
@@ -27,23 +29,18 @@ bool is_template_parameter(const std::string& name) {
 
 MacCount count_macs(models::GraspNet& net, int input_size) {
   torch::NoGradGuard no_grad;
-  const bool was_training = net->is_training();
-  net->eval();
-  // The tracer refuses to bake tensors that require grad into the graph; counting needs no gradients.
-  std::vector<std::pair<torch::Tensor, bool>> grad_flags;
-  for (auto& p : net->parameters()) {
-    grad_flags.emplace_back(p, p.requires_grad());
-    p.requires_grad_(false);
+  std::shared_ptr<torch::jit::Graph> graph;
+  {
+    const TracingGuard tracing(*net);
+    auto input = torch::zeros({1, 3, input_size, input_size});
+    graph = torch::jit::tracer::trace(
+                {input}, [&](torch::jit::Stack in) -> torch::jit::Stack { return {net->forward(in[0].toTensor())}; },
+                [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/false)
+                .first->graph;
   }
-  auto input = torch::zeros({1, 3, input_size, input_size});
-  auto traced = torch::jit::tracer::trace(
-      {input}, [&](torch::jit::Stack in) -> torch::jit::Stack { return {net->forward(in[0].toTensor())}; },
-      [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/false);
-  net->train(was_training);
-  for (auto& [p, flag] : grad_flags) p.requires_grad_(flag);
 
   MacCount macs;
-  for (const auto* node : traced.first->graph->nodes()) {
+  for (const auto* node : graph->nodes()) {
     const std::string kind = node->kind().toQualString();
     if (kind == "aten::_convolution" || kind == "aten::conv2d" || kind == "aten::conv_transpose2d") {
       const auto out = shape_of(node->output()), weight = shape_of(node->input(1));

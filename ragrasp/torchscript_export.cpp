@@ -16,6 +16,7 @@
 
 #include "ragrasp/predictor.h"
 #include "ragrasp/registry.h"
+#include "ragrasp/tracing_guard.h"
 #include "ragrasp/weights.h"
 
 namespace ragrasp {
@@ -48,40 +49,23 @@ torch::jit::Module mirror_of(const torch::nn::Module& m, const std::shared_ptr<t
 
 torch::jit::Module trace_grasp_net(models::GraspNet& net, const AnchorConfig& anchors, bool decode) {
   torch::NoGradGuard no_grad;
-  const bool was_training = net->is_training();
-  net->eval();
-  // The tracer refuses tensors that require grad as constants; attributes are fine, but nothing here needs grad.
-  std::vector<std::pair<torch::Tensor, bool>> grad_flags;
-  for (auto& p : net->parameters()) {
-    grad_flags.emplace_back(p, p.requires_grad());
-    p.requires_grad_(false);
-  }
-  const auto restore = [&] {
-    net->train(was_training);
-    for (auto& [p, flag] : grad_flags) p.requires_grad_(flag);
-  };
+  const TracingGuard tracing(*net);  // until the traced module is built
   auto cu = std::make_shared<torch::jit::CompilationUnit>();
   torch::jit::Module self = mirror_of(*net, cu);
   const torch::Device device = net->parameters().front().device();
   const auto dtype = net->parameters().front().scalar_type();
   const auto input = torch::zeros({1, 3, anchors.input_size, anchors.input_size},
                                   torch::TensorOptions().device(device).dtype(dtype));
-  std::shared_ptr<torch::jit::Graph> graph;
-  try {
-    auto traced = torch::jit::tracer::trace(
-        {input},
-        [&](torch::jit::Stack in) -> torch::jit::Stack {
-          const torch::Tensor raw = net->forward(in[0].toTensor());
-          return {decode ? ragrasp::decode(raw, anchors) : raw};
-        },
-        [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/true,
-        /*force_outplace=*/false, &self, {"images"});
-    graph = traced.first->graph;
-  } catch (...) {
-    restore();
-    throw;
-  }
-  restore();
+  const std::shared_ptr<torch::jit::Graph> graph =
+      torch::jit::tracer::trace(
+          {input},
+          [&](torch::jit::Stack in) -> torch::jit::Stack {
+            const torch::Tensor raw = net->forward(in[0].toTensor());
+            return {decode ? ragrasp::decode(raw, anchors) : raw};
+          },
+          [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/true,
+          /*force_outplace=*/false, &self, {"images"})
+          .first->graph;
   auto* fn = cu->create_function(c10::QualifiedName(*self.type()->name(), "forward"), graph);
   self.type()->addMethod(fn);
   self.eval();

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <fstream>
 
+#include "ragrasp/run_folder.h"
+
 namespace ragrasp {
 
 namespace {
@@ -53,6 +55,18 @@ CheckpointMeta read_meta(torch::serialize::InputArchive& archive, const std::str
 }
 
 }  // namespace
+
+CheckpointMeta checkpoint_meta_of(const Config& config) {
+  CheckpointMeta m;
+  m.model = config.model.name;
+  m.architecture = architecture_name(config.model.architecture);
+  m.anchors = config.model.anchors;
+  m.input_size = config.model.input_size;
+  m.anchor_w = config.model.anchor_w;
+  m.anchor_h = config.model.anchor_h;
+  m.config_yaml = resolved_config_yaml(config);
+  return m;
+}
 
 bool is_ragrasp_checkpoint(const std::string& path) {
   // Both LibTorch archives and Python zip checkpoints are zip files; only ours holds the format key.

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "models/grasp_net.h"
+#include "ragrasp/config.h"
 
 namespace ragrasp {
 
@@ -18,6 +19,10 @@ struct CheckpointMeta {
   double best_accuracy = 0;   // best test accuracy so far
   std::string config_yaml;    // the resolved config of the run
 };
+
+// The fields a config decides (model, architecture, anchors, input size, anchor size, resolved YAML);
+// epoch and best accuracy are left for the caller.
+CheckpointMeta checkpoint_meta_of(const Config& config);
 
 bool is_ragrasp_checkpoint(const std::string& path);
 

@@ -172,16 +172,9 @@ class TrainingRun {
   EvalOptions eval_options() const { return {config_.train.batch_size, settings_.workers, settings_.device}; }
 
   CheckpointMeta meta(int epoch) const {
-    CheckpointMeta m;
-    m.model = config_.model.name;
-    m.architecture = architecture_name(config_.model.architecture);
-    m.anchors = config_.model.anchors;
-    m.input_size = config_.model.input_size;
-    m.anchor_w = anchors_.anchor_w;
-    m.anchor_h = anchors_.anchor_h;
+    CheckpointMeta m = checkpoint_meta_of(config_);
     m.epoch = epoch;
     m.best_accuracy = best_accuracy_;
-    m.config_yaml = resolved_config_yaml(config_);
     return m;
   }
 

@@ -24,7 +24,6 @@
 #include "ragrasp/inference_engine.h"
 #include "ragrasp/predictor.h"
 #include "ragrasp/registry.h"
-#include "ragrasp/run_folder.h"
 #include "ragrasp/torchscript_export.h"
 
 namespace ragrasp {
@@ -67,14 +66,7 @@ models::GraspNet random_net(const ModelConfig& config, std::uint64_t seed = 1) {
 // Random weights saved as a ragrasp checkpoint.
 std::string random_checkpoint(const Config& config, const std::string& name, std::uint64_t seed = 1) {
   models::GraspNet net = random_net(config.model, seed);
-  CheckpointMeta meta;
-  meta.model = config.model.name;
-  meta.architecture = architecture_name(config.model.architecture);
-  meta.anchors = config.model.anchors;
-  meta.input_size = config.model.input_size;
-  meta.anchor_w = config.model.anchor_w;
-  meta.anchor_h = config.model.anchor_h;
-  meta.config_yaml = resolved_config_yaml(config);
+  const CheckpointMeta meta = checkpoint_meta_of(config);
   const std::string path = temp(name + ".ckpt");
   save_checkpoint(path, net, nullptr, meta);
   return path;

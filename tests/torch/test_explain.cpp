@@ -15,7 +15,6 @@
 #include "ragrasp/eigen_cam.h"
 #include "ragrasp/layer_probe.h"
 #include "ragrasp/registry.h"
-#include "ragrasp/run_folder.h"
 
 namespace ragrasp {
 namespace {
@@ -142,14 +141,7 @@ TinyModel tiny_model(const std::string& dir) {
   const Config config = load_config(m.config);
   torch::manual_seed(5);
   auto net = build_model(config.model);
-  CheckpointMeta meta;
-  meta.model = config.model.name;
-  meta.architecture = architecture_name(config.model.architecture);
-  meta.anchors = config.model.anchors;
-  meta.input_size = config.model.input_size;
-  meta.anchor_w = config.model.anchor_w;
-  meta.anchor_h = config.model.anchor_h;
-  meta.config_yaml = resolved_config_yaml(config);
+  const CheckpointMeta meta = checkpoint_meta_of(config);
   save_checkpoint(m.weights, net, nullptr, meta);
   return m;
 }

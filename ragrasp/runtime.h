@@ -3,10 +3,12 @@
 
 namespace ragrasp {
 
-// libgomp reads OMP_WAIT_POLICY once, when it loads: with the default (active spinning) the two cores of a
-// small machine fight each other and a forward pass runs 3x slower (shared/design/NOTES.md). When the
-// variable is unset this sets it to PASSIVE and re-executes the program; it returns only when the policy is
-// in place (or the user chose one).
+// libgomp reads OMP_WAIT_POLICY once, when it loads. ragrasp runs one torch thread per core and little else,
+// so its threads should spin between parallel regions rather than sleep: a 128 px training step is hundreds
+// of small operators, and waking sleeping threads for each cost 20-25 % of training speed on the 2-core
+// machine (PASSIVE 12-15 images/s, ACTIVE 16-19). (Python's torch is another matter: there PASSIVE was the
+// fix, shared/design/NOTES.md.) When the variable is unset this sets it to ACTIVE and re-executes the program;
+// it returns only when the policy is in place (or the user chose one, e.g. PASSIVE to share the cores).
 void ensure_openmp_policy(int argc, char** argv);
 
 // glibc's malloc hands large freed blocks back to the kernel (munmap, heap trimming), so every forward pass

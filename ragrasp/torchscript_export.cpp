@@ -11,7 +11,6 @@
 #include <stdexcept>
 
 #include <torch/csrc/jit/frontend/tracer.h>
-#include <torch/csrc/jit/ir/subgraph_matcher.h>
 #include <torch/csrc/jit/passes/subgraph_rewrite.h>
 #include <torch/csrc/jit/serialization/import.h>
 
@@ -84,18 +83,8 @@ graph(%x):
   %s = aten::sigmoid(%x)
   %y = aten::mul(%x, %s)
   return (%y))IR");
-  // Not after a linear layer (a matmul and its bias add, as traced): the transformers' feed-forward tensors
-  // are dense, outside any group, and there ATen's silu is one pass where sigmoid and mul are two (17 + 4 ms
-  // against 12 ms at 416 px).
-  const auto not_after_linear = [](const torch::jit::Match& match,
-                                   const std::unordered_map<std::string, torch::jit::Value*>& vmap) {
-    const torch::jit::Node* producer = match.values_map.at(vmap.at("x"))->node();
-    if (producer->kind() == torch::jit::aten::add || producer->kind() == torch::jit::aten::add_)
-      producer = producer->input(0)->node();
-    return producer->kind() != torch::jit::aten::matmul && producer->kind() != torch::jit::aten::linear;
-  };
   auto g = graph;
-  rewriter.runOnGraph(g, not_after_linear);
+  rewriter.runOnGraph(g);
 }
 
 torch::jit::Module freeze_grasp_module(const torch::jit::Module& traced) {

@@ -36,15 +36,14 @@ inline constexpr const char* kArchiveInfoFile = "ragrasp.json";
 // training mode and requires_grad flags are left as they were; its tensors are shared, not copied.
 torch::jit::Module trace_grasp_net(models::GraspNet& net, const AnchorConfig& anchors, bool decode);
 
-// torch::jit::freeze: the weights become constants, BatchNorms fold into the convolutions; then each SiLU
-// that does not follow a linear layer is written as x * sigmoid(x) (rewrite_silu). The result serialises (torch::jit::optimize_for_inference's oneDNN
+// torch::jit::freeze: the weights become constants, BatchNorms fold into the convolutions; then SiLU is
+// written as x * sigmoid(x) (rewrite_silu). The result serialises (torch::jit::optimize_for_inference's oneDNN
 // form does not: apply that after loading).
 torch::jit::Module freeze_grasp_module(const torch::jit::Module& traced);
 
 // oneDNN groups (torch::jit::optimize_for_inference on the CPU) hold convolutions, linear layers, add, mul,
 // sigmoid and relu, but not SiLU: each conv-BN-SiLU would leave oneDNN's blocked layout and come back. As
-// x * sigmoid(x) the chain stays in one group (the same function, to float rounding). SiLUs after a linear
-// layer stay as they are.
+// x * sigmoid(x) the chain stays in one group (the same function, to float rounding).
 void rewrite_silu(const std::shared_ptr<torch::jit::Graph>& graph);
 
 // Writes `module` with `info` as its extra file through a temporary file in the same folder and a

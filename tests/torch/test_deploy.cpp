@@ -151,11 +151,7 @@ TEST_P(EveryHead, FrozenModuleFoldsBatchNormAndMatchesEager) {
   EXPECT_GT(count_nodes(trace_grasp_net(net, anchors, false), "aten::batch_norm"), 50);
   // freeze folds BatchNorm into ordinary convolutions; RARA's one after a transposed convolution stays.
   EXPECT_EQ(count_nodes(frozen, "aten::batch_norm"), GetParam() == "rara-3" ? 1 : 0);
-  // SiLUs become x * sigmoid(x) for oneDNN's groups, but the nine of the backbone's MobileViT feed-forward
-  // layers (2 + 4 + 3 transformer layers), on linear layers, stay one operator.
-  EXPECT_EQ(count_nodes(trace_grasp_net(net, anchors, false), "aten::silu") - count_nodes(frozen, "aten::silu"),
-            count_nodes(frozen, "aten::sigmoid"));
-  EXPECT_EQ(count_nodes(frozen, "aten::silu"), 9);
+  EXPECT_EQ(count_nodes(frozen, "aten::silu"), 0);
   EXPECT_EQ(count_nodes(frozen, "aten::dropout"), 0);
   const auto x = torch::rand({2, 3, 160, 160});
   torch::jit::Module m = frozen;

@@ -1,0 +1,4 @@
+# The main job's recipe with a five times heavier offset regression (lambda_reg 0.5 instead of 0.2).
+base: ../../../configs/quick/ragt-3-3.yaml
+train:
+  lambda_reg: 0.5

@@ -14,6 +14,8 @@ namespace {
 
 constexpr int64_t kFormatVersion = 1;
 const char* kFormatKey = "ragrasp_checkpoint_format";
+// The raw weights that training continues from, when "weights" holds their moving average.
+const char* kTrainingWeightsKey = "training_weights";
 
 torch::serialize::InputArchive open_archive(const std::string& path) {
   torch::serialize::InputArchive archive;
@@ -81,7 +83,7 @@ bool is_ragrasp_checkpoint(const std::string& path) {
 }
 
 void save_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,
-                     const CheckpointMeta& meta) {
+                     const CheckpointMeta& meta, models::GraspNet* training) {
   torch::serialize::OutputArchive archive;
   archive.write(kFormatKey, c10::IValue(kFormatVersion));
   archive.write("model", c10::IValue(meta.model));
@@ -96,6 +98,11 @@ void save_checkpoint(const std::string& path, models::GraspNet& net, torch::opti
   torch::serialize::OutputArchive weights;
   net->save(weights);
   archive.write("weights", weights);
+  if (training) {
+    torch::serialize::OutputArchive raw;
+    (*training)->save(raw);
+    archive.write(kTrainingWeightsKey, raw);
+  }
   if (optimizer) {
     torch::serialize::OutputArchive state;
     optimizer->save(state);
@@ -115,23 +122,29 @@ CheckpointMeta read_checkpoint_meta(const std::string& path) {
 }
 
 CheckpointMeta load_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,
-                               const std::string& expected_model) {
+                               const std::string& expected_model, models::GraspNet* training) {
   auto archive = open_archive(path);
   const CheckpointMeta meta = read_meta(archive, path);
   if (!expected_model.empty() && meta.model != expected_model)
     throw std::runtime_error(fmt::format("{}: a checkpoint of {}, not of {} (the config's model)", path, meta.model,
                                          expected_model));
   try {
-    torch::serialize::InputArchive weights;
-    archive.read("weights", weights);
     // Module::load replaces tensors whatever their shape: compare the shapes before and after.
-    std::vector<std::pair<std::string, std::vector<int64_t>>> shapes;
-    for (const auto& p : net->named_parameters()) shapes.emplace_back(p.key(), p.value().sizes().vec());
-    net->load(weights);
-    auto after = net->named_parameters();
-    for (const auto& [name, shape] : shapes)
-      if (after[name].sizes().vec() != shape)
-        throw std::runtime_error(fmt::format("{}: '{}' has another shape than in {}", path, name, expected_model));
+    auto load_into = [&](models::GraspNet& into, const char* key) {
+      torch::serialize::InputArchive weights;
+      if (!archive.try_read(key, weights))
+        throw std::runtime_error(fmt::format("{}: no '{}' in the checkpoint (a run saved without a weight average?)",
+                                             path, key));
+      std::vector<std::pair<std::string, std::vector<int64_t>>> shapes;
+      for (const auto& p : into->named_parameters()) shapes.emplace_back(p.key(), p.value().sizes().vec());
+      into->load(weights);
+      auto after = into->named_parameters();
+      for (const auto& [name, shape] : shapes)
+        if (after[name].sizes().vec() != shape)
+          throw std::runtime_error(fmt::format("{}: '{}' has another shape than in {}", path, name, expected_model));
+    };
+    load_into(net, "weights");
+    if (training) load_into(*training, kTrainingWeightsKey);
     if (optimizer) {
       torch::serialize::InputArchive state;
       if (archive.try_read("optimizer", state)) optimizer->load(state);

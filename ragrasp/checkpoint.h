@@ -26,15 +26,18 @@ CheckpointMeta checkpoint_meta_of(const Config& config);
 
 bool is_ragrasp_checkpoint(const std::string& path);
 
+// `net` holds the weights to use (evaluate, export); `training`, when given, the raw weights that a resumed
+// run continues from, when `net` holds their moving average (train.ema_decay).
 void save_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,
-                     const CheckpointMeta& meta);
+                     const CheckpointMeta& meta, models::GraspNet* training = nullptr);
 
 // Reads the metadata only.
 CheckpointMeta read_checkpoint_meta(const std::string& path);
 
 // Loads weights (and the optimiser state when `optimizer` is given). `expected_model`, when not empty, must
-// equal the checkpoint's model name: a checkpoint of another model is refused with both names.
+// equal the checkpoint's model name: a checkpoint of another model is refused with both names. `training`,
+// when given, receives the raw weights saved beside an average; a checkpoint without them is refused.
 CheckpointMeta load_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,
-                               const std::string& expected_model);
+                               const std::string& expected_model, models::GraspNet* training = nullptr);
 
 }  // namespace ragrasp

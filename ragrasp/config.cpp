@@ -159,6 +159,13 @@ void read_train(Section s, TrainConfig& t) {
   s.read<double>("lambda_neg", t.lambda_neg, [](const double& v) { return v >= 0; }, "a number >= 0");
   s.read<double>("lambda_reg", t.lambda_reg, [](const double& v) { return v >= 0; }, "a number >= 0");
   s.read<unsigned>("seed", t.seed);
+  s.read<double>("ema_decay", t.ema_decay, [](const double& v) { return v >= 0 && v < 1; },
+                 "in [0, 1) (0: no average)");
+  std::string precision = precision_name(t.precision);
+  s.read<std::string>("precision", precision,
+                      [](const std::string& p) { return p == "fp32" || p == "bf16" || p == "fp16"; },
+                      "fp32, bf16 or fp16");
+  t.precision = parse_precision(precision);
   Section o = s.child("optimizer");
   o.read<double>("lr", t.optimizer.lr, positive<double>(), "a positive learning rate");
   auto unit = [](const double& v) { return v >= 0 && v < 1; };

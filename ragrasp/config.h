@@ -8,6 +8,7 @@
 
 #include "ragrasp/label_weighting.h"
 #include "ragrasp/lr_schedule.h"
+#include "ragrasp/mixed_precision.h"
 
 namespace ragrasp {
 
@@ -42,6 +43,12 @@ struct TrainConfig {
   OptimizerConfig optimizer;
   LrSchedule schedule;  // the paper's: constant, no warm-up
   unsigned seed = 42;
+  // > 0: the run evaluates and saves an exponential moving average of the weights with this decay
+  // (ragrasp/weight_average.h); 0, the paper's: the weights themselves.
+  double ema_decay = 0;
+  // The training forward pass under autocast (ragrasp/mixed_precision.h): fp32 (the paper's), bf16 (CPU or
+  // GPU), fp16 (GPU only). The test scores after each epoch are computed in fp32.
+  Precision precision = Precision::kFloat32;
   LabelWeighting label_weights;  // off unless the config turns it on
 };
 

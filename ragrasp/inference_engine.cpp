@@ -1,6 +1,5 @@
 #include "ragrasp/inference_engine.h"
 
-#include <ATen/autocast_mode.h>
 #include <fmt/format.h>
 
 #include <stdexcept>
@@ -25,51 +24,8 @@ namespace ragrasp {
 namespace {
 
 torch::ScalarType dtype_of(Precision p) {
-  switch (p) {
-    case Precision::kFloat16: return torch::kHalf;
-    case Precision::kBFloat16: return torch::kBFloat16;
-    case Precision::kFloat32: break;
-  }
-  return torch::kFloat;
+  return p == Precision::kFloat16 ? torch::kHalf : p == Precision::kBFloat16 ? torch::kBFloat16 : torch::kFloat;
 }
-
-// Mixed precision for the eager paths: autocast on the engine's device for the scope of one forward pass.
-class AutocastScope {
- public:
-  AutocastScope(Precision precision, const torch::Device& device)
-      : active_(precision != Precision::kFloat32), cuda_(device.is_cuda()) {
-    if (!active_) return;
-    const auto dtype = dtype_of(precision);
-    if (cuda_) {
-      was_enabled_ = at::autocast::is_enabled(), was_dtype_ = at::autocast::get_autocast_gpu_dtype();
-      at::autocast::set_autocast_gpu_dtype(dtype);
-      at::autocast::set_enabled(true);
-    } else {
-      was_enabled_ = at::autocast::is_cpu_enabled(), was_dtype_ = at::autocast::get_autocast_cpu_dtype();
-      at::autocast::set_autocast_cpu_dtype(dtype);
-      at::autocast::set_cpu_enabled(true);
-    }
-    at::autocast::increment_nesting();
-  }
-  ~AutocastScope() {
-    if (!active_) return;
-    if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
-    if (cuda_) {
-      at::autocast::set_enabled(was_enabled_);
-      at::autocast::set_autocast_gpu_dtype(was_dtype_);
-    } else {
-      at::autocast::set_cpu_enabled(was_enabled_);
-      at::autocast::set_autocast_cpu_dtype(was_dtype_);
-    }
-  }
-  AutocastScope(const AutocastScope&) = delete;
-  AutocastScope& operator=(const AutocastScope&) = delete;
-
- private:
-  bool active_, cuda_;
-  bool was_enabled_ = false;
-  at::ScalarType was_dtype_ = at::kFloat;
-};
 
 // Denormal floats (below 1.2e-38) cost tens of cycles per operation on x86. Attention maps hold many: exp()
 // of very negative scores in the softmax, then the product with the values. Flushing them to zero (the
@@ -171,21 +127,6 @@ InferencePath parse_inference_path(const std::string& name) {
     if (name == inference_path_name(p)) return p;
   throw std::invalid_argument(
       fmt::format("unknown inference path '{}' (allowed: eager, eager-optimized, torchscript)", name));
-}
-
-const char* precision_name(Precision precision) {
-  switch (precision) {
-    case Precision::kFloat32: return "fp32";
-    case Precision::kFloat16: return "fp16";
-    case Precision::kBFloat16: return "bf16";
-  }
-  return "?";
-}
-
-Precision parse_precision(const std::string& name) {
-  for (auto p : {Precision::kFloat32, Precision::kFloat16, Precision::kBFloat16})
-    if (name == precision_name(p)) return p;
-  throw std::invalid_argument(fmt::format("unknown precision '{}' (allowed: fp32, fp16, bf16)", name));
 }
 
 torch::Device default_inference_device() {

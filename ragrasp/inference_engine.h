@@ -19,18 +19,16 @@
 #include "models/grasp_net.h"
 #include "ragrasp/anchor_coder.h"
 #include "ragrasp/config.h"
+#include "ragrasp/mixed_precision.h"
 
 namespace ragrasp {
 
 enum class InferencePath { kEager, kEagerOptimized, kTorchScript };
-enum class Precision { kFloat32, kFloat16, kBFloat16 };
 
-// "eager", "eager-optimized", "torchscript" / "fp32", "fp16", "bf16"; parse_* throw std::invalid_argument
-// naming what is allowed.
+// "eager", "eager-optimized", "torchscript"; parse_inference_path throws std::invalid_argument naming what
+// is allowed.
 const char* inference_path_name(InferencePath path);
 InferencePath parse_inference_path(const std::string& name);
-const char* precision_name(Precision precision);
-Precision parse_precision(const std::string& name);
 
 // CUDA when LibTorch has it and a GPU is present, else the CPU.
 torch::Device default_inference_device();

@@ -12,6 +12,7 @@
 
 #include "datasets/prepare.h"
 #include "ragrasp/anchor_coder.h"
+#include "ragrasp/batchnorm_folding.h"
 #include "ragrasp/checkpoint.h"
 #include "ragrasp/evaluator.h"
 #include "ragrasp/file_io.h"
@@ -19,9 +20,11 @@
 #include "ragrasp/grasp_loss.h"
 #include "ragrasp/label_weighting.h"
 #include "ragrasp/lr_schedule.h"
+#include "ragrasp/mixed_precision.h"
 #include "ragrasp/predictor.h"
 #include "ragrasp/progress_bar.h"
 #include "ragrasp/registry.h"
+#include "ragrasp/weight_average.h"
 #include "ragrasp/weights.h"
 
 namespace ragrasp {
@@ -73,12 +76,22 @@ class TrainingRun {
     test_ = first_per_subset(data_.test, record_.test_limit);
     if (train_.empty()) throw std::runtime_error(fmt::format("{}: no training images", record_.data));
     if (test_.empty()) throw std::runtime_error(fmt::format("{}: no test images", record_.data));
+    if (config_.train.precision == Precision::kFloat16 && !settings_.device.is_cuda())
+      throw std::runtime_error(fmt::format("{}: train.precision fp16 needs a GPU; on the CPU, bf16 is the mixed precision",
+                                           config_.path));
+    if (config_.train.precision == Precision::kBFloat16 && !settings_.device.is_cuda() && !cpu_has_fast_bf16()) {
+      log_ << fmt::format("{}: train.precision bf16, but this CPU has no bf16 instructions (AVX512-BF16), where it "
+                          "would run slower than fp32: training in fp32\n", config_.path);
+      config_.train.precision = Precision::kFloat32;
+    }
     anchors_ = anchor_config_of(config_.model);
     // Weighted labels need every training label's centre offset: refuse now rather than mid-epoch.
     if (config_.train.label_weights.enabled)
       for (const PreparedSample& s : train_) sample_label_weights(s.centre_offsets, s);
     torch::manual_seed(config_.train.seed);
     net_ = build_model(config_.model);
+    // Built after net_: its random initial weights are overwritten, and each epoch reseeds torch's generator.
+    if (config_.train.ema_decay > 0) average_ = build_model(config_.model);
   }
 
   // A fresh start in an empty run folder: its files, the ImageNet backbone if the config names one, the
@@ -93,6 +106,7 @@ class TrainingRun {
       log_ << fmt::format("weights: {} tensors from {} ({})\n", s.loaded, config_.model.pretrained, s.kind);
     }
     make_optimizer();
+    if (average_) copy_weights(net_, average_);
   }
 
   // Back to the end of the last completed epoch of the run in `dir`.
@@ -102,8 +116,11 @@ class TrainingRun {
     const std::string last = path("last.ckpt");
     if (!fs::is_regular_file(last))
       throw std::runtime_error(fmt::format("{}: no such checkpoint: the run has not completed an epoch", last));
-    const CheckpointMeta meta = load_checkpoint(last, net_, optimizer_.get(), config_.model.name);
+    // With an average, last.ckpt's weights are the average and the raw weights lie beside them.
+    const CheckpointMeta meta = average_ ? load_checkpoint(last, average_, optimizer_.get(), config_.model.name, &net_)
+                                         : load_checkpoint(last, net_, optimizer_.get(), config_.model.name);
     net_->to(settings_.device);
+    if (average_) average_->to(settings_.device);
     move_optimizer_state(*optimizer_, settings_.device);
     done_ = meta.epoch;
     best_accuracy_ = meta.best_accuracy;
@@ -146,8 +163,12 @@ class TrainingRun {
  private:
   std::string path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
 
+  // The weights that are scored and saved as the run's result: the average when the config keeps one.
+  models::GraspNet& scored() { return average_ ? average_ : net_; }
+
   void make_optimizer() {
     net_->to(settings_.device);
+    if (average_) average_->to(settings_.device);
     const OptimizerConfig& o = config_.train.optimizer;
     optimizer_ = std::make_unique<torch::optim::AdamW>(
         net_->parameters(),
@@ -202,15 +223,20 @@ class TrainingRun {
           label_weights.push_back(sample_label_weights(batch->centre_offsets[b], train_[batch->indices[b]]));
       const AnchorTargets targets =
           encode_targets(batch->labels, anchors_, config_.train.label_weights.enabled ? &label_weights : nullptr);
-      const torch::Tensor raw = net_->forward(batch->images.to(settings_.device));
-      const LossTerms terms = grasp_loss(raw, targets, weights);
-      const double lr = set_learning_rate((epoch - 1) * static_cast<std::int64_t>(batches.batches()) + done_batches,
-                                          batches.batches());
+      torch::Tensor raw;
+      {
+        AutocastScope autocast(config_.train.precision, settings_.device);
+        raw = net_->forward(batch->images.to(settings_.device));
+      }
+      const LossTerms terms = grasp_loss(raw.to(torch::kFloat), targets, weights);
+      const std::int64_t step = (epoch - 1) * static_cast<std::int64_t>(batches.batches()) + done_batches;
+      const double lr = set_learning_rate(step, batches.batches());
       optimizer_->zero_grad();
       terms.total.backward();
       if (config_.train.optimizer.clip_grad_norm > 0)
         torch::nn::utils::clip_grad_norm_(net_->parameters(), config_.train.optimizer.clip_grad_norm);
       optimizer_->step();
+      if (average_) update_weight_average(average_, net_, config_.train.ema_decay, step);
       const double total = terms.total.item<double>();
       if (!std::isfinite(total))
         throw std::runtime_error(fmt::format("epoch {}, batch {}: the loss is {} (lower the learning rate?)", epoch,
@@ -226,7 +252,7 @@ class TrainingRun {
     bar.finish();
     const double train_seconds = seconds_since(epoch_start);
 
-    const MetricAccumulator metric = evaluate_model(net_, test_, anchors_, eval_options());
+    const MetricAccumulator metric = evaluate_model(scored(), test_, anchors_, eval_options());
     EpochRow row;
     row.epoch = epoch;
     row.loss = sum_total / seen, row.loss_pos = sum_pos / seen, row.loss_neg = sum_neg / seen;
@@ -245,9 +271,9 @@ class TrainingRun {
     if (best) {
       best_accuracy_ = row.mean_acc;
       best_epoch_ = epoch;
-      save_checkpoint(path("best.ckpt"), net_, nullptr, meta(epoch));
+      save_checkpoint(path("best.ckpt"), scored(), nullptr, meta(epoch));
     }
-    save_checkpoint(path("last.ckpt"), net_, optimizer_.get(), meta(epoch));
+    save_checkpoint(path("last.ckpt"), scored(), optimizer_.get(), meta(epoch), average_ ? &net_ : nullptr);
     done_ = epoch;
     log_ << fmt::format(
         "epoch {}/{}: loss {:.4f} (L1 {:.4f}, L2 {:.4f}, L3 {:.4f}) | test SSS {:.1f}% NSS {:.1f}% "
@@ -308,6 +334,7 @@ class TrainingRun {
   std::vector<PreparedSample> train_, test_;
   AnchorConfig anchors_;
   models::GraspNet net_{nullptr};
+  models::GraspNet average_{nullptr};  // the moving average of net_'s weights (train.ema_decay > 0)
   std::unique_ptr<torch::optim::AdamW> optimizer_;
   std::vector<EpochRow> rows_;
   int done_ = 0, best_epoch_ = 0;

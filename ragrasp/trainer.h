@@ -1,6 +1,7 @@
 #pragma once
-// The training loop (SPEC sections 3-5): AdamW with the config's settings and no schedule, the three-term
-// loss with the config's weights, one step per batch, the test split scored after every epoch, and a run
+// The training loop (SPEC sections 3-5): AdamW with the config's settings (the paper's: no schedule), the
+// three-term loss with the config's weights, one step per batch (under autocast when train.precision asks),
+// the test split scored after every epoch (with the weight average when train.ema_decay keeps one), and a run
 // folder (ragrasp/run_folder.h) with a checkpoint after every epoch. Seeded and repeatable: the initial
 // weights follow from the config's seed, and every epoch (its order, augmentations and dropout) from
 // (seed, epoch) alone, so a run killed and resumed from last.ckpt ends with the same weights as one

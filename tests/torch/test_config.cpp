@@ -82,6 +82,25 @@ TEST_F(ConfigFiles, LabelWeightsAreOffByDefaultAndChecked) {
             std::string::npos);
 }
 
+TEST_F(ConfigFiles, AverageAndPrecisionArePapersByDefaultAndChecked) {
+  const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
+  EXPECT_EQ(plain.train.ema_decay, 0);
+  EXPECT_EQ(plain.train.precision, Precision::kFloat32);
+  const auto c =
+      load_config(write("a.yaml", "base: base.yaml\nmodel:\n  name: X\ntrain:\n  ema_decay: 0.995\n  precision: bf16\n"));
+  EXPECT_EQ(c.train.ema_decay, 0.995);
+  EXPECT_EQ(c.train.precision, Precision::kBFloat16);
+  const auto again = load_config(write("r.yaml", resolved_config_yaml(c)));
+  EXPECT_EQ(again.train.ema_decay, 0.995);
+  EXPECT_EQ(again.train.precision, Precision::kBFloat16);
+  EXPECT_NE(error_of("e.yaml", "model:\n  name: X\ntrain:\n  ema_decay: 1\n")
+                .find("e.yaml: key 'train.ema_decay' is not allowed: in [0, 1) (0: no average)"),
+            std::string::npos);
+  EXPECT_NE(error_of("f.yaml", "model:\n  name: X\ntrain:\n  precision: fp64\n")
+                .find("f.yaml: key 'train.precision' is not allowed: fp32, bf16 or fp16"),
+            std::string::npos);
+}
+
 TEST_F(ConfigFiles, ScheduleIsThePapersByDefaultAndChecked) {
   const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
   EXPECT_EQ(plain.train.schedule.decay, LrDecay::kConstant);

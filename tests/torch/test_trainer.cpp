@@ -190,6 +190,45 @@ TEST(Trainer, ResumedRunEqualsUninterruptedOneAndTheRunFolderIsComplete) {
   EXPECT_EQ(evaluated.at("angle_sweep"), results.at("overall").at("angle_sweep"));
 }
 
+// With a weight average and bf16 autocast: the checkpoints hold the average as their weights and the raw
+// weights beside them, and a resumed run still ends where an uninterrupted one does.
+TEST(Trainer, AveragedBf16RunResumesExactly) {
+  const std::string root = testing::TinyTrainingSet::get().root + "/runs-averaged";
+  auto config_for = [&](const std::string& dir, int epochs) {
+    const std::string path = tiny_config(root + "/" + dir, epochs);
+    std::ofstream(path, std::ios::app) << "  ema_decay: 0.9\n  precision: bf16\n";
+    return load_config(path);
+  };
+  std::ostringstream log1, log2, log3;
+  const std::string straight = train_new_run(config_for("cfg2", 2), tiny_record(), quiet_settings(root, log1)).run_dir;
+  const std::string resumed = train_new_run(config_for("cfg1", 1), tiny_record(), quiet_settings(root, log2)).run_dir;
+  resume_run(resumed, 2, quiet_settings(root, log3));
+  expect_same_final_weights(straight, resumed);
+  const Config used = load_config(straight + "/config.yaml");
+  EXPECT_EQ(used.train.ema_decay, 0.9);
+  EXPECT_EQ(used.train.precision, Precision::kBFloat16);
+
+  auto average = build_model(used.model), raw = build_model(used.model), again = build_model(used.model);
+  load_checkpoint(straight + "/last.ckpt", average, nullptr, used.model.name, &raw);
+  load_checkpoint(resumed + "/last.ckpt", again, nullptr, used.model.name, &again);  // its raw weights
+  double average_to_raw = 0, raw_to_raw = 0;
+  const auto pa = average->named_parameters(), pr = raw->named_parameters(), pg = again->named_parameters();
+  for (const auto& p : pr) {
+    average_to_raw = std::max(average_to_raw, (pa[p.key()] - p.value()).abs().max().item<double>());
+    raw_to_raw = std::max(raw_to_raw, (pg[p.key()] - p.value()).abs().max().item<double>());
+  }
+  EXPECT_GT(average_to_raw, 1e-4);  // an average, not a copy
+  EXPECT_LE(raw_to_raw, 1e-6);
+  // best.ckpt is for use: the average alone, and asking it for raw weights is an error that names it.
+  auto unused = build_model(used.model);
+  try {
+    load_checkpoint(straight + "/best.ckpt", average, nullptr, used.model.name, &unused);
+    FAIL() << "best.ckpt has no raw weights";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("best.ckpt: no 'training_weights'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Trainer, ResumeFromACorruptCheckpointNamesTheFile) {
   // A run folder as train_new_run leaves it, with a checkpoint cut short (a disk that filled up).
   const fs::path dir = fs::path(testing::TinyTrainingSet::get().root) / "corrupt-run";

@@ -1,0 +1,75 @@
+// Mixed precision for training: a whole network's forward and backward pass under CPU bf16 autocast
+// (LibTorch 1.13 needs layer_norm kept in fp32 there), close to fp32, and the scope leaves no trace.
+#include <ATen/autocast_mode.h>
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "ragrasp/config.h"
+#include "ragrasp/mixed_precision.h"
+#include "ragrasp/registry.h"
+
+namespace ragrasp {
+namespace {
+
+TEST(MixedPrecision, NamesRoundTripAndUnknownOnesAreRefused) {
+  for (auto p : {Precision::kFloat32, Precision::kFloat16, Precision::kBFloat16})
+    EXPECT_EQ(parse_precision(precision_name(p)), p);
+  try {
+    parse_precision("fp64");
+    FAIL() << "fp64 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("allowed: fp32, fp16, bf16"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MixedPrecision, Bf16TrainingStepOnTheCpu) {
+  torch::set_num_threads(2);
+  for (Architecture arch : {Architecture::kRagt3, Architecture::kRast}) {
+    ModelConfig m;
+    m.name = architecture_name(arch);
+    m.architecture = arch;
+    m.input_size = 64;
+    m.dropout = 0;  // the same function in both passes
+    m.head = head_defaults(arch);
+    torch::manual_seed(2);
+    auto net = build_model(m);
+    const torch::Tensor x = torch::rand({2, 3, 64, 64});
+    auto forward = [&](Precision p) {
+      AutocastScope scope(p, torch::kCPU);
+      EXPECT_EQ(at::autocast::is_cpu_enabled(), p != Precision::kFloat32);
+      return net->forward(x);
+    };
+    // In eval mode (BatchNorm's batch statistics over two 2x2 maps would magnify any rounding): bf16 keeps 8
+    // bits of mantissa, and the outputs agree to a few per cent of their spread.
+    net->eval();
+    const torch::Tensor reference = forward(Precision::kFloat32).detach();
+    const torch::Tensor eval_mixed = forward(Precision::kBFloat16).detach();
+    EXPECT_FALSE(at::autocast::is_cpu_enabled());
+    EXPECT_EQ(eval_mixed.scalar_type(), torch::kBFloat16) << m.name;
+    const double spread = reference.std().item<double>();
+    const double error = (eval_mixed.to(torch::kFloat) - reference).abs().mean().item<double>();
+    EXPECT_LT(error, 0.05 * spread) << m.name << ": mean error " << error << ", spread " << spread;
+    // A training step: gradients reach the fp32 weights.
+    net->train();
+    const torch::Tensor mixed = forward(Precision::kBFloat16);
+    EXPECT_EQ(mixed.scalar_type(), torch::kBFloat16) << m.name;
+    mixed.to(torch::kFloat).square().mean().backward();
+    int with_grad = 0;
+    for (const auto& p : net->parameters()) {
+      if (!p.grad().defined()) continue;  // the encoder's unused template layer (SPEC section 6)
+      EXPECT_EQ(p.grad().scalar_type(), torch::kFloat);
+      EXPECT_TRUE(torch::isfinite(p.grad()).all().item<bool>());
+      with_grad += p.grad().abs().sum().item<double>() > 0;
+    }
+    EXPECT_GT(with_grad, static_cast<int>(net->parameters().size()) / 2) << m.name;
+  }
+}
+
+TEST(MixedPrecision, Fp32ScopeChangesNothing) {
+  AutocastScope scope(Precision::kFloat32, torch::kCPU);
+  EXPECT_FALSE(at::autocast::is_cpu_enabled());
+  EXPECT_EQ(torch::mm(torch::ones({2, 2}), torch::ones({2, 2})).scalar_type(), torch::kFloat);
+}
+
+}  // namespace
+}  // namespace ragrasp

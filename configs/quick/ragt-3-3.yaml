@@ -4,7 +4,8 @@
 # network gives every image the same output, and with lambda_reg 10 the regression of the offsets drowns
 # the confidence, which then never ranks the fruit's cell first. What learns instead, measured on the
 # built-in synthetic scenes (README, "The main job"):
-# a warm-up and a cosine decay from 3e-4, clipped gradients, and a confidence-first loss weighting.
+# a warm-up and a cosine decay from 3e-4, clipped gradients, and a confidence-first loss weighting; the test
+# scores and best.ckpt use a moving average of the weights (it leaves the training itself unchanged).
 base: ../ragt-3-3.yaml
 model:
   input_size: 128   # a 4x4 grid at stride 32
@@ -14,6 +15,7 @@ train:
   lambda_pos: 2
   lambda_neg: 1
   lambda_reg: 0.2
+  ema_decay: 0.998
   optimizer:
     lr: 3.0e-4
     clip_grad_norm: 10

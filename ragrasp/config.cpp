@@ -166,6 +166,7 @@ void read_train(Section s, TrainConfig& t) {
                       [](const std::string& p) { return p == "fp32" || p == "bf16" || p == "fp16"; },
                       "fp32, bf16 or fp16");
   t.precision = parse_precision(precision);
+  s.read<int>("fp32_epochs", t.fp32_epochs, [](const int& v) { return v >= 0; }, "a number of epochs >= 0");
   Section o = s.child("optimizer");
   o.read<double>("lr", t.optimizer.lr, positive<double>(), "a positive learning rate");
   auto unit = [](const double& v) { return v >= 0 && v < 1; };

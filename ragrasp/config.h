@@ -49,6 +49,9 @@ struct TrainConfig {
   // The training forward pass under autocast (ragrasp/mixed_precision.h): fp32 (the paper's), bf16 (CPU or
   // GPU), fp16 (GPU only). The test scores after each epoch are computed in fp32.
   Precision precision = Precision::kFloat32;
+  // The first fp32_epochs epochs run in fp32 whatever `precision` says. From scratch the net first sits at a
+  // constant output; the main job's fp32 run leaves it in epoch 3, none of seven bf16 runs had by then.
+  int fp32_epochs = 0;
   LabelWeighting label_weights;  // off unless the config turns it on
 };
 

@@ -137,9 +137,9 @@ std::string resolved_config_yaml(const Config& c) {
   out += fmt::format("train:\n  batch_size: {}\n  epochs: {}\n  lambda_pos: {}\n  lambda_neg: {}\n  lambda_reg: {}\n",
                      t.batch_size, t.epochs, number(t.lambda_pos), number(t.lambda_neg), number(t.lambda_reg));
   out += fmt::format(
-      "  seed: {}\n  ema_decay: {}\n  precision: {}\n  optimizer:\n    lr: {}\n    beta1: {}\n    beta2: {}\n    eps: {}\n"
+      "  seed: {}\n  ema_decay: {}\n  precision: {}\n  fp32_epochs: {}\n  optimizer:\n    lr: {}\n    beta1: {}\n    beta2: {}\n    eps: {}\n"
       "    weight_decay: {}\n    clip_grad_norm: {}\n",
-      t.seed, number(t.ema_decay), precision_name(t.precision), number(t.optimizer.lr), number(t.optimizer.beta1), number(t.optimizer.beta2), number(t.optimizer.eps),
+      t.seed, number(t.ema_decay), precision_name(t.precision), t.fp32_epochs, number(t.optimizer.lr), number(t.optimizer.beta1), number(t.optimizer.beta2), number(t.optimizer.eps),
       number(t.optimizer.weight_decay), number(t.optimizer.clip_grad_norm));
   out += fmt::format("  schedule:\n    decay: {}\n    warmup_steps: {}\n    final_ratio: {}\n",
                      lr_decay_name(t.schedule.decay), t.schedule.warmup_steps, number(t.schedule.final_ratio));

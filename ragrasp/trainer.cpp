@@ -225,7 +225,8 @@ class TrainingRun {
           encode_targets(batch->labels, anchors_, config_.train.label_weights.enabled ? &label_weights : nullptr);
       torch::Tensor raw;
       {
-        AutocastScope autocast(config_.train.precision, settings_.device);
+        AutocastScope autocast(epoch <= config_.train.fp32_epochs ? Precision::kFloat32 : config_.train.precision,
+                               settings_.device);
         raw = net_->forward(batch->images.to(settings_.device));
       }
       const LossTerms terms = grasp_loss(raw.to(torch::kFloat), targets, weights);

@@ -86,13 +86,19 @@ TEST_F(ConfigFiles, AverageAndPrecisionArePapersByDefaultAndChecked) {
   const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
   EXPECT_EQ(plain.train.ema_decay, 0);
   EXPECT_EQ(plain.train.precision, Precision::kFloat32);
-  const auto c =
-      load_config(write("a.yaml", "base: base.yaml\nmodel:\n  name: X\ntrain:\n  ema_decay: 0.995\n  precision: bf16\n"));
+  EXPECT_EQ(plain.train.fp32_epochs, 0);
+  const auto c = load_config(write(
+      "a.yaml", "base: base.yaml\nmodel:\n  name: X\ntrain:\n  ema_decay: 0.995\n  precision: bf16\n  fp32_epochs: 4\n"));
   EXPECT_EQ(c.train.ema_decay, 0.995);
   EXPECT_EQ(c.train.precision, Precision::kBFloat16);
+  EXPECT_EQ(c.train.fp32_epochs, 4);
   const auto again = load_config(write("r.yaml", resolved_config_yaml(c)));
   EXPECT_EQ(again.train.ema_decay, 0.995);
   EXPECT_EQ(again.train.precision, Precision::kBFloat16);
+  EXPECT_EQ(again.train.fp32_epochs, 4);
+  EXPECT_NE(error_of("g.yaml", "model:\n  name: X\ntrain:\n  fp32_epochs: -1\n")
+                .find("g.yaml: key 'train.fp32_epochs' is not allowed: a number of epochs >= 0"),
+            std::string::npos);
   EXPECT_NE(error_of("e.yaml", "model:\n  name: X\ntrain:\n  ema_decay: 1\n")
                 .find("e.yaml: key 'train.ema_decay' is not allowed: in [0, 1) (0: no average)"),
             std::string::npos);

@@ -14,6 +14,7 @@
 #include "ragrasp/file_io.h"
 #include "ragrasp/grasp_batches.h"
 #include "ragrasp/grasp_loss.h"
+#include "ragrasp/mixed_precision.h"
 #include "ragrasp/predictor.h"
 #include "ragrasp/registry.h"
 #include "ragrasp/trainer.h"
@@ -227,6 +228,31 @@ TEST(Trainer, AveragedBf16RunResumesExactly) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("best.ckpt: no 'training_weights'"), std::string::npos) << e.what();
   }
+}
+
+// train.fp32_epochs: the epochs it counts train in fp32 whatever train.precision says, the later ones in that.
+TEST(Trainer, Fp32EpochsComeBeforeTheConfiguredPrecision) {
+  if (!cpu_has_fast_bf16()) GTEST_SKIP() << "no bf16 instructions here: the trainer would stay in fp32 throughout";
+  const std::string root = testing::TinyTrainingSet::get().root + "/runs-fp32-epochs";
+  auto train = [&](const std::string& dir, const std::string& precision) {
+    const std::string path = tiny_config(root + "/" + dir, 2);
+    std::ofstream(path, std::ios::app) << precision;
+    std::ostringstream log;
+    return train_new_run(load_config(path), tiny_record(), quiet_settings(root, log)).run_dir;
+  };
+  const std::string fp32 = train("fp32", "");
+  const std::string first = train("first", "  precision: bf16\n  fp32_epochs: 1\n");
+  const std::string both = train("both", "  precision: bf16\n  fp32_epochs: 2\n");
+  const auto a = read_epochs_csv(fp32 + "/epochs.csv"), f = read_epochs_csv(first + "/epochs.csv"),
+             b = read_epochs_csv(both + "/epochs.csv");
+  ASSERT_EQ(a.size(), 2u);
+  ASSERT_EQ(f.size(), 2u);
+  ASSERT_EQ(b.size(), 2u);
+  EXPECT_EQ(f[0].loss, a[0].loss);  // epoch 1 in fp32
+  EXPECT_NE(f[1].loss, a[1].loss);  // epoch 2 in bf16
+  EXPECT_EQ(b[1].loss, a[1].loss);
+  expect_same_final_weights(fp32, both);
+  EXPECT_EQ(load_config(first + "/config.yaml").train.fp32_epochs, 1);
 }
 
 TEST(Trainer, ResumeFromACorruptCheckpointNamesTheFile) {

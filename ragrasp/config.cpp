@@ -127,6 +127,11 @@ std::function<bool(const T&)> positive() {
   return [](const T& v) { return v > 0; };
 }
 
+template <typename T>
+std::function<bool(const T&)> non_negative() {
+  return [](const T& v) { return v >= 0; };
+}
+
 void read_model(Section s, ModelConfig& m) {
   std::string arch = architecture_name(m.architecture);
   s.read<std::string>("name", m.name);
@@ -155,9 +160,9 @@ void read_model(Section s, ModelConfig& m) {
 void read_train(Section s, TrainConfig& t) {
   s.read<int>("batch_size", t.batch_size, positive<int>(), "a positive integer");
   s.read<int>("epochs", t.epochs, positive<int>(), "a positive integer");
-  s.read<double>("lambda_pos", t.lambda_pos, [](const double& v) { return v >= 0; }, "a number >= 0");
-  s.read<double>("lambda_neg", t.lambda_neg, [](const double& v) { return v >= 0; }, "a number >= 0");
-  s.read<double>("lambda_reg", t.lambda_reg, [](const double& v) { return v >= 0; }, "a number >= 0");
+  s.read<double>("lambda_pos", t.lambda_pos, non_negative<double>(), "a number >= 0");
+  s.read<double>("lambda_neg", t.lambda_neg, non_negative<double>(), "a number >= 0");
+  s.read<double>("lambda_reg", t.lambda_reg, non_negative<double>(), "a number >= 0");
   s.read<unsigned>("seed", t.seed);
   s.read<double>("ema_decay", t.ema_decay, [](const double& v) { return v >= 0 && v < 1; },
                  "in [0, 1) (0: no average)");
@@ -166,15 +171,15 @@ void read_train(Section s, TrainConfig& t) {
                       [](const std::string& p) { return p == "fp32" || p == "bf16" || p == "fp16"; },
                       "fp32, bf16 or fp16");
   t.precision = parse_precision(precision);
-  s.read<int>("fp32_epochs", t.fp32_epochs, [](const int& v) { return v >= 0; }, "a number of epochs >= 0");
+  s.read<int>("fp32_epochs", t.fp32_epochs, non_negative<int>(), "a number of epochs >= 0");
   Section o = s.child("optimizer");
   o.read<double>("lr", t.optimizer.lr, positive<double>(), "a positive learning rate");
   auto unit = [](const double& v) { return v >= 0 && v < 1; };
   o.read<double>("beta1", t.optimizer.beta1, unit, "in [0, 1)");
   o.read<double>("beta2", t.optimizer.beta2, unit, "in [0, 1)");
   o.read<double>("eps", t.optimizer.eps, positive<double>(), "a positive number");
-  o.read<double>("weight_decay", t.optimizer.weight_decay, [](const double& v) { return v >= 0; }, "a number >= 0");
-  o.read<double>("clip_grad_norm", t.optimizer.clip_grad_norm, [](const double& v) { return v >= 0; },
+  o.read<double>("weight_decay", t.optimizer.weight_decay, non_negative<double>(), "a number >= 0");
+  o.read<double>("clip_grad_norm", t.optimizer.clip_grad_norm, non_negative<double>(),
                  "a number >= 0 (0: no clipping)");
   o.finish();
   Section schedule = s.child("schedule");
@@ -182,7 +187,7 @@ void read_train(Section s, TrainConfig& t) {
   schedule.read<std::string>("decay", decay, [](const std::string& d) { return d == "constant" || d == "cosine"; },
                              "constant or cosine");
   t.schedule.decay = parse_lr_decay(decay);
-  schedule.read<std::int64_t>("warmup_steps", t.schedule.warmup_steps, [](const std::int64_t& v) { return v >= 0; },
+  schedule.read<std::int64_t>("warmup_steps", t.schedule.warmup_steps, non_negative<std::int64_t>(),
                               "a number of steps >= 0");
   schedule.read<double>("final_ratio", t.schedule.final_ratio, [](const double& v) { return v >= 0 && v <= 1; },
                         "in [0, 1]");

@@ -17,6 +17,7 @@ class InvertedResidualImpl : public torch::nn::Module {
  public:
   explicit InvertedResidualImpl(const InvertedResidualOptions& options);
   torch::Tensor forward(const torch::Tensor& x);
+  bool has_residual() const { return use_residual_; }
 
   InvertedResidualOptions options;
 

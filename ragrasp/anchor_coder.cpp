@@ -66,7 +66,6 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
     const auto& image = labels[b];
     TORCH_CHECK(weights == nullptr || (*weights)[b].size() == image.size(), "encode_targets: image ", b, " has ",
                 image.size(), " labels but ", (*weights)[b].size(), " weights");
-    // File order, and a later label on the same (cell, anchor) overwrites an earlier one, as the authors' code does.
     for (size_t l = 0; l < image.size(); ++l) {
       const Grasp& label = image[l];
       // Closed at input_size: a flip maps a centre on the first pixel edge (0) onto it.
@@ -78,12 +77,21 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
       const Slot col = locate(label.cx, s, g), row = locate(label.cy, s, g);
       const Slot anchor = locate_angle(wrap_pi(label.theta) * 180.0 / kPi, bin, k);
       const int64_t a = anchor.index, i = row.index, j = col.index;
+      const auto tx = static_cast<float>(logit_target(col.fraction));
+      const auto ty = static_cast<float>(logit_target(row.fraction));
+      const auto ttheta = static_cast<float>(logit_target(anchor.fraction));
+      if (positive[b][a][i][j] && config.assignment == LabelAssignment::kCentral) {
+        const auto squares = [](float x, float y, float t) { return x * x + y * y + t * t; };
+        if (squares(tx, ty, ttheta) >=
+            squares(offsets[b][a][0][i][j], offsets[b][a][1][i][j], offsets[b][a][4][i][j]))
+          continue;
+      }
       positive[b][a][i][j] = true;
-      offsets[b][a][0][i][j] = static_cast<float>(logit_target(col.fraction));
-      offsets[b][a][1][i][j] = static_cast<float>(logit_target(row.fraction));
+      offsets[b][a][0][i][j] = tx;
+      offsets[b][a][1][i][j] = ty;
       offsets[b][a][2][i][j] = static_cast<float>(std::log(label.w / config.anchor_w + kEps));
       offsets[b][a][3][i][j] = static_cast<float>(std::log(label.h / config.anchor_h + kEps));
-      offsets[b][a][4][i][j] = static_cast<float>(logit_target(anchor.fraction));
+      offsets[b][a][4][i][j] = ttheta;
       weight[b][a][i][j] = weights ? (*weights)[b][l] : 1.0f;
     }
   }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "ragrasp/grasp.h"
+#include "ragrasp/label_assignment.h"
 
 namespace ragrasp {
 
@@ -15,6 +16,7 @@ struct AnchorConfig {
   double anchor_h = 19.15;
   int stride = 32;         // 32 for RAGT, 16 for RARA and RAST
   int input_size = 416;
+  LabelAssignment assignment = LabelAssignment::kLast;  // training targets only
 
   double bin_deg() const { return 180.0 / anchors; }
   int grid() const { return input_size / stride; }
@@ -29,8 +31,8 @@ struct AnchorTargets {
 
 // Encodes labels (theta in radians, wrapped into [0, pi) first) as CPU tensors. Labels whose centre lies
 // outside [0, input_size] are skipped; a centre on input_size, or an angle that rounds to 180 degrees, is
-// clamped into the last cell or bin. Labels that fall on the same (cell, anchor) overwrite each other:
-// the last in file order wins, as in the authors' code. An angle within 1e-9 degrees of a bin edge lies on
+// clamped into the last cell or bin. Of the labels that fall on the same (cell, anchor), the anchor keeps
+// the one `config.assignment` says. An angle within 1e-9 degrees of a bin edge lies on
 // the edge (so pi/3 is in bin 1 at k = 3). Fractions inside a cell or bin are capped at 1 - 1e-6, so the
 // logit targets stay within +-ln(1e6). `weights`, when given, holds one weight per label per image
 // (weighted grasp labels); else all are 1. Throws on a kept label with a negative or non-finite w, h, theta.

@@ -20,6 +20,12 @@ const std::map<std::string, Architecture> kArchitectures = {
     {"ragt2", Architecture::kRagt2}, {"ragt3", Architecture::kRagt3},
     {"rast", Architecture::kRast}, {"rara", Architecture::kRara}};
 
+const std::map<std::string, LabelAssignment> kAssignments = {{"last", LabelAssignment::kLast},
+                                                             {"central", LabelAssignment::kCentral}};
+
+const std::map<std::string, models::Initialisation> kInitialisations = {
+    {"pytorch", models::Initialisation::kPytorch}, {"zero_residual", models::Initialisation::kZeroResidual}};
+
 // Deep-merges `over` onto `base` (maps merge key by key; anything else replaces).
 YAML::Node merge(const YAML::Node& base, const YAML::Node& over) {
   if (!base.IsMap() || !over.IsMap()) return YAML::Clone(over);
@@ -145,6 +151,10 @@ void read_model(Section s, ModelConfig& m) {
               "a multiple of 32, at least 64");
   s.read<double>("dropout", m.dropout, [](const double& v) { return v >= 0 && v < 1; }, "in [0, 1)");
   s.read<std::string>("pretrained", m.pretrained);
+  std::string init = initialisation_name(m.init);
+  s.read<std::string>("init", init, [](const std::string& i) { return kInitialisations.count(i) > 0; },
+                      "pytorch or zero_residual");
+  m.init = kInitialisations.at(init);
   if (!m.pretrained.empty() && !fs::exists(m.pretrained))
     s.fail(s.path("pretrained"), fmt::format("names a file that does not exist: {}", m.pretrained));
 
@@ -172,6 +182,10 @@ void read_train(Section s, TrainConfig& t) {
                       "fp32, bf16 or fp16");
   t.precision = parse_precision(precision);
   s.read<int>("fp32_epochs", t.fp32_epochs, non_negative<int>(), "a number of epochs >= 0");
+  std::string assignment = assignment_name(t.assignment);
+  s.read<std::string>("assignment", assignment, [](const std::string& a) { return kAssignments.count(a) > 0; },
+                      "last or central");
+  t.assignment = kAssignments.at(assignment);
   Section o = s.child("optimizer");
   o.read<double>("lr", t.optimizer.lr, positive<double>(), "a positive learning rate");
   auto unit = [](const double& v) { return v >= 0 && v < 1; };
@@ -207,6 +221,18 @@ void read_train(Section s, TrainConfig& t) {
 std::string architecture_name(Architecture a) {
   for (const auto& [name, value] : kArchitectures)
     if (value == a) return name;
+  return "?";
+}
+
+std::string assignment_name(LabelAssignment assignment) {
+  for (const auto& [name, value] : kAssignments)
+    if (value == assignment) return name;
+  return "?";
+}
+
+std::string initialisation_name(models::Initialisation init) {
+  for (const auto& [name, value] : kInitialisations)
+    if (value == init) return name;
   return "?";
 }
 

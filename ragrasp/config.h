@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "models/initialisation.h"
+#include "ragrasp/label_assignment.h"
 #include "ragrasp/label_weighting.h"
 #include "ragrasp/lr_schedule.h"
 #include "ragrasp/mixed_precision.h"
@@ -28,6 +30,9 @@ struct ModelConfig {
   int input_size = 416;       // a multiple of 32
   double dropout = 0.1;
   std::string pretrained;     // ImageNet MobileViT-S checkpoint for the backbone, optional
+  // The initial weights of a fresh build (models/initialisation.h): pytorch (LibTorch's layer defaults) or
+  // zero_residual.
+  models::Initialisation init = models::Initialisation::kPytorch;
   std::map<std::string, int> head;  // architecture-specific widths (see configs/WIDTHS.md)
 };
 
@@ -53,6 +58,8 @@ struct TrainConfig {
   // constant output; the main job's fp32 run leaves it in epoch 3, none of seven bf16 runs had by then.
   int fp32_epochs = 0;
   LabelWeighting label_weights;  // off unless the config turns it on
+  // The label an anchor keeps when several fall on it (ragrasp/anchor_coder.h): last (the authors') or central.
+  LabelAssignment assignment = LabelAssignment::kLast;
 };
 
 struct Config {
@@ -64,6 +71,8 @@ struct Config {
 Config load_config(const std::string& path);
 
 std::string architecture_name(Architecture a);
+std::string initialisation_name(models::Initialisation init);
+std::string assignment_name(LabelAssignment assignment);
 // The head keys each architecture accepts, with their defaults.
 const std::map<std::string, int>& head_defaults(Architecture a);
 // Grid cells per side at an input size: input / stride.

@@ -42,8 +42,10 @@ std::shared_ptr<models::GraspHeadImpl> build_head(const ModelConfig& m) {
 }  // namespace
 
 models::GraspNet build_model(const ModelConfig& m) {
-  return models::GraspNet(models::MobileViTBackbone(models::MobileViTBackboneOptions().dropout(m.dropout)),
-                          build_head(m));
+  models::GraspNet net(models::MobileViTBackbone(models::MobileViTBackboneOptions().dropout(m.dropout)),
+                       build_head(m));
+  models::initialise(*net, m.init);
+  return net;
 }
 
 }  // namespace ragrasp

@@ -5,6 +5,7 @@
 
 namespace ragrasp {
 
+// Fresh weights, initialised as `model.init` says.
 models::GraspNet build_model(const ModelConfig& model);
 
 }  // namespace ragrasp

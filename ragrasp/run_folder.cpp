@@ -127,8 +127,9 @@ std::string resolved_config_yaml(const Config& c) {
   std::string out = fmt::format("# Resolved from {}: every key, as this run used it.\nmodel:\n", c.path);
   out += fmt::format("  name: {}\n  architecture: {}\n  anchors: {}\n", quoted(m.name),
                      architecture_name(m.architecture), m.anchors);
-  out += fmt::format("  anchor_w: {}\n  anchor_h: {}\n  input_size: {}\n  dropout: {}\n", number(m.anchor_w),
-                     number(m.anchor_h), m.input_size, number(m.dropout));
+  out += fmt::format("  anchor_w: {}\n  anchor_h: {}\n  input_size: {}\n  dropout: {}\n  init: {}\n",
+                     number(m.anchor_w), number(m.anchor_h), m.input_size, number(m.dropout),
+                     initialisation_name(m.init));
   if (!m.pretrained.empty()) out += fmt::format("  pretrained: {}\n", quoted(m.pretrained));
   if (!m.head.empty()) {
     out += "  head:\n";
@@ -137,9 +138,10 @@ std::string resolved_config_yaml(const Config& c) {
   out += fmt::format("train:\n  batch_size: {}\n  epochs: {}\n  lambda_pos: {}\n  lambda_neg: {}\n  lambda_reg: {}\n",
                      t.batch_size, t.epochs, number(t.lambda_pos), number(t.lambda_neg), number(t.lambda_reg));
   out += fmt::format(
-      "  seed: {}\n  ema_decay: {}\n  precision: {}\n  fp32_epochs: {}\n  optimizer:\n    lr: {}\n    beta1: {}\n    beta2: {}\n    eps: {}\n"
+      "  seed: {}\n  ema_decay: {}\n  precision: {}\n  fp32_epochs: {}\n  assignment: {}\n  optimizer:\n    lr: {}\n    beta1: {}\n    beta2: {}\n    eps: {}\n"
       "    weight_decay: {}\n    clip_grad_norm: {}\n",
-      t.seed, number(t.ema_decay), precision_name(t.precision), t.fp32_epochs, number(t.optimizer.lr), number(t.optimizer.beta1), number(t.optimizer.beta2), number(t.optimizer.eps),
+      t.seed, number(t.ema_decay), precision_name(t.precision), t.fp32_epochs,
+      assignment_name(t.assignment), number(t.optimizer.lr), number(t.optimizer.beta1), number(t.optimizer.beta2), number(t.optimizer.eps),
       number(t.optimizer.weight_decay), number(t.optimizer.clip_grad_norm));
   out += fmt::format("  schedule:\n    decay: {}\n    warmup_steps: {}\n    final_ratio: {}\n",
                      lr_decay_name(t.schedule.decay), t.schedule.warmup_steps, number(t.schedule.final_ratio));

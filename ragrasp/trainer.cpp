@@ -85,6 +85,7 @@ class TrainingRun {
       config_.train.precision = Precision::kFloat32;
     }
     anchors_ = anchor_config_of(config_.model);
+    anchors_.assignment = config_.train.assignment;
     // Weighted labels need every training label's centre offset: refuse now rather than mid-epoch.
     if (config_.train.label_weights.enabled)
       for (const PreparedSample& s : train_) sample_label_weights(s.centre_offsets, s);

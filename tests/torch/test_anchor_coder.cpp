@@ -180,6 +180,31 @@ TEST(AnchorCoder, LastLabelOnASlotWins) {
   EXPECT_EQ(r.weight[0][0][3][3].item<float>(), 1.0f);
 }
 
+TEST(AnchorCoder, CentralLabelOnASlotWinsInEitherOrder) {
+  auto c = config_of(3, 32);
+  c.assignment = LabelAssignment::kCentral;
+  // As above: labels 0 and 2 share cell (3, 3) and bin 0. Label 0 (bx = by = 0.125, btheta = 1/6) has
+  // tx^2 + ty^2 + ttheta^2 = 10.16; label 2 (bx = 0.4375, by = 0.28125, btheta = 1/3) 1.42, so label 2 stays.
+  const std::vector<Grasp> image{{100, 100, c.anchor_w, 20, rad(10)}, {101, 101, 80, 20, rad(70)},
+                                 {110, 105, 2 * c.anchor_w, 20, rad(20)}};
+  const std::vector<Grasp> reversed{image[2], image[1], image[0]};
+  const std::vector<std::vector<float>> weights{{0.5f, 0.25f, 3.0f}}, reversed_weights{{3.0f, 0.25f, 0.5f}};
+  for (const auto& [labels, w] : {std::pair{image, weights}, std::pair{reversed, reversed_weights}}) {
+    const auto t = encode_targets({labels}, c, &w);
+    EXPECT_EQ(t.positive.sum().item<int64_t>(), 2);
+    const auto o = t.offsets[0][0].select(1, 3).select(1, 3);
+    EXPECT_NEAR(o[0].item<double>(), std::log((0.4375 + 1e-6) / 0.5625), 1e-6);
+    EXPECT_NEAR(o[1].item<double>(), std::log((0.28125 + 1e-6) / 0.71875), 1e-6);
+    EXPECT_NEAR(o[2].item<double>(), 0.6931476805598203, 1e-6);  // tw = ln(2 + eps)
+    EXPECT_NEAR(o[4].item<double>(), std::log((1.0 / 3 + 1e-6) / (2.0 / 3)), 1e-6);
+    EXPECT_EQ(t.weight[0][0][3][3].item<float>(), 3.0f);  // the kept label's weight
+    EXPECT_EQ(t.weight[0][1][3][3].item<float>(), 0.25f);
+  }
+  // Equals: the first stays (the same grasp twice, the second twice as wide).
+  const auto twins = encode_targets({{{100, 100, c.anchor_w, 20, rad(10)}, {100, 100, 2 * c.anchor_w, 20, rad(10)}}}, c);
+  EXPECT_NEAR(twins.offsets[0][0][2][3][3].item<double>(), 9.999995e-7, 1e-9);  // tw = ln(1 + eps)
+}
+
 TEST(AnchorCoder, DecodeLayoutOfAHandBuiltOutput) {
   // k = 2 (theta_m 90), stride 16, a 2 x 3 grid: rows (i*3 + j)*2 + a.
   const auto c = config_of(2, 16);

@@ -82,13 +82,18 @@ TEST_F(ConfigFiles, LabelWeightsAreOffByDefaultAndChecked) {
             std::string::npos);
 }
 
-TEST_F(ConfigFiles, AverageAndPrecisionArePapersByDefaultAndChecked) {
+TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecked) {
   const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
   EXPECT_EQ(plain.train.ema_decay, 0);
   EXPECT_EQ(plain.train.precision, Precision::kFloat32);
   EXPECT_EQ(plain.train.fp32_epochs, 0);
-  const auto c = load_config(write(
-      "a.yaml", "base: base.yaml\nmodel:\n  name: X\ntrain:\n  ema_decay: 0.995\n  precision: bf16\n  fp32_epochs: 4\n"));
+  EXPECT_EQ(plain.model.init, models::Initialisation::kPytorch);
+  EXPECT_EQ(plain.train.assignment, LabelAssignment::kLast);
+  const auto c = load_config(write("a.yaml",
+                                   "base: base.yaml\nmodel:\n  name: X\n  init: zero_residual\ntrain:\n"
+                                   "  ema_decay: 0.995\n  precision: bf16\n  fp32_epochs: 4\n  assignment: central\n"));
+  EXPECT_EQ(c.train.assignment, LabelAssignment::kCentral);
+  EXPECT_EQ(c.model.init, models::Initialisation::kZeroResidual);
   EXPECT_EQ(c.train.ema_decay, 0.995);
   EXPECT_EQ(c.train.precision, Precision::kBFloat16);
   EXPECT_EQ(c.train.fp32_epochs, 4);
@@ -96,6 +101,14 @@ TEST_F(ConfigFiles, AverageAndPrecisionArePapersByDefaultAndChecked) {
   EXPECT_EQ(again.train.ema_decay, 0.995);
   EXPECT_EQ(again.train.precision, Precision::kBFloat16);
   EXPECT_EQ(again.train.fp32_epochs, 4);
+  EXPECT_EQ(again.model.init, models::Initialisation::kZeroResidual);
+  EXPECT_EQ(again.train.assignment, LabelAssignment::kCentral);
+  EXPECT_NE(error_of("j.yaml", "model:\n  name: X\ntrain:\n  assignment: first\n")
+                .find("j.yaml: key 'train.assignment' is not allowed: last or central"),
+            std::string::npos);
+  EXPECT_NE(error_of("i.yaml", "model:\n  name: X\n  init: kaiming\n")
+                .find("i.yaml: key 'model.init' is not allowed: pytorch or zero_residual"),
+            std::string::npos);
   EXPECT_NE(error_of("g.yaml", "model:\n  name: X\ntrain:\n  fp32_epochs: -1\n")
                 .find("g.yaml: key 'train.fp32_epochs' is not allowed: a number of epochs >= 0"),
             std::string::npos);

@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "models/global_transformer.h"
+#include "models/initialisation.h"
+#include "models/res_block.h"
 #include "ragrasp/config.h"
 #include "ragrasp/model_info.h"
 #include "ragrasp/registry.h"
@@ -148,6 +150,42 @@ TEST(ModelZoo, SinusoidalCodeIsTheStoredOne) {
   EXPECT_NEAR(pe[0][0][1].item<double>(), 1.0, 1e-7);   // cos(0)
   EXPECT_NEAR(pe[0][5][0].item<double>(), std::sin(5.0), 1e-6);
   EXPECT_NEAR(pe[0][5][3].item<double>(), std::cos(5.0 / std::pow(10000.0, 2.0 / 240)), 1e-6);
+}
+
+TEST(Initialisation, ZeroResidualStartsAResBlockAsItsShortcut) {
+  torch::manual_seed(3);
+  models::ResBlock block(models::ResBlockOptions(8, 4));
+  const auto x = torch::randn({2, 8, 5, 5});
+  EXPECT_FALSE(torch::allclose(block->forward(x), torch::silu(x), 1e-4, 1e-4));
+  EXPECT_EQ(models::initialise(*block, models::Initialisation::kZeroResidual), 1);
+  EXPECT_TRUE(torch::allclose(block->forward(x), torch::silu(x)));
+}
+
+// Against a PyTorch-default build from the same seed, zero_residual changes exactly the last BatchNorm
+// scale of RAGT-3/3's 15 residual branches: the 13 ResBlocks (two ConvSets of 4, the Detector's 5) and
+// layer_2's two MV2 blocks with a shortcut.
+TEST(Initialisation, ZeroResidualChangesOnlyTheResidualBranchScales) {
+  auto config = load_config(kConfigs + "/ragt-3-3.yaml").model;
+  config.input_size = 128;
+  torch::manual_seed(5);
+  auto plain = build_model(config);
+  config.init = models::Initialisation::kZeroResidual;
+  torch::manual_seed(5);
+  auto zeroed = build_model(config);
+  const auto plain_params = plain->named_parameters();
+  std::vector<std::string> changed;
+  for (const auto& p : zeroed->named_parameters()) {
+    if (torch::equal(p.value(), plain_params[p.key()])) continue;
+    changed.push_back(p.key());
+    EXPECT_EQ(p.value().abs().sum().item<double>(), 0) << p.key();
+  }
+  ASSERT_EQ(changed.size(), 15u);
+  const auto ends_with = [](const std::string& s, const std::string& end) {
+    return s.size() >= end.size() && s.compare(s.size() - end.size(), end.size(), end) == 0;
+  };
+  for (const auto& name : changed)
+    EXPECT_TRUE(ends_with(name, "res_conv_block.4.weight") || ends_with(name, "red_1x1.block.norm.weight")) << name;
+  EXPECT_EQ(models::initialise(*plain, models::Initialisation::kPytorch), 0);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -253,6 +254,34 @@ TEST(Trainer, Fp32EpochsComeBeforeTheConfiguredPrecision) {
   EXPECT_EQ(b[1].loss, a[1].loss);
   expect_same_final_weights(fp32, both);
   EXPECT_EQ(load_config(first + "/config.yaml").train.fp32_epochs, 1);
+}
+
+// model.init and train.assignment reach the training: each changes the loss of the first epoch (the tiny
+// scenes put several grasps on one anchor), and the run's config.yaml records it.
+TEST(Trainer, InitAndAssignmentOptionsReachTheTraining) {
+  const std::string root = testing::TinyTrainingSet::get().root + "/runs-options";
+  auto train = [&](const std::string& dir, const std::string& model_keys, const std::string& train_keys) {
+    const std::string path = tiny_config(root + "/" + dir, 1);
+    std::ifstream in(path);
+    std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    yaml.replace(yaml.find("model:\n"), 7, "model:\n" + model_keys);
+    std::ofstream(path) << yaml << train_keys;
+    std::ostringstream log;
+    return train_new_run(load_config(path), tiny_record(), quiet_settings(root, log)).run_dir;
+  };
+  const std::string plain = train("plain", "", "");
+  const std::string central = train("central", "", "  assignment: central\n");
+  const std::string zeroed = train("zeroed", "  init: zero_residual\n", "");
+  const auto p = read_epochs_csv(plain + "/epochs.csv"), c = read_epochs_csv(central + "/epochs.csv"),
+             z = read_epochs_csv(zeroed + "/epochs.csv");
+  ASSERT_EQ(p.size(), 1u);
+  ASSERT_EQ(c.size(), 1u);
+  ASSERT_EQ(z.size(), 1u);
+  EXPECT_NE(c[0].loss_reg, p[0].loss_reg);
+  EXPECT_NE(z[0].loss, p[0].loss);
+  EXPECT_EQ(load_config(central + "/config.yaml").train.assignment, LabelAssignment::kCentral);
+  EXPECT_EQ(load_config(zeroed + "/config.yaml").model.init, models::Initialisation::kZeroResidual);
+  EXPECT_EQ(load_config(plain + "/config.yaml").train.assignment, LabelAssignment::kLast);
 }
 
 TEST(Trainer, ResumeFromACorruptCheckpointNamesTheFile) {

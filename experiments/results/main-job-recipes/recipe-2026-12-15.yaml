@@ -1,0 +1,21 @@
+# The main job's recipe of 2026-12-15 before zero_residual (configs/quick/ragt-3-3.yaml at 675b9eb): the base
+# of that day's variations.
+base: ../../../configs/ragt-3-3.yaml
+model:
+  input_size: 128   # a 4x4 grid at stride 32
+train:
+  batch_size: 8
+  epochs: 25
+  lambda_pos: 2
+  lambda_neg: 1
+  lambda_reg: 0.2
+  ema_decay: 0.998
+  precision: bf16   # on a CPU without AVX512-BF16 the trainer says so and stays in fp32
+  fp32_epochs: 4    # the take-off (epoch 3) in fp32, the rest 1.2x faster
+  optimizer:
+    lr: 3.0e-4
+    clip_grad_norm: 10
+  schedule:
+    decay: cosine
+    warmup_steps: 100
+    final_ratio: 0.05

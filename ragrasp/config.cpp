@@ -26,6 +26,14 @@ const std::map<std::string, LabelAssignment> kAssignments = {{"last", LabelAssig
 const std::map<std::string, models::Initialisation> kInitialisations = {
     {"pytorch", models::Initialisation::kPytorch}, {"zero_residual", models::Initialisation::kZeroResidual}};
 
+// The config name of an enum value: its key in `names`.
+template <typename E>
+std::string name_of(const std::map<std::string, E>& names, E value) {
+  for (const auto& [name, v] : names)
+    if (v == value) return name;
+  return "?";
+}
+
 // Deep-merges `over` onto `base` (maps merge key by key; anything else replaces).
 YAML::Node merge(const YAML::Node& base, const YAML::Node& over) {
   if (!base.IsMap() || !over.IsMap()) return YAML::Clone(over);
@@ -218,23 +226,9 @@ void read_train(Section s, TrainConfig& t) {
 
 }  // namespace
 
-std::string architecture_name(Architecture a) {
-  for (const auto& [name, value] : kArchitectures)
-    if (value == a) return name;
-  return "?";
-}
-
-std::string assignment_name(LabelAssignment assignment) {
-  for (const auto& [name, value] : kAssignments)
-    if (value == assignment) return name;
-  return "?";
-}
-
-std::string initialisation_name(models::Initialisation init) {
-  for (const auto& [name, value] : kInitialisations)
-    if (value == init) return name;
-  return "?";
-}
+std::string architecture_name(Architecture a) { return name_of(kArchitectures, a); }
+std::string assignment_name(LabelAssignment assignment) { return name_of(kAssignments, assignment); }
+std::string initialisation_name(models::Initialisation init) { return name_of(kInitialisations, init); }
 
 const std::map<std::string, int>& head_defaults(Architecture a) {
   // RAGT-3's widths are the authors' (SPEC section 6); the others are chosen in configs/WIDTHS.md.

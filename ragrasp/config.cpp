@@ -146,12 +146,18 @@ std::function<bool(const T&)> non_negative() {
   return [](const T& v) { return v >= 0; };
 }
 
+// Reads `key`, one of the names in `names`, into the enum `value`; `allowed` lists them for the error.
+template <typename E>
+void read_choice(Section& s, const std::string& key, const std::map<std::string, E>& names, E& value,
+                 const std::string& allowed) {
+  std::string name = name_of(names, value);
+  s.read<std::string>(key, name, [&](const std::string& n) { return names.count(n) > 0; }, allowed);
+  value = names.at(name);
+}
+
 void read_model(Section s, ModelConfig& m) {
-  std::string arch = architecture_name(m.architecture);
   s.read<std::string>("name", m.name);
-  s.read<std::string>("architecture", arch, [](const std::string& a) { return kArchitectures.count(a) > 0; },
-                      "one of ragt2, ragt3, rast, rara");
-  m.architecture = kArchitectures.at(arch);
+  read_choice(s, "architecture", kArchitectures, m.architecture, "one of ragt2, ragt3, rast, rara");
   s.read<int>("anchors", m.anchors, positive<int>(), "an integer k >= 1");
   s.read<double>("anchor_w", m.anchor_w, positive<double>(), "a positive width in input pixels");
   s.read<double>("anchor_h", m.anchor_h, positive<double>(), "a positive height in input pixels");
@@ -159,12 +165,9 @@ void read_model(Section s, ModelConfig& m) {
               "a multiple of 32, at least 64");
   s.read<double>("dropout", m.dropout, [](const double& v) { return v >= 0 && v < 1; }, "in [0, 1)");
   s.read<std::string>("pretrained", m.pretrained);
-  std::string init = initialisation_name(m.init);
-  s.read<std::string>("init", init, [](const std::string& i) { return kInitialisations.count(i) > 0; },
-                      "pytorch or zero_residual");
-  m.init = kInitialisations.at(init);
   if (!m.pretrained.empty() && !fs::exists(m.pretrained))
     s.fail(s.path("pretrained"), fmt::format("names a file that does not exist: {}", m.pretrained));
+  read_choice(s, "init", kInitialisations, m.init, "pytorch or zero_residual");
 
   m.head = head_defaults(m.architecture);
   Section head = s.child("head");
@@ -190,10 +193,7 @@ void read_train(Section s, TrainConfig& t) {
                       "fp32, bf16 or fp16");
   t.precision = parse_precision(precision);
   s.read<int>("fp32_epochs", t.fp32_epochs, non_negative<int>(), "a number of epochs >= 0");
-  std::string assignment = assignment_name(t.assignment);
-  s.read<std::string>("assignment", assignment, [](const std::string& a) { return kAssignments.count(a) > 0; },
-                      "last or central");
-  t.assignment = kAssignments.at(assignment);
+  read_choice(s, "assignment", kAssignments, t.assignment, "last or central");
   Section o = s.child("optimizer");
   o.read<double>("lr", t.optimizer.lr, positive<double>(), "a positive learning rate");
   auto unit = [](const double& v) { return v >= 0 && v < 1; };

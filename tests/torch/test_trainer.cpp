@@ -4,7 +4,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -28,11 +27,12 @@ namespace {
 namespace fs = std::filesystem;
 
 // RAGT-3/3 with a slim head (the backbone is the real MobileViT-S), so that steps and checkpoints are quick.
-std::string tiny_config(const std::string& dir, int epochs) {
+// `model_keys`: more lines of the model section, e.g. "  init: zero_residual\n".
+std::string tiny_config(const std::string& dir, int epochs, const std::string& model_keys = "") {
   fs::create_directories(dir);
   const std::string path = dir + "/tiny.yaml";
   std::ofstream(path) << "base: " << fs::absolute(RAGRASP_TEST_DATA "/../../configs/ragt-3-3.yaml").string() << "\n"
-                      << "model:\n  name: TINY-RAGT/3\n  input_size: " << testing::kTinyInput << "\n"
+                      << "model:\n  name: TINY-RAGT/3\n  input_size: " << testing::kTinyInput << "\n" << model_keys
                       << "  head:\n    downsample1_hidden: 32\n    downsample1_out: 32\n    convset1_out: 32\n"
                       << "    downsample2_hidden: 32\n    downsample2_out: 32\n    width: 32\n    ffn_dim: 64\n"
                       << "train:\n  batch_size: 4\n  epochs: " << epochs << "\n  seed: 5\n";
@@ -261,11 +261,8 @@ TEST(Trainer, Fp32EpochsComeBeforeTheConfiguredPrecision) {
 TEST(Trainer, InitAndAssignmentOptionsReachTheTraining) {
   const std::string root = testing::TinyTrainingSet::get().root + "/runs-options";
   auto train = [&](const std::string& dir, const std::string& model_keys, const std::string& train_keys) {
-    const std::string path = tiny_config(root + "/" + dir, 1);
-    std::ifstream in(path);
-    std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    yaml.replace(yaml.find("model:\n"), 7, "model:\n" + model_keys);
-    std::ofstream(path) << yaml << train_keys;
+    const std::string path = tiny_config(root + "/" + dir, 1, model_keys);
+    std::ofstream(path, std::ios::app) << train_keys;
     std::ostringstream log;
     return train_new_run(load_config(path), tiny_record(), quiet_settings(root, log)).run_dir;
   };

@@ -75,7 +75,7 @@ class BenchData {
       temp_ = fs::temp_directory_path() / fmt::format("ragrasp-bench-{}", getpid());
       SyntheticDefault synthetic;
       synthetic.root = temp_.string();
-      synthetic.images_per_subset = std::max(2, (o.data_images + 1) / 2);
+      synthetic.sss_images = synthetic.nss_images = std::max(2, (o.data_images + 1) / 2);
       synthetic.test_per_subset = 1;
       synthetic.seed = static_cast<unsigned>(o.seed);
       root_ = resolve_training_data("", config.model.input_size, log, synthetic);

@@ -39,18 +39,19 @@ std::string prepared_from_raw(const fs::path& raw, int input_size, std::size_t t
 // The synthetic tree, generated unless its record says that these very images are already there.
 void ensure_synthetic(const SyntheticDefault& s, std::ostream& log) {
   const fs::path record = fs::path(s.root) / "synthetic.json";
-  const nlohmann::json wanted = {{"seed", s.seed}, {"sss", s.images_per_subset}, {"nss", s.images_per_subset}};
+  const nlohmann::json wanted = {{"seed", s.seed}, {"sss", s.sss_images}, {"nss", s.nss_images}};
   if (fs::is_regular_file(record)) {
     std::ifstream in(record);
     if (nlohmann::json::parse(in, nullptr, false) == wanted) return;
   }
-  log << fmt::format("data: generating {} + {} synthetic NBMOD scenes into {}\n", s.images_per_subset,
-                     s.images_per_subset, s.root);
+  log << fmt::format("data: generating {} SSS + {} NSS synthetic NBMOD scenes into {}\n", s.sss_images, s.nss_images,
+                     s.root);
   // Scenes of an older generation (other counts) would mix with the new ones.
   fs::remove_all(s.root);
   SynthOptions options;
   options.seed = s.seed;
-  options.sss = options.nss = s.images_per_subset;
+  options.sss = s.sss_images;
+  options.nss = s.nss_images;
   generate_synthetic_nbmod(s.root, options);
   write_file_atomically(record.string(), wanted.dump() + "\n");
 }

@@ -10,8 +10,11 @@ namespace ragrasp {
 
 struct SyntheticDefault {
   std::string root = "data/synthetic";
-  int images_per_subset = 600;  // SSS and NSS each
-  std::size_t test_per_subset = 100;
+  // The main job's scenes: three cluttered ones for each plain one, since the plain scenes are learnt
+  // first (SSS reaches 99-100 % long before NSS; experiments/results/main-job-recipes/).
+  int sss_images = 600;
+  int nss_images = 1600;
+  std::size_t test_per_subset = 100;  // of each subset; the rest are training images
   unsigned seed = 42;
 };
 

@@ -17,11 +17,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::CliRun;
+using test::files_in;
 using test::TempDir;
-
-size_t files_in(const std::string& dir) {
-  return static_cast<size_t>(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}));
-}
 
 TEST(CliData, SynthThenPrepareThenAugment) {
   TempDir dir("cli_synth");

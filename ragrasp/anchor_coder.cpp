@@ -1,6 +1,7 @@
 #include "ragrasp/anchor_coder.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace ragrasp {
@@ -54,14 +55,13 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
   const int64_t k = config.anchors, g = config.grid();
   const double s = config.stride, size = config.input_size, bin = config.bin_deg();
 
-  AnchorTargets t;
-  t.positive = torch::zeros({n, k, g, g}, torch::kBool);
-  t.offsets = torch::zeros({n, k, 5, g, g}, torch::kFloat);
-  t.weight = torch::zeros({n, k, g, g}, torch::kFloat);
-  auto positive = t.positive.accessor<bool, 4>();
-  auto offsets = t.offsets.accessor<float, 5>();
-  auto weight = t.weight.accessor<float, 4>();
-
+  // Each kept label's anchor and targets, in file order.
+  struct Encoded {
+    int64_t b, a, i, j;
+    std::array<float, 5> offsets;
+    float weight;
+  };
+  std::vector<Encoded> encoded;
   for (int64_t b = 0; b < n; ++b) {
     const auto& image = labels[b];
     TORCH_CHECK(weights == nullptr || (*weights)[b].size() == image.size(), "encode_targets: image ", b, " has ",
@@ -76,24 +76,54 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
                   label.theta);
       const Slot col = locate(label.cx, s, g), row = locate(label.cy, s, g);
       const Slot anchor = locate_angle(wrap_pi(label.theta) * 180.0 / kPi, bin, k);
-      const int64_t a = anchor.index, i = row.index, j = col.index;
-      const auto tx = static_cast<float>(logit_target(col.fraction));
-      const auto ty = static_cast<float>(logit_target(row.fraction));
-      const auto ttheta = static_cast<float>(logit_target(anchor.fraction));
-      if (positive[b][a][i][j] && config.assignment == LabelAssignment::kCentral) {
-        const auto squares = [](float x, float y, float t) { return x * x + y * y + t * t; };
-        if (squares(tx, ty, ttheta) >=
-            squares(offsets[b][a][0][i][j], offsets[b][a][1][i][j], offsets[b][a][4][i][j]))
-          continue;
-      }
-      positive[b][a][i][j] = true;
-      offsets[b][a][0][i][j] = tx;
-      offsets[b][a][1][i][j] = ty;
-      offsets[b][a][2][i][j] = static_cast<float>(std::log(label.w / config.anchor_w + kEps));
-      offsets[b][a][3][i][j] = static_cast<float>(std::log(label.h / config.anchor_h + kEps));
-      offsets[b][a][4][i][j] = ttheta;
-      weight[b][a][i][j] = weights ? (*weights)[b][l] : 1.0f;
+      encoded.push_back({b, anchor.index, row.index, col.index,
+                         {static_cast<float>(logit_target(col.fraction)), static_cast<float>(logit_target(row.fraction)),
+                          static_cast<float>(std::log(label.w / config.anchor_w + kEps)),
+                          static_cast<float>(std::log(label.h / config.anchor_h + kEps)),
+                          static_cast<float>(logit_target(anchor.fraction))},
+                         weights ? (*weights)[b][l] : 1.0f});
     }
+  }
+
+  AnchorTargets t;
+  t.positive = torch::zeros({n, k, g, g}, torch::kBool);
+  t.offsets = torch::zeros({n, k, 5, g, g}, torch::kFloat);
+  t.weight = torch::zeros({n, k, g, g}, torch::kFloat);
+  auto positive = t.positive.accessor<bool, 4>();
+  auto offsets = t.offsets.accessor<float, 5>();
+  auto weight = t.weight.accessor<float, 4>();
+  const bool central = config.assignment != LabelAssignment::kLast;
+  for (const Encoded& e : encoded) {
+    const auto& o = e.offsets;
+    if (positive[e.b][e.a][e.i][e.j] && central) {
+      const auto squares = [](float x, float y, float t) { return x * x + y * y + t * t; };
+      if (squares(o[0], o[1], o[4]) >= squares(offsets[e.b][e.a][0][e.i][e.j], offsets[e.b][e.a][1][e.i][e.j],
+                                               offsets[e.b][e.a][4][e.i][e.j]))
+        continue;
+    }
+    positive[e.b][e.a][e.i][e.j] = true;
+    for (int f = 0; f < 5; ++f) offsets[e.b][e.a][f][e.i][e.j] = o[f];
+    weight[e.b][e.a][e.i][e.j] = e.weight;
+  }
+  if (config.assignment != LabelAssignment::kNearest) return t;
+
+  const auto count = torch::zeros({n, k, g, g}, torch::kLong);
+  auto held = count.accessor<int64_t, 4>();
+  for (const Encoded& e : encoded) ++held[e.b][e.a][e.i][e.j];
+  const int64_t m = std::max<int64_t>(1, count.max().item<int64_t>());
+  t.candidates = torch::zeros({n, k, m, 5, g, g}, torch::kFloat);
+  t.candidate_weight = torch::zeros({n, k, m, g, g}, torch::kFloat);
+  t.candidate_valid = torch::zeros({n, k, m, g, g}, torch::kBool);
+  auto candidates = t.candidates.accessor<float, 6>();
+  auto candidate_weight = t.candidate_weight.accessor<float, 5>();
+  auto valid = t.candidate_valid.accessor<bool, 5>();
+  count.zero_();
+  for (const Encoded& e : encoded) {
+    const int64_t slot = held[e.b][e.a][e.i][e.j]++;
+    for (int f = 0; f < 5; ++f) candidates[e.b][e.a][slot][f][e.i][e.j] = e.offsets[f];
+    candidate_weight[e.b][e.a][slot][e.i][e.j] = e.weight;
+    valid[e.b][e.a][slot][e.i][e.j] = true;
+    weight[e.b][e.a][e.i][e.j] = std::max(weight[e.b][e.a][e.i][e.j], e.weight);
   }
   return t;
 }

@@ -27,13 +27,19 @@ struct AnchorTargets {
   torch::Tensor positive;  // [N, k, Hg, Wg] bool: the anchor holds a label
   torch::Tensor offsets;   // [N, k, 5, Hg, Wg] float: tx, ty, tw, th, ttheta where positive, 0 elsewhere
   torch::Tensor weight;    // [N, k, Hg, Wg] float: the label's weight where positive (1 for plain labels)
+  // Every label of each anchor, for the nearest assignment (undefined for the others): M is the most labels
+  // one anchor of the batch holds; slot m of an anchor is used when m < its count of labels.
+  torch::Tensor candidates;        // [N, k, M, 5, Hg, Wg] float: tx, ty, tw, th, ttheta of each label
+  torch::Tensor candidate_weight;  // [N, k, M, Hg, Wg] float: each label's weight
+  torch::Tensor candidate_valid;   // [N, k, M, Hg, Wg] bool: the slot holds a label
 };
 
 // Encodes labels (theta in radians, wrapped into [0, pi) first) as CPU tensors. Labels whose centre lies
 // outside [0, input_size] are skipped; a centre on input_size, or an angle that rounds to 180 degrees, is
 // clamped into the last cell or bin. Of the labels that fall on the same (cell, anchor), the anchor keeps
-// the one `config.assignment` says. An angle within 1e-9 degrees of a bin edge lies on
-// the edge (so pi/3 is in bin 1 at k = 3). Fractions inside a cell or bin are capped at 1 - 1e-6, so the
+// the one `config.assignment` says (the central one for the nearest assignment, which also lists them all in
+// `candidates`, in file order, and gives the anchor the largest of their weights). An angle within 1e-9
+// degrees of a bin edge lies on the edge (so pi/3 is in bin 1 at k = 3). Fractions inside a cell or bin are capped at 1 - 1e-6, so the
 // logit targets stay within +-ln(1e6). `weights`, when given, holds one weight per label per image
 // (weighted grasp labels); else all are 1. Throws on a kept label with a negative or non-finite w, h, theta.
 AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, const AnchorConfig& config,

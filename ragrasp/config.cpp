@@ -21,7 +21,8 @@ const std::map<std::string, Architecture> kArchitectures = {
     {"rast", Architecture::kRast}, {"rara", Architecture::kRara}};
 
 const std::map<std::string, LabelAssignment> kAssignments = {{"last", LabelAssignment::kLast},
-                                                             {"central", LabelAssignment::kCentral}};
+                                                             {"central", LabelAssignment::kCentral},
+                                                             {"nearest", LabelAssignment::kNearest}};
 
 const std::map<std::string, models::Initialisation> kInitialisations = {
     {"pytorch", models::Initialisation::kPytorch}, {"zero_residual", models::Initialisation::kZeroResidual}};
@@ -193,7 +194,7 @@ void read_train(Section s, TrainConfig& t) {
                       "fp32, bf16 or fp16");
   t.precision = parse_precision(precision);
   s.read<int>("fp32_epochs", t.fp32_epochs, non_negative<int>(), "a number of epochs >= 0");
-  read_choice(s, "assignment", kAssignments, t.assignment, "last or central");
+  read_choice(s, "assignment", kAssignments, t.assignment, "last, central or nearest");
   Section o = s.child("optimizer");
   o.read<double>("lr", t.optimizer.lr, positive<double>(), "a positive learning rate");
   auto unit = [](const double& v) { return v >= 0 && v < 1; };

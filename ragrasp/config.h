@@ -58,7 +58,8 @@ struct TrainConfig {
   // constant output; the main job's fp32 run leaves it in epoch 3, none of seven bf16 runs had by then.
   int fp32_epochs = 0;
   LabelWeighting label_weights;  // off unless the config turns it on
-  // The label an anchor keeps when several fall on it (ragrasp/anchor_coder.h): last (the authors') or central.
+  // The label an anchor keeps when several fall on it (ragrasp/label_assignment.h): last (the
+  // authors'), central or nearest.
   LabelAssignment assignment = LabelAssignment::kLast;
 };
 

@@ -28,9 +28,20 @@ LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, con
   terms.pos = (bce * pos).sum() / n_pos;
   terms.neg = (bce * neg).sum() / n_neg;
 
-  const auto target = targets.offsets.to(raw.device(), type);
-  const auto squared = (offsets - target).square().sum(2);  // [N, k, Hg, Wg]
-  terms.reg = (squared * weight).sum() / (5 * n_pos);
+  if (targets.candidates.defined()) {
+    // The nearest assignment: each positive learns the label its prediction is closest to, with that label's
+    // weight. Empty slots get an error no label reaches; negatives then pick one, which pos zeroes.
+    const auto candidates = targets.candidates.to(raw.device(), type);  // [N, k, M, 5, Hg, Wg]
+    const auto squared = (offsets.unsqueeze(2) - candidates).square().sum(3).masked_fill(
+        targets.candidate_valid.to(raw.device()).logical_not(), 1e30);  // [N, k, M, Hg, Wg]
+    const auto [nearest, slot] = squared.min(2, /*keepdim=*/true);
+    const auto slot_weight = targets.candidate_weight.to(raw.device(), type).gather(2, slot);
+    terms.reg = (nearest * slot_weight).squeeze(2).mul(pos).sum() / (5 * n_pos);
+  } else {
+    const auto target = targets.offsets.to(raw.device(), type);
+    const auto squared = (offsets - target).square().sum(2);  // [N, k, Hg, Wg]
+    terms.reg = (squared * weight).sum() / (5 * n_pos);
+  }
 
   terms.total = weights.pos * terms.pos + weights.neg * terms.neg + weights.reg * terms.reg;
   return terms;

@@ -205,6 +205,45 @@ TEST(AnchorCoder, CentralLabelOnASlotWinsInEitherOrder) {
   EXPECT_NEAR(twins.offsets[0][0][2][3][3].item<double>(), 9.999995e-7, 1e-9);  // tw = ln(1 + eps)
 }
 
+TEST(AnchorCoder, NearestAssignmentListsEveryLabelOfAnAnchor) {
+  auto c = config_of(3, 32);
+  c.assignment = LabelAssignment::kNearest;
+  // As above: labels 0 and 2 share anchor 0 of cell (3, 3), label 1 has anchor 1 of it to itself.
+  const std::vector<Grasp> image{{100, 100, c.anchor_w, 20, rad(10)}, {101, 101, 80, 20, rad(70)},
+                                 {110, 105, 2 * c.anchor_w, 20, rad(20)}};
+  const std::vector<std::vector<float>> weights{{0.5f, 0.25f, 3.0f}};
+  const auto t = encode_targets({image}, c, &weights);
+  EXPECT_EQ(t.positive.sum().item<int64_t>(), 2);
+  ASSERT_EQ(t.candidates.sizes(), (std::vector<int64_t>{1, 3, 2, 5, 13, 13}));
+  EXPECT_EQ(t.candidate_valid.sum().item<int64_t>(), 3);
+  // Anchor 0: label 0 in slot 0 and label 2 in slot 1, in file order; tw = ln(1 + eps) and ln(2 + eps).
+  const auto shared = t.candidates[0][0].select(2, 3).select(2, 3);  // [M, 5]
+  EXPECT_NEAR(shared[0][0].item<double>(), std::log((0.125 + 1e-6) / 0.875), 1e-6);
+  EXPECT_NEAR(shared[0][2].item<double>(), 9.999995e-7, 1e-9);
+  EXPECT_NEAR(shared[0][4].item<double>(), std::log((1.0 / 6 + 1e-6) / (5.0 / 6)), 1e-6);
+  EXPECT_NEAR(shared[1][0].item<double>(), std::log((0.4375 + 1e-6) / 0.5625), 1e-6);
+  EXPECT_NEAR(shared[1][2].item<double>(), 0.6931476805598203, 1e-6);
+  EXPECT_EQ(t.candidate_weight[0][0][0][3][3].item<float>(), 0.5f);
+  EXPECT_EQ(t.candidate_weight[0][0][1][3][3].item<float>(), 3.0f);
+  EXPECT_TRUE(t.candidate_valid[0][0][1][3][3].item<bool>());
+  // Anchor 1 holds label 1 alone: slot 1 is empty.
+  EXPECT_TRUE(t.candidate_valid[0][1][0][3][3].item<bool>());
+  EXPECT_FALSE(t.candidate_valid[0][1][1][3][3].item<bool>());
+  EXPECT_EQ(t.candidate_weight[0][1][0][3][3].item<float>(), 0.25f);
+  // The single-label targets are the central assignment's, the weight the anchor's largest.
+  auto central = c;
+  central.assignment = LabelAssignment::kCentral;
+  const auto ct = encode_targets({image}, central, &weights);
+  EXPECT_TRUE(torch::equal(t.positive, ct.positive));
+  EXPECT_TRUE(torch::equal(t.offsets, ct.offsets));
+  EXPECT_EQ(t.weight[0][0][3][3].item<float>(), 3.0f);
+  EXPECT_FALSE(ct.candidates.defined());
+  // A batch without labels still has one (empty) slot.
+  const auto none = encode_targets({{}}, c);
+  EXPECT_EQ(none.candidates.size(2), 1);
+  EXPECT_EQ(none.candidate_valid.sum().item<int64_t>(), 0);
+}
+
 TEST(AnchorCoder, DecodeLayoutOfAHandBuiltOutput) {
   // k = 2 (theta_m 90), stride 16, a 2 x 3 grid: rows (i*3 + j)*2 + a.
   const auto c = config_of(2, 16);

@@ -103,8 +103,11 @@ TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecke
   EXPECT_EQ(again.train.fp32_epochs, 4);
   EXPECT_EQ(again.model.init, models::Initialisation::kZeroResidual);
   EXPECT_EQ(again.train.assignment, LabelAssignment::kCentral);
+  const auto nearest = load_config(write("n.yaml", "base: base.yaml\nmodel:\n  name: X\ntrain:\n  assignment: nearest\n"));
+  EXPECT_EQ(nearest.train.assignment, LabelAssignment::kNearest);
+  EXPECT_EQ(load_config(write("nr.yaml", resolved_config_yaml(nearest))).train.assignment, LabelAssignment::kNearest);
   EXPECT_NE(error_of("j.yaml", "model:\n  name: X\ntrain:\n  assignment: first\n")
-                .find("j.yaml: key 'train.assignment' is not allowed: last or central"),
+                .find("j.yaml: key 'train.assignment' is not allowed: last, central or nearest"),
             std::string::npos);
   EXPECT_NE(error_of("i.yaml", "model:\n  name: X\n  init: kaiming\n")
                 .find("i.yaml: key 'model.init' is not allowed: pytorch or zero_residual"),

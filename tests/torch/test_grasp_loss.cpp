@@ -188,6 +188,58 @@ TEST(GraspLoss, PerfectPredictionOfEncodedLabels) {
   EXPECT_LT(l.neg.item<double>(), 1e-8);
 }
 
+TEST(GraspLoss, NearestAssignmentLearnsTheClosestLabel) {
+  // k = 1 on a 1 x 2 grid: cell (0, 0) is positive with three slots, cell (0, 1) negative.
+  AnchorTargets t{torch::zeros({1, 1, 1, 2}, torch::kBool), torch::zeros({1, 1, 5, 1, 2}), torch::zeros({1, 1, 1, 2})};
+  t.positive[0][0][0][0] = true;
+  t.weight[0][0][0][0] = 1;
+  t.candidates = torch::zeros({1, 1, 3, 5, 1, 2});
+  t.candidate_weight = torch::zeros({1, 1, 3, 1, 2});
+  t.candidate_valid = torch::zeros({1, 1, 3, 1, 2}, torch::kBool);
+  t.candidates[0][0][1].fill_(1);  // slot 0: all offsets 0 (weight 1); slot 1: all 1 (weight 0.5)
+  t.candidates[0][0][2].fill_(0.8);  // slot 2 is empty: its exact match must not count
+  t.candidate_weight[0][0][0][0][0] = 1;
+  t.candidate_weight[0][0][1][0][0] = 0.5;
+  t.candidate_valid[0][0][0][0][0] = true;
+  t.candidate_valid[0][0][1][0][0] = true;
+  // Predicted offsets 0.8 everywhere: 5 * 0.64 = 3.2 against slot 0, 5 * 0.04 = 0.2 against slot 1.
+  auto raw = torch::full({1, 6, 1, 2}, 0.8f);
+  raw.select(1, 0).zero_();
+  raw.requires_grad_(true);
+  const auto l = grasp_loss(raw, t, LossWeights{0, 0, 1});
+  EXPECT_NEAR(l.reg.item<double>(), 0.2 * 0.5 / 5, 1e-7);
+  l.total.backward();
+  // d/do of 0.5 (o - 1)^2 / 5 at 0.8: -0.04 on each positive offset; nothing on the negative cell.
+  const auto grad = raw.grad();
+  for (int f = 1; f < 6; ++f) {
+    EXPECT_NEAR(grad[0][f][0][0].item<double>(), -0.04, 1e-7);
+    EXPECT_EQ(grad[0][f][0][1].item<double>(), 0);
+  }
+  // Predicted offsets 0.2: slot 0 is the nearer, with weight 1.
+  const auto near_zero = torch::full({1, 6, 1, 2}, 0.2f);
+  EXPECT_NEAR(grasp_loss(near_zero, t, LossWeights{0, 0, 1}).reg.item<double>(), 5 * 0.04 / 5, 1e-7);
+}
+
+TEST(GraspLoss, NearestAssignmentOfEncodedLabelsIsZeroOnAnyOfThem) {
+  AnchorConfig c;
+  c.anchors = 3;
+  c.assignment = LabelAssignment::kNearest;
+  // Two grasps on one anchor (cell (2, 2), bin 0): a prediction of either costs nothing.
+  const std::vector<Grasp> labels{{70, 70, 90, 25, 0.2}, {80, 75, 60, 15, 0.5}};
+  const auto t = encode_targets({labels}, c);
+  ASSERT_EQ(t.candidates.size(2), 2);
+  const auto conf = torch::where(t.positive, torch::full({}, 20.0f), torch::full({}, -20.0f)).unsqueeze(2);
+  for (int64_t slot = 0; slot < 2; ++slot) {
+    const auto raw = torch::cat({conf, t.candidates.select(2, slot)}, 2).flatten(1, 2);
+    EXPECT_EQ(grasp_loss(raw, t, LossWeights{}).reg.item<double>(), 0) << "slot " << slot;
+  }
+  // Halfway between them costs a quarter of the squared distance of the two, over 5.
+  const auto mid = (t.candidates.select(2, 0) + t.candidates.select(2, 1)) / 2;
+  const auto gap = (t.candidates.select(2, 0) - t.candidates.select(2, 1)).square().sum().item<double>();
+  const auto raw = torch::cat({conf, mid}, 2).flatten(1, 2);
+  EXPECT_NEAR(grasp_loss(raw, t, LossWeights{}).reg.item<double>(), gap / 4 / 5, 1e-5);
+}
+
 TEST(GraspLoss, MismatchedShapesThrow) {
   const auto t = empty_targets(1, 3, 4);
   EXPECT_THROW(grasp_loss(torch::zeros({1, 12, 4, 4}), t, LossWeights{}), c10::Error);

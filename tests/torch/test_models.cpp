@@ -62,7 +62,8 @@ TEST(ModelZoo, QuickConfigIsRagt33WithTheMainJobsRecipe) {
   EXPECT_EQ(quick.model.architecture, paper.model.architecture);
   EXPECT_EQ(quick.model.anchors, 3);
   EXPECT_EQ(quick.model.head, paper.model.head);
-  EXPECT_EQ(quick.model.input_size, 160);
+  EXPECT_EQ(quick.model.input_size, 192);
+  EXPECT_EQ(quick.train.assignment, LabelAssignment::kNearest);
   EXPECT_EQ(quick.train.schedule.decay, LrDecay::kCosine);
   EXPECT_GT(quick.train.schedule.warmup_steps, 0);
   EXPECT_GT(quick.train.optimizer.clip_grad_norm, 0);

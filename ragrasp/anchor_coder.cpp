@@ -77,7 +77,8 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
       const Slot col = locate(label.cx, s, g), row = locate(label.cy, s, g);
       const Slot anchor = locate_angle(wrap_pi(label.theta) * 180.0 / kPi, bin, k);
       encoded.push_back({b, anchor.index, row.index, col.index,
-                         {static_cast<float>(logit_target(col.fraction)), static_cast<float>(logit_target(row.fraction)),
+                         {static_cast<float>(logit_target(col.fraction)),
+                          static_cast<float>(logit_target(row.fraction)),
                           static_cast<float>(std::log(label.w / config.anchor_w + kEps)),
                           static_cast<float>(std::log(label.h / config.anchor_h + kEps)),
                           static_cast<float>(logit_target(anchor.fraction))},
@@ -107,9 +108,12 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
   }
   if (config.assignment != LabelAssignment::kNearest) return t;
 
+  // Each label's slot on its anchor: the number of its anchor's labels before it in file order.
   const auto count = torch::zeros({n, k, g, g}, torch::kLong);
   auto held = count.accessor<int64_t, 4>();
-  for (const Encoded& e : encoded) ++held[e.b][e.a][e.i][e.j];
+  std::vector<int64_t> slots;
+  slots.reserve(encoded.size());
+  for (const Encoded& e : encoded) slots.push_back(held[e.b][e.a][e.i][e.j]++);
   const int64_t m = std::max<int64_t>(1, count.max().item<int64_t>());
   t.candidates = torch::zeros({n, k, m, 5, g, g}, torch::kFloat);
   t.candidate_weight = torch::zeros({n, k, m, g, g}, torch::kFloat);
@@ -117,9 +121,9 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
   auto candidates = t.candidates.accessor<float, 6>();
   auto candidate_weight = t.candidate_weight.accessor<float, 5>();
   auto valid = t.candidate_valid.accessor<bool, 5>();
-  count.zero_();
-  for (const Encoded& e : encoded) {
-    const int64_t slot = held[e.b][e.a][e.i][e.j]++;
+  for (size_t l = 0; l < encoded.size(); ++l) {
+    const Encoded& e = encoded[l];
+    const int64_t slot = slots[l];
     for (int f = 0; f < 5; ++f) candidates[e.b][e.a][slot][f][e.i][e.j] = e.offsets[f];
     candidate_weight[e.b][e.a][slot][e.i][e.j] = e.weight;
     valid[e.b][e.a][slot][e.i][e.j] = true;

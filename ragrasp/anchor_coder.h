@@ -39,9 +39,10 @@ struct AnchorTargets {
 // clamped into the last cell or bin. Of the labels that fall on the same (cell, anchor), the anchor keeps
 // the one `config.assignment` says (the central one for the nearest assignment, which also lists them all in
 // `candidates`, in file order, and gives the anchor the largest of their weights). An angle within 1e-9
-// degrees of a bin edge lies on the edge (so pi/3 is in bin 1 at k = 3). Fractions inside a cell or bin are capped at 1 - 1e-6, so the
-// logit targets stay within +-ln(1e6). `weights`, when given, holds one weight per label per image
-// (weighted grasp labels); else all are 1. Throws on a kept label with a negative or non-finite w, h, theta.
+// degrees of a bin edge lies on the edge (so pi/3 is in bin 1 at k = 3). Fractions inside a cell or bin are
+// capped at 1 - 1e-6, so the logit targets stay within +-ln(1e6). `weights`, when given, holds one weight per
+// label per image (weighted grasp labels); else all are 1. Throws on a kept label with a negative or
+// non-finite w, h, theta.
 AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, const AnchorConfig& config,
                              const std::vector<std::vector<float>>* weights = nullptr);
 

@@ -3,9 +3,9 @@
 // L1 = BCE-with-logits over positive confidences, L2 = the same over negatives, L3 = squared error of the
 // five offsets over positives (the mean over 5 elements per positive, each positive's errors times its
 // target weight; with candidates, the nearest assignment, the errors against the closest of the anchor's
-// labels, times that label's weight); loss = l1*L1 + l2*L2 + l3*L3. A positive's confidence target is its weight too (1 for
-// plain labels). The raw tx..ttheta channels are compared with the encoded
-// targets. targets may live on the CPU: they are moved to raw's device. The terms are at least float32.
+// labels, times that label's weight); loss = l1*L1 + l2*L2 + l3*L3. A positive's confidence target is its
+// weight too (1 for plain labels). The raw tx..ttheta channels are compared with the encoded targets.
+// targets may live on the CPU: they are moved to raw's device. The terms are at least float32.
 #include <torch/torch.h>
 
 #include "ragrasp/anchor_coder.h"

@@ -25,47 +25,47 @@ find_package(CLI11 REQUIRED)
 find_package(tinyxml2 REQUIRED)
 find_package(OpenMP REQUIRED)
 
-# Torch-free pieces: geometry, the metric, label formats, readers, the scene generator, augmentations.
-# Every file in datasets/ belongs here; so do the files of ragrasp/ listed by name.
-set(RAGRASP_BASE_CORE_SOURCES
-  ragrasp/grasp.cpp
-  ragrasp/rotated_iou.cpp
-  ragrasp/metric.cpp
-  ragrasp/predictions_io.cpp
-  ragrasp/eval_report.cpp
-  ragrasp/runtime.cpp
-  ragrasp/file_io.cpp
-  ragrasp/label_weighting.cpp
-  ragrasp/lr_schedule.cpp
-  ragrasp/image_folder.cpp
-  ragrasp/feature_similarity.cpp
-  ragrasp/contact_sheet.cpp
-)
-file(GLOB RAGRASP_DATASET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/datasets/*.cpp)
-add_library(ragrasp_base STATIC ${RAGRASP_BASE_CORE_SOURCES} ${RAGRASP_DATASET_SOURCES})
-target_include_directories(ragrasp_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ragrasp_base PUBLIC ${OpenCV_LIBS} fmt::fmt nlohmann_json::nlohmann_json tinyxml2::tinyxml2
-                      yaml-cpp OpenMP::OpenMP_CXX)
-target_compile_options(ragrasp_base PRIVATE -Wall -Wextra)
+# The library in layers (docs/architecture.md): each folder includes only itself and the folders before it in
+# this list, which scripts/check_layers.sh enforces. The torch-free layers build in seconds and have tests
+# of their own.
+set(RAGRASP_TORCH_FREE_FOLDERS ragrasp/core datasets ragrasp/report)
+set(RAGRASP_TORCH_FOLDERS ragrasp/runtime ragrasp/ram ragrasp/io ragrasp/deploy ragrasp/eval ragrasp/train
+    ragrasp/analysis)
 
-# Everything that runs a network.
+function(ragrasp_sources out)
+  set(sources)
+  foreach(folder ${ARGN})
+    file(GLOB folder_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+    list(APPEND sources ${folder_sources})
+  endforeach()
+  set(${out} ${sources} PARENT_SCOPE)
+endfunction()
+
+ragrasp_sources(RAGRASP_CORE_SOURCES ${RAGRASP_TORCH_FREE_FOLDERS})
+add_library(ragrasp_core STATIC ${RAGRASP_CORE_SOURCES})
+target_include_directories(ragrasp_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ragrasp_core PUBLIC ${OpenCV_LIBS} fmt::fmt nlohmann_json::nlohmann_json tinyxml2::tinyxml2
+                      yaml-cpp OpenMP::OpenMP_CXX)
+target_compile_options(ragrasp_core PRIVATE -Wall -Wextra)
+
+# torch/torch.h costs ~20 s a file to parse: parse it once per target.
 file(GLOB RAGRASP_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/*.cpp)
-file(GLOB RAGRASP_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ragrasp/*.cpp)
-foreach(src ${RAGRASP_BASE_CORE_SOURCES})
-  list(REMOVE_ITEM RAGRASP_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${src})
-endforeach()
-add_library(ragrasp_lib STATIC ${RAGRASP_MODEL_SOURCES} ${RAGRASP_CORE_SOURCES})
-target_include_directories(ragrasp_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ragrasp_lib PUBLIC ragrasp_base ${TORCH_LIBRARIES})
+add_library(ragrasp_models STATIC ${RAGRASP_MODEL_SOURCES})
+target_link_libraries(ragrasp_models PUBLIC ragrasp_core ${TORCH_LIBRARIES})
+target_compile_options(ragrasp_models PRIVATE -Wall -Wextra -Wno-unused-parameter)
+target_precompile_headers(ragrasp_models PUBLIC <torch/torch.h>)
+
+ragrasp_sources(RAGRASP_LIB_SOURCES ${RAGRASP_TORCH_FOLDERS})
+add_library(ragrasp_lib STATIC ${RAGRASP_LIB_SOURCES})
+target_link_libraries(ragrasp_lib PUBLIC ragrasp_models)
 target_compile_options(ragrasp_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)
-# torch/torch.h costs ~20 s a file to parse: parse it once.
-target_precompile_headers(ragrasp_lib PUBLIC <torch/torch.h>)
+target_precompile_headers(ragrasp_lib REUSE_FROM ragrasp_models)
 
 add_executable(ragrasp ragrasp/cli/main.cpp)
 file(GLOB RAGRASP_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ragrasp/cli/command_*.cpp)
 target_sources(ragrasp PRIVATE ${RAGRASP_CLI_SOURCES})
 target_link_libraries(ragrasp PRIVATE ragrasp_lib CLI11::CLI11)
-target_precompile_headers(ragrasp REUSE_FROM ragrasp_lib)
+target_precompile_headers(ragrasp REUSE_FROM ragrasp_models)
 
 # The deployment example (LibTorch and OpenCV only; its folder builds on its own too). The tests run it.
 add_subdirectory(examples/best_grasp)

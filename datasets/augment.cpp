@@ -16,6 +16,7 @@
 #include "datasets/label_io.h"
 #include "datasets/prepare.h"
 #include "datasets/split.h"
+#include "ragrasp/core/files.h"
 
 namespace fs = std::filesystem;
 
@@ -70,16 +71,6 @@ cv::Mat move_pixels(const cv::Mat& m, Transform t) {
   return out;
 }
 
-void write_image(const std::string& path, const cv::Mat& image) {
-  if (!cv::imwrite(path, image)) throw std::runtime_error(fmt::format("{}: cannot write image", path));
-}
-
-void copy_file(const std::string& from, const std::string& to) {
-  std::error_code ec;
-  fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
-  if (ec) throw std::runtime_error(fmt::format("cannot copy {} to {}: {}", from, to, ec.message()));
-}
-
 void copy_sample(const PreparedSample& s, const std::string& out_root) {
   copy_file(s.image_path, prepared_image_path(out_root, s.subset, s.stem));
   write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), s.grasps, &s.centre_offsets);
@@ -91,16 +82,12 @@ void copy_sample(const PreparedSample& s, const std::string& out_root) {
 void augment_sample(const PreparedSample& s, const std::string& out_root, const AugmentConfig& config) {
   copy_sample(s, out_root);
   AugmentSample sample;
-  sample.image = cv::imread(s.image_path, cv::IMREAD_COLOR);
-  if (sample.image.empty()) throw std::runtime_error(fmt::format("{}: image does not decode", s.image_path));
-  if (!s.depth_path.empty()) {
-    sample.depth = cv::imread(s.depth_path, cv::IMREAD_UNCHANGED);
-    if (sample.depth.empty()) throw std::runtime_error(fmt::format("{}: depth does not decode", s.depth_path));
-  }
+  sample.image = read_image(s.image_path);
+  if (!s.depth_path.empty()) sample.depth = read_image(s.depth_path, cv::IMREAD_UNCHANGED);
   sample.grasps = s.grasps;
   sample.centre_offsets = s.centre_offsets;
   for (const AugmentStep& step : config.steps) {
-    const std::string stem = fmt::format("{}_{}", s.stem, transform_name(step.transform));
+    const std::string stem = fmt::format("{}_{}", s.stem, name_of(step.transform));
     std::mt19937_64 rng(stream_seed(config.seed, s.subset + "/" + stem));
     const AugmentSample out = apply_transform(sample, step.transform, rng, config);
     write_image(prepared_image_path(out_root, s.subset, stem), out.image);
@@ -119,37 +106,11 @@ void create_folder(const fs::path& dir) {
 
 }  // namespace
 
-const char* transform_name(Transform t) {
-  switch (t) {
-    case Transform::rot90: return "rot90";
-    case Transform::rot180: return "rot180";
-    case Transform::rot270: return "rot270";
-    case Transform::hflip: return "hflip";
-    case Transform::vflip: return "vflip";
-    case Transform::pca_lighting: return "pca";
-    case Transform::gaussian_noise: return "noise";
-  }
-  return "?";
-}
-
-Transform parse_transform(const std::string& name) {
-  for (Transform t : all_transforms())
-    if (name == transform_name(t)) return t;
-  throw std::invalid_argument(
-      fmt::format("unknown augmentation '{}' (expected rot90, rot180, rot270, hflip, vflip, pca or noise)", name));
-}
-
 const std::vector<Transform>& all_transforms() {
   static const std::vector<Transform> all = {Transform::rot90,         Transform::rot180, Transform::rot270,
                                              Transform::hflip,         Transform::vflip,  Transform::pca_lighting,
                                              Transform::gaussian_noise};
   return all;
-}
-
-AugmentMode parse_augment_mode(const std::string& name) {
-  if (name == "offline") return AugmentMode::offline;
-  if (name == "online") return AugmentMode::online;
-  throw std::invalid_argument(fmt::format("augmentation mode must be 'offline' or 'online', not '{}'", name));
 }
 
 bool is_geometric(Transform t) { return t != Transform::pca_lighting && t != Transform::gaussian_noise; }
@@ -235,10 +196,9 @@ void validate(const AugmentConfig& config) {
   std::set<Transform> seen;
   for (const AugmentStep& step : config.steps) {
     if (!(step.probability >= 0 && step.probability <= 1))
-      throw std::invalid_argument(
-          fmt::format("augment: probability of {} must be in [0, 1]", transform_name(step.transform)));
+      throw std::invalid_argument(fmt::format("augment: probability of {} must be in [0, 1]", name_of(step.transform)));
     if (!seen.insert(step.transform).second)
-      throw std::invalid_argument(fmt::format("augment: {} listed twice", transform_name(step.transform)));
+      throw std::invalid_argument(fmt::format("augment: {} listed twice", name_of(step.transform)));
     total += step.probability;
   }
   if (total > 1 + 1e-9)
@@ -257,7 +217,7 @@ AugmentSample apply_transform(const AugmentSample& sample, Transform t, std::mt1
   if (is_geometric(t)) {
     if (image.rows != image.cols)
       throw std::invalid_argument(
-          fmt::format("augment: {} needs a square image, got {}x{}", transform_name(t), image.cols, image.rows));
+          fmt::format("augment: {} needs a square image, got {}x{}", name_of(t), image.cols, image.rows));
     out.image = move_pixels(image, t);
     if (!sample.depth.empty()) out.depth = move_pixels(sample.depth, t);
     out.grasps.reserve(sample.grasps.size());
@@ -318,8 +278,7 @@ OfflineAugmentResult augment_offline(const std::string& prepared_root, const std
     std::vector<std::string> train;
     for (const std::string& stem : s.train) {
       train.push_back(stem);
-      for (const AugmentStep& step : config.steps)
-        train.push_back(fmt::format("{}_{}", stem, transform_name(step.transform)));
+      for (const AugmentStep& step : config.steps) train.push_back(fmt::format("{}_{}", stem, name_of(step.transform)));
     }
     std::sort(train.begin(), train.end());
     s.train = std::move(train);
@@ -336,7 +295,7 @@ OfflineAugmentResult augment_offline(const std::string& prepared_root, const std
   }
   std::string steps;
   for (const AugmentStep& step : config.steps)
-    steps += fmt::format("{}{}", steps.empty() ? "" : ", ", transform_name(step.transform));
+    steps += fmt::format("{}{}", steps.empty() ? "" : ", ", name_of(step.transform));
   info.augmentation = fmt::format("offline: training images as they are plus {} (seed {}, pca_std {}, noise_sigma {})",
                                   steps.empty() ? "nothing" : steps, config.seed, config.pca_std, config.noise_sigma);
   info.source = prepared_root;

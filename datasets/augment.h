@@ -1,12 +1,13 @@
 #pragma once
-// The augmentations of SPEC section 2, on model-space samples (S x S images, labels in the same pixels).
+// The augmentations of docs/method.md §2, on model-space samples (S x S images, labels in the same pixels).
 //
 // Pixel convention: label coordinates are continuous, pixel column c covers [c, c + 1) (its centre is at
 // c + 0.5). cv::flip maps column c to S - 1 - c, i.e. the span [c, c + 1) to [S - c - 1, S - c): in
-// continuous coordinates exactly x -> S - x, the SPEC's label transform. Likewise cv::rotate by 90
+// continuous coordinates exactly x -> S - x, docs/method.md's label transform. Likewise cv::rotate by 90
 // clockwise sends (x, y) to (S - y, x). So the images move with cv::flip / cv::rotate and the labels with
-// the SPEC's formulas, and both agree exactly. This is also the convention of cv::resize, under which
+// docs/method.md's formulas, and both agree exactly. This is also the convention of cv::resize, under which
 // the letterbox's scale-by-0.65 of the labels is exact.
+#include <array>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -16,21 +17,28 @@
 
 #include "datasets/prepare.h"
 #include "datasets/split.h"
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/choices.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
 
 enum class Transform { rot90, rot180, rot270, hflip, vflip, pca_lighting, gaussian_noise };
+// The names are also the file-name suffixes of augment_offline.
+constexpr std::array<Choice<Transform>, 7> choice_names(Transform) {
+  return {{{Transform::rot90, "rot90"},
+           {Transform::rot180, "rot180"},
+           {Transform::rot270, "rot270"},
+           {Transform::hflip, "hflip"},
+           {Transform::vflip, "vflip"},
+           {Transform::pca_lighting, "pca"},
+           {Transform::gaussian_noise, "noise"}}};
+}
 
-// "rot90", "rot180", "rot270", "hflip", "vflip", "pca", "noise": also the file-name suffixes of augment_offline.
-const char* transform_name(Transform t);
-// Throws std::invalid_argument on an unknown name.
-Transform parse_transform(const std::string& name);
 // The authors' seven, in the order above.
 const std::vector<Transform>& all_transforms();
 bool is_geometric(Transform t);
 
-// The label transforms of SPEC section 2 (S = size), theta wrapped into [0, pi); photometric ones are identities.
+// The label transforms of docs/method.md §2 (S = size), theta wrapped into [0, pi); photometric ones are identities.
 Grasp transform_grasp(const Grasp& g, Transform t, int size);
 
 // AlexNet-style PCA lighting on an 8-bit 3-channel image: standardise each channel, take the 3x3 covariance
@@ -41,9 +49,9 @@ cv::Mat pca_lighting(const cv::Mat& image, std::mt19937_64& rng, double std_dev 
 cv::Mat gaussian_noise(const cv::Mat& image, std::mt19937_64& rng, double sigma = 25.0);
 
 struct AugmentSample {
-  cv::Mat image;              // S x S, 8-bit, 3 channels for PCA lighting
-  cv::Mat depth;              // optional (empty): moves with the geometric transforms, untouched otherwise
-  std::vector<Grasp> grasps;  // model-input pixels
+  cv::Mat image;                       // S x S, 8-bit, 3 channels for PCA lighting
+  cv::Mat depth;                       // optional (empty): moves with the geometric transforms, untouched otherwise
+  std::vector<Grasp> grasps;           // model-input pixels
   std::vector<double> centre_offsets;  // one per grasp or empty; every transform keeps them (and the order)
 };
 
@@ -56,8 +64,9 @@ enum class AugmentMode {
   offline,  // augment_offline writes every step once per training image (the authors' 8x set)
   online,   // augment_online draws at most one step per sample while training
 };
-// "offline" or "online"; throws std::invalid_argument otherwise.
-AugmentMode parse_augment_mode(const std::string& name);
+constexpr std::array<Choice<AugmentMode>, 2> choice_names(AugmentMode) {
+  return {{{AugmentMode::offline, "offline"}, {AugmentMode::online, "online"}}};
+}
 
 struct AugmentConfig {
   AugmentMode mode = AugmentMode::offline;
@@ -92,7 +101,7 @@ struct OfflineAugmentResult {
 };
 
 // Reads the prepared set at prepared_root and writes a complete prepared set at out_root: every training
-// image as it is plus one copy per step, named <stem>_<transform_name> (labels and depth alongside), the
+// image as it is plus one copy per step, named <stem>_<the transform's name> (labels and depth alongside), the
 // test images and labels copied unchanged, split.json listing the augmented training stems and the same
 // test stems, and dataset.json with the same anchors (rotations, flips and colour changes keep every w
 // and h, so the mean of the 8x set is the mean of the original). Each (image, step) draws from its own

@@ -6,14 +6,6 @@
 
 namespace ragrasp {
 
-BadDataPolicy parse_bad_data_policy(const std::string& name) {
-  if (name == "skip") return BadDataPolicy::skip;
-  if (name == "refuse") return BadDataPolicy::refuse;
-  throw std::invalid_argument(fmt::format("bad-data policy must be 'skip' or 'refuse', not '{}'", name));
-}
-
-const char* to_string(BadDataPolicy policy) { return policy == BadDataPolicy::skip ? "skip" : "refuse"; }
-
 std::string DataReport::format() const {
   std::string out = fmt::format("{} samples kept, {} skipped, {} problems\n", kept, skipped, issues.size());
   for (const DataIssue& issue : issues) out += fmt::format("  {}: {}\n", issue.file, issue.problem);

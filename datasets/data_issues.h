@@ -1,9 +1,12 @@
 #pragma once
 // The bad-data report shared by the readers and prepare: every problem found, named by file, and what
 // the caller chose to do about it (skip the sample, or refuse the whole set).
+#include <array>
 #include <cstddef>
 #include <string>
 #include <vector>
+
+#include "ragrasp/core/choices.h"
 
 namespace ragrasp {
 
@@ -12,9 +15,9 @@ enum class BadDataPolicy {
   refuse,  // throw std::runtime_error listing every problem
 };
 
-// "skip" or "refuse"; throws std::invalid_argument otherwise.
-BadDataPolicy parse_bad_data_policy(const std::string& name);
-const char* to_string(BadDataPolicy policy);
+constexpr std::array<Choice<BadDataPolicy>, 2> choice_names(BadDataPolicy) {
+  return {{{BadDataPolicy::skip, "skip"}, {BadDataPolicy::refuse, "refuse"}}};
+}
 
 struct DataIssue {
   std::string file;     // the file at fault (or the folder, for a missing subset)

@@ -8,7 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include "datasets/synth_canvas.h"
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
 
@@ -20,8 +20,24 @@ enum class FruitProfile { Sphere, Lemon, Pear, Capsule, Taper, Banana, Eggplant,
 
 // The surface pattern, and which stem, calyx or tip is painted on.
 enum class FruitSkin {
-  Apple, Citrus, Peach, Tomato, Plum, Kiwi, Pear, Persimmon, Pomegranate, Mango,
-  Banana, Cucumber, Carrot, Eggplant, Corn, Zucchini, SweetPotato, Chili
+  Apple,
+  Citrus,
+  Peach,
+  Tomato,
+  Plum,
+  Kiwi,
+  Pear,
+  Persimmon,
+  Pomegranate,
+  Mango,
+  Banana,
+  Cucumber,
+  Carrot,
+  Eggplant,
+  Corn,
+  Zucchini,
+  SweetPotato,
+  Chili
 };
 
 struct FruitKind {
@@ -34,7 +50,7 @@ struct FruitKind {
   double bend_max;                // spine sag at the ends, as a fraction of the half length
   cv::Vec3f colour_a, colour_b;   // two skin colours, RGB in [0, 1], mixed by the skin pattern
   float specular, shininess;
-  float flatten;                  // height over radius of the cross-section (1: round)
+  float flatten;  // height over radius of the cross-section (1: round)
 };
 
 // The twenty kinds, round ones first.
@@ -48,8 +64,8 @@ struct FruitBody {
   double theta = 0;
   double radius = 0;
   double half_length = 0;
-  double bend = 0;   // pixels
-  float tint = 0;    // per-fruit shift of the colour mix in [-1, 1]
+  double bend = 0;  // pixels
+  float tint = 0;   // per-fruit shift of the colour mix in [-1, 1]
   uint32_t skin_seed = 0;
 
   const FruitKind& info() const { return fruit_kinds()[static_cast<size_t>(kind)]; }

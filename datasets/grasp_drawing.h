@@ -5,7 +5,7 @@
 
 #include <vector>
 
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
 

@@ -1,16 +1,12 @@
 #include "datasets/label_io.h"
 
-#include "ragrasp/file_io.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/core/text.h"
 
 #include <fmt/format.h>
 #include <tinyxml2.h>
 
-#include <cerrno>
-#include <charconv>
 #include <cmath>
-#include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
@@ -20,29 +16,6 @@ namespace {
 
 std::runtime_error error(const std::string& path, const std::string& problem) {
   return std::runtime_error(path + ": " + problem);
-}
-
-std::string_view trim(std::string_view s) {
-  const auto first = s.find_first_not_of(" \t\r\n");
-  if (first == std::string_view::npos) return {};
-  return s.substr(first, s.find_last_not_of(" \t\r\n") - first + 1);
-}
-
-// Locale-independent and strict: the whole token must be the number.
-bool parse_number(std::string_view token, double& value) {
-  token = trim(token);
-  if (!token.empty() && token.front() == '+') token.remove_prefix(1);
-  const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
-  return !token.empty() && ec == std::errc() && end == token.data() + token.size();
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw error(path, fmt::format("cannot open file ({})", std::strerror(errno)));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw error(path, "cannot read file");
-  return text.str();
 }
 
 // The text of a child element as a finite number; `where` says which object it belongs to.
@@ -65,8 +38,7 @@ int xml_size_field(const std::string& path, const tinyxml2::XMLElement& size, co
   if (!child) throw error(path, fmt::format("<size>: missing <{}>", name));
   const std::string_view text = trim(child->GetText() ? child->GetText() : "");
   int value = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (text.empty() || ec != std::errc() || end != text.data() + text.size() || value < 0)
+  if (!parse_integer(text, value) || value < 0)
     throw error(path, fmt::format("<size>: <{}> is not a non-negative integer: '{}' (line {})", name, text,
                                   child->GetLineNum()));
   return value;
@@ -113,7 +85,7 @@ void check_writable(const std::string& path, const std::vector<Grasp>& grasps, c
 }  // namespace
 
 XmlLabels read_xml_labels(const std::string& path) {
-  const std::string text = read_file(path);
+  const std::string text = read_text_file(path);
   tinyxml2::XMLDocument doc;
   if (doc.Parse(text.c_str(), text.size()) != tinyxml2::XML_SUCCESS)
     throw error(path, fmt::format("malformed XML at line {}: {}", doc.ErrorLineNum(), doc.ErrorStr()));
@@ -169,19 +141,18 @@ void write_xml_labels(const std::string& path, const XmlLabels& labels) {
 }
 
 std::vector<Grasp> read_txt_labels(const std::string& path, std::vector<double>* centre_offsets) {
-  std::istringstream in(read_file(path));
+  std::istringstream in(read_text_file(path));
   std::vector<Grasp> grasps;
   std::vector<double> offsets;
   std::size_t columns = 0;  // of the first line; every line must have as many
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
-    std::istringstream fields(line);
-    std::vector<std::string> tokens;
-    for (std::string token; fields >> token;) tokens.push_back(token);
+    const std::vector<std::string_view> tokens = split_whitespace(line);
     if (tokens.empty()) continue;
     if (tokens.size() != 5 && tokens.size() != 6)
       throw error(path, fmt::format("line {}: expected 5 values 'cx cy w h theta_rad' (and an optional centre "
-                                    "offset), got {}", number, tokens.size()));
+                                    "offset), got {}",
+                                    number, tokens.size()));
     if (columns == 0) columns = tokens.size();
     if (tokens.size() != columns)
       throw error(path, fmt::format("line {}: {} values, but the first line has {}", number, tokens.size(), columns));

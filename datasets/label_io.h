@@ -4,12 +4,12 @@
 //
 // Both may carry one more value per grasp, its centre offset: how far the grasp lies from the middle of
 // its object along the object's long axis, 0 at the middle and 1 at a tip (round fruit: 0). Weighted
-// grasp labels (ragrasp/label_weighting.h) are computed from it. The synthetic scenes write it as
+// grasp labels (ragrasp/core/label_weighting.h) are computed from it. The synthetic scenes write it as
 // <centre_offset> inside each <object> and as a sixth TXT column; NBMOD's own files have none.
 #include <string>
 #include <vector>
 
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
 
@@ -18,8 +18,8 @@ struct ImageSize {
 };
 
 struct XmlLabels {
-  std::string filename;   // <filename>, empty when absent
-  ImageSize size;         // <size>, zero when absent
+  std::string filename;  // <filename>, empty when absent
+  ImageSize size;        // <size>, zero when absent
   std::vector<Grasp> grasps;
   std::vector<double> centre_offsets;  // one per grasp, or empty when the file has none
 };

@@ -1,18 +1,18 @@
 #pragma once
-// The SPEC section 2 geometry: pad an image at the bottom (or right) with black to a square, then resize
+// The docs/method.md §2 geometry: pad an image at the bottom (or right) with black to a square, then resize
 // the square to the model's input size with area interpolation. 640x480 at 416: 160 rows, factor 0.65.
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "datasets/label_io.h"
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
 
 struct Letterbox {
-  ImageSize source;     // the raw image
-  int input_size = 0;   // the square model input
-  double scale = 1.0;   // input_size / max(width, height)
+  ImageSize source;    // the raw image
+  int input_size = 0;  // the square model input
+  double scale = 1.0;  // input_size / max(width, height)
 };
 
 Letterbox letterbox_for(ImageSize source, int input_size);

@@ -132,11 +132,21 @@ const std::vector<std::string>& nbmod_subsets() {
   return subsets;
 }
 
+namespace {
+// The paper's code of each subset folder, in the order of nbmod_subsets().
+constexpr const char* kSubsetCodes[] = {"SSS", "NSS", "MOS"};
+}  // namespace
+
 std::string nbmod_subset_folder(const std::string& name_or_code) {
-  if (name_or_code == "SSS") return "single-simple";
-  if (name_or_code == "NSS") return "single-complex";
-  if (name_or_code == "MOS") return "multi-object";
+  for (std::size_t i = 0; i < nbmod_subsets().size(); ++i)
+    if (name_or_code == kSubsetCodes[i]) return nbmod_subsets()[i];
   return name_or_code;
+}
+
+std::string subset_code(const std::string& folder) {
+  for (std::size_t i = 0; i < nbmod_subsets().size(); ++i)
+    if (folder == nbmod_subsets()[i]) return kSubsetCodes[i];
+  return folder;
 }
 
 std::string nbmod_depth_path(const std::string& root, const std::string& pattern, const std::string& subset,

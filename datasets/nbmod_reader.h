@@ -1,5 +1,5 @@
 #pragma once
-// Scans a raw NBMOD tree (SPEC section 2) and checks every sample:
+// Scans a raw NBMOD tree (docs/method.md §2) and checks every sample:
 //   <root>/img/<subset>/<stem>.png      RGB image, stem ends in 'r' (e.g. 000035r)
 //   <root>/label/<subset>/<stem>.xml    roLabelImg XML, pixels of the raw image
 //   depth (optional)                    a pattern relative to <root>, see NbmodReaderOptions
@@ -9,7 +9,7 @@
 
 #include "datasets/data_issues.h"
 #include "datasets/label_io.h"
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
 
@@ -17,6 +17,9 @@ namespace ragrasp {
 const std::vector<std::string>& nbmod_subsets();
 // Maps the paper's codes SSS, NSS, MOS to folder names; any other name is returned unchanged.
 std::string nbmod_subset_folder(const std::string& name_or_code);
+// The inverse: "single-simple" -> "SSS", "single-complex" -> "NSS", "multi-object" -> "MOS"; other names
+// unchanged.
+std::string subset_code(const std::string& folder);
 
 struct NbmodSample {
   std::string subset;  // folder name, e.g. "single-simple"
@@ -25,7 +28,7 @@ struct NbmodSample {
   std::string label_path;
   std::string depth_path;  // empty when the sample has no depth image
   ImageSize image_size;
-  std::vector<Grasp> grasps;  // raw-image pixels, as written in the XML (no swap, no wrap)
+  std::vector<Grasp> grasps;           // raw-image pixels, as written in the XML (no swap, no wrap)
   std::vector<double> centre_offsets;  // one per grasp when the XML has them, else empty
 };
 

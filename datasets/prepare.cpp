@@ -16,7 +16,7 @@
 #include "datasets/label_io.h"
 #include "datasets/letterbox.h"
 #include "datasets/nbmod_reader.h"
-#include "ragrasp/file_io.h"
+#include "ragrasp/core/files.h"
 
 namespace fs = std::filesystem;
 
@@ -31,18 +31,12 @@ void create_folder(const fs::path& dir) {
   if (ec) throw std::runtime_error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
 }
 
-void write_image(const std::string& path, const cv::Mat& image) {
-  if (!cv::imwrite(path, image)) throw std::runtime_error(fmt::format("{}: cannot write image", path));
-}
-
 // Writes one sample of the prepared set and returns its labels in model space.
 std::vector<Grasp> prepare_sample(const NbmodSample& s, const std::string& out_root, int input_size) {
-  const cv::Mat image = cv::imread(s.image_path, cv::IMREAD_COLOR);
-  if (image.empty()) throw std::runtime_error(fmt::format("{}: image no longer decodes", s.image_path));
+  const cv::Mat image = read_image(s.image_path);
   write_image(prepared_image_path(out_root, s.subset, s.stem), letterbox_image(image, input_size, cv::INTER_AREA));
   if (!s.depth_path.empty()) {
-    const cv::Mat depth = cv::imread(s.depth_path, cv::IMREAD_UNCHANGED);
-    if (depth.empty()) throw std::runtime_error(fmt::format("{}: depth no longer decodes", s.depth_path));
+    const cv::Mat depth = read_image(s.depth_path, cv::IMREAD_UNCHANGED);
     // INTER_NEAREST_EXACT samples at pixel centres, like the area resize of the RGB image; plain
     // INTER_NEAREST takes floor(x / scale), which shifts the depth by up to a source pixel.
     write_image(prepared_depth_path(out_root, s.subset, s.stem, fs::path(s.depth_path).extension().string()),

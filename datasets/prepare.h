@@ -1,5 +1,5 @@
 #pragma once
-// Raw NBMOD tree -> model-ready set (SPEC section 2), and the reader of such a set.
+// Raw NBMOD tree -> model-ready set (docs/method.md §2), and the reader of such a set.
 //
 // Layout of a prepared set:
 //   images/<subset>/<stem>.png    letterboxed to input_size x input_size (area interpolation)
@@ -18,12 +18,13 @@
 
 #include "datasets/data_issues.h"
 #include "datasets/split.h"
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
 
 struct PrepareOptions {
-  int input_size = 416;
+  int input_size = kPaperInputSize;
   std::size_t test_per_subset = 500;
   std::uint64_t seed = 42;
   // The paper's accuracy tables use SSS and NSS only. Folder names or codes (SSS, NSS, MOS); MOS, when
@@ -66,8 +67,8 @@ DatasetInfo read_dataset_info(const std::string& path);
 struct PreparedSample {
   std::string subset, stem;
   std::string image_path;
-  std::string depth_path;     // empty when the set has no depth for it
-  std::vector<Grasp> grasps;  // model-input pixels
+  std::string depth_path;              // empty when the set has no depth for it
+  std::vector<Grasp> grasps;           // model-input pixels
   std::vector<double> centre_offsets;  // one per grasp when the labels have them, else empty
 };
 

@@ -1,7 +1,6 @@
 #include "datasets/realdata_reader.h"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +11,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "datasets/label_io.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/core/text.h"
 
 namespace fs = std::filesystem;
 
@@ -20,23 +21,9 @@ namespace {
 
 constexpr double kDegree = kPi / 180.0;
 
-std::vector<std::string> split_fields(std::string_view line, char separator) {
-  std::vector<std::string> fields;
-  std::size_t start = 0;
-  while (start <= line.size()) {
-    const std::size_t end = separator == ' ' ? line.find_first_of(" \t", start) : line.find(separator, start);
-    const std::string_view field = line.substr(start, end == std::string_view::npos ? line.npos : end - start);
-    if (separator != ' ' || !field.empty()) fields.emplace_back(field);
-    if (end == std::string_view::npos) break;
-    start = end + 1;
-  }
-  return fields;
-}
-
 double number(const std::string& text, const std::string& path, int line) {
   double value = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
+  if (!parse_number(text, value) || !std::isfinite(value))
     throw std::runtime_error(fmt::format("{}: line {}: '{}' is not a finite number", path, line, text));
   return value;
 }
@@ -50,14 +37,11 @@ void for_each_line(const std::string& path, char separator, F parse) {
   for (int number = 1; std::getline(in, line); ++number) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.find_first_not_of(" \t") == std::string::npos) continue;
-    parse(split_fields(line, separator), number);
+    std::vector<std::string> fields;
+    for (std::string_view f : separator == ' ' ? split_whitespace(line) : split(line, separator))
+      fields.emplace_back(f);
+    parse(fields, number);
   }
-}
-
-void copy_file(const std::string& from, const std::string& to) {
-  std::error_code ec;
-  fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
-  if (ec) throw std::runtime_error(fmt::format("cannot copy {} to {}: {}", from, to, ec.message()));
 }
 
 }  // namespace
@@ -143,8 +127,7 @@ void export_as_nbmod(const std::vector<RealSample>& samples, const std::string& 
   fs::create_directories(img);
   fs::create_directories(label);
   for (const RealSample& s : samples) {
-    const cv::Mat image = cv::imread(s.image_path, cv::IMREAD_COLOR);
-    if (image.empty()) throw std::runtime_error(fmt::format("{}: image does not decode", s.image_path));
+    const cv::Mat image = read_image(s.image_path);
     copy_file(s.image_path, (img / (s.stem + "r.png")).string());
     write_xml_labels((label / (s.stem + "r.xml")).string(),
                      XmlLabels{s.stem + "r.png", ImageSize{image.cols, image.rows}, s.grasps, {}});

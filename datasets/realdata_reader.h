@@ -1,8 +1,9 @@
 #pragma once
-// Readers for the two public grasp sets in shared/realdata (see their SOURCE.md), and an export of their
-// samples as a raw NBMOD tree, so that prepare_dataset can take them.
+// Readers for two public grasp sets, Cornell and Jacquard (samples with their SOURCE.md in
+// tests/data/realdata/), and an export of their samples as a raw NBMOD tree, so that prepare_dataset can take
+// them.
 //
-// ragrasp's theta turns clockwise on screen (SPEC section 1). Cornell's preprocessed angle turns
+// ragrasp's theta turns clockwise on screen (docs/method.md §1). Cornell's preprocessed angle turns
 // counter-clockwise on screen (y flipped), so theta = wrap_pi(-angle), as its SOURCE.md says. Jacquard's
 // angle, in image coordinates (y down), already turns clockwise: theta = wrap_pi(angle). Its SOURCE.md
 // says the opposite; the data does not: in the copied sample, 99 % of the opening's ends fall off the
@@ -12,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
 

@@ -85,7 +85,7 @@ void paint_table(Backdrop& bd, SynthRng& rng, bool mild) {
 }
 
 void paint_papers(cv::Mat& colour, SynthRng& rng) {
-  static const V3 palette[] = {{0.07f, 0.07f, 0.08f}, {0.2f, 0.7f, 0.86f}, {0.95f, 0.58f, 0.38f},
+  static const V3 palette[] = {{0.07f, 0.07f, 0.08f}, {0.2f, 0.7f, 0.86f},  {0.95f, 0.58f, 0.38f},
                                {0.44f, 0.52f, 0.5f},  {0.85f, 0.3f, 0.35f}, {0.3f, 0.35f, 0.6f}};
   const int n = rng.integer(1, 3);
   for (int i = 0; i < n; ++i) {
@@ -95,8 +95,9 @@ void paint_papers(cv::Mat& colour, SynthRng& rng) {
     if (rng.chance(0.65)) {
       cv::circle(colour, centre, rng.integer(55, 130), s, cv::FILLED);
     } else {
-      const cv::RotatedRect r(centre, cv::Size2f(static_cast<float>(rng.uniform(120, 220)), static_cast<float>(rng.uniform(90, 160))),
-                              static_cast<float>(rng.uniform(0, 180)));
+      const cv::RotatedRect r(
+          centre, cv::Size2f(static_cast<float>(rng.uniform(120, 220)), static_cast<float>(rng.uniform(90, 160))),
+          static_cast<float>(rng.uniform(0, 180)));
       cv::Point2f p[4];
       r.points(p);
       std::vector<cv::Point> poly(p, p + 4);
@@ -127,7 +128,8 @@ void paint_foam(cv::Mat& colour, SynthRng& rng) {
     const double emb_y = std::cos(2 * y * k), wig_y = 10 * std::sin((y + oy) * 2 * kPi / 40);
     for (int x = 0; x < colour.cols; ++x) {
       const size_t i = static_cast<size_t>(x);
-      const int tx = static_cast<int>(std::floor((x + ox + wig_y) / tile)), ty = static_cast<int>(std::floor((y + oy + wig_x[i]) / tile));
+      const int tx = static_cast<int>(std::floor((x + ox + wig_y) / tile)),
+                ty = static_cast<int>(std::floor((y + oy + wig_x[i]) / tile));
       const V3 base = ((tx + ty) & 1) ? b : a;
       const double emb = 0.5 * (emb_y - emb_x[i]);
       c[x] = base * (0.92f + 0.06f * static_cast<float>(emb) + 0.1f * (n[x] - 0.5f));
@@ -141,8 +143,10 @@ void paint_wood(cv::Mat& colour, SynthRng& rng) {
   const cv::Size size = colour.size();
   // Grain: fine streaks stretched along the planks, bent a little by a broad warp.
   thread_local cv::Mat streaks, warp, blotch;
-  if (vertical) smooth_noise(size, 2.5, 90, rng, streaks);
-  else smooth_noise(size, 90, 2.5, rng, streaks);
+  if (vertical)
+    smooth_noise(size, 2.5, 90, rng, streaks);
+  else
+    smooth_noise(size, 90, 2.5, rng, streaks);
   smooth_noise(size, 80, rng, warp);
   smooth_noise(size, 40, rng, blotch);
   const double plank = rng.uniform(110, 170), freq = rng.uniform(0.3, 0.5), offset = rng.uniform(0, plank);
@@ -211,7 +215,8 @@ struct PropCanvas {
   }
   void text(const std::string& str, double x, double y, double scale, const V3& c) {
     const cv::Point p = at(x, y);
-    cv::putText(colour, str, cv::Point(p.x >> kShift, p.y >> kShift), cv::FONT_HERSHEY_SIMPLEX, scale, s(c), 1, cv::LINE_AA);
+    cv::putText(colour, str, cv::Point(p.x >> kShift, p.y >> kShift), cv::FONT_HERSHEY_SIMPLEX, scale, s(c), 1,
+                cv::LINE_AA);
   }
 };
 
@@ -222,8 +227,9 @@ std::string random_word(SynthRng& rng, int n) {
 }
 
 V3 random_cover(SynthRng& rng) {
-  static const V3 palette[] = {{0.15f, 0.35f, 0.65f}, {0.85f, 0.85f, 0.82f}, {0.6f, 0.12f, 0.12f}, {0.1f, 0.1f, 0.12f},
-                               {0.25f, 0.55f, 0.45f}, {0.9f, 0.75f, 0.2f},  {0.35f, 0.25f, 0.45f}, {0.75f, 0.4f, 0.2f}};
+  static const V3 palette[] = {{0.15f, 0.35f, 0.65f}, {0.85f, 0.85f, 0.82f}, {0.6f, 0.12f, 0.12f},
+                               {0.1f, 0.1f, 0.12f},   {0.25f, 0.55f, 0.45f}, {0.9f, 0.75f, 0.2f},
+                               {0.35f, 0.25f, 0.45f}, {0.75f, 0.4f, 0.2f}};
   return jitter(palette[rng.integer(0, 7)], rng, 0.1);
 }
 
@@ -267,7 +273,8 @@ void draw_prop(PropCanvas& pc, const Prop& p, bool top, SynthRng& rng, const V3&
         pc.circle(0, 0, R * 0.62, V3(0.68f, 0.55f, 0.4f));
       }
       // The hole: clear both colour and coverage, so the table shows through.
-      cv::circle(pc.colour, pc.at(0, 0), pc.len(R * 0.55), cv::Scalar::all(0), cv::FILLED, cv::LINE_AA, PropCanvas::kShift);
+      cv::circle(pc.colour, pc.at(0, 0), pc.len(R * 0.55), cv::Scalar::all(0), cv::FILLED, cv::LINE_AA,
+                 PropCanvas::kShift);
       cv::circle(pc.mask, pc.at(0, 0), pc.len(R * 0.55), cv::Scalar(0), cv::FILLED, cv::LINE_AA, PropCanvas::kShift);
       return;
     }
@@ -312,9 +319,13 @@ void draw_prop(PropCanvas& pc, const Prop& p, bool top, SynthRng& rng, const V3&
         pc.circle(-L * 0.4, 0, W * 0.28, V3(0, 0, 0), false);
       }
       // The open jaw: a notch through the head.
-      cv::rectangle(pc.colour, pc.at(L * 0.42, -W * 0.2), pc.at(L * 0.5 + W, W * 0.2), cv::Scalar::all(0), cv::FILLED, cv::LINE_AA, PropCanvas::kShift);
-      cv::rectangle(pc.mask, pc.at(L * 0.42, -W * 0.2), pc.at(L * 0.5 + W, W * 0.2), cv::Scalar(0), cv::FILLED, cv::LINE_AA, PropCanvas::kShift);
-      if (top) cv::circle(pc.mask, pc.at(-L * 0.4, 0), pc.len(W * 0.28), cv::Scalar(0), cv::FILLED, cv::LINE_AA, PropCanvas::kShift);
+      cv::rectangle(pc.colour, pc.at(L * 0.42, -W * 0.2), pc.at(L * 0.5 + W, W * 0.2), cv::Scalar::all(0), cv::FILLED,
+                    cv::LINE_AA, PropCanvas::kShift);
+      cv::rectangle(pc.mask, pc.at(L * 0.42, -W * 0.2), pc.at(L * 0.5 + W, W * 0.2), cv::Scalar(0), cv::FILLED,
+                    cv::LINE_AA, PropCanvas::kShift);
+      if (top)
+        cv::circle(pc.mask, pc.at(-L * 0.4, 0), pc.len(W * 0.28), cv::Scalar(0), cv::FILLED, cv::LINE_AA,
+                   PropCanvas::kShift);
       return;
     }
     case PropKind::Can: {
@@ -344,7 +355,8 @@ void draw_prop(PropCanvas& pc, const Prop& p, bool top, SynthRng& rng, const V3&
       pc.rect(-L * 0.25, 0, L * 0.25, W * 0.6, 2, V3(0.55f, 0.6f, 0.55f));
       pc.circle(L * 0.12, 0, W * 0.22, V3(0.3f, 0.3f, 0.32f));
       pc.line(L * 0.12, 0, L * 0.12 + W * 0.2, -W * 0.05, 2, V3(0.8f, 0.8f, 0.8f));
-      for (int i = 0; i < 3; ++i) pc.circle(L * 0.36, (i - 1) * W * 0.25, W * 0.06, i == 0 ? V3(0.8f, 0.1f, 0.1f) : V3(0.05f, 0.05f, 0.05f));
+      for (int i = 0; i < 3; ++i)
+        pc.circle(L * 0.36, (i - 1) * W * 0.25, W * 0.06, i == 0 ? V3(0.8f, 0.1f, 0.1f) : V3(0.05f, 0.05f, 0.05f));
       return;
     }
   }
@@ -374,7 +386,9 @@ double Prop::reach() const { return 0.5 * std::hypot(length, width) + 2; }
 
 Prop make_prop(PropKind kind, Point2 centre, double theta, double scale, SynthRng& rng) {
   // Length, width (pixels at scale 1) and height (pixels) ranges.
-  struct Size { double l0, l1, w0, w1, h0, h1; };
+  struct Size {
+    double l0, l1, w0, w1, h0, h1;
+  };
   static const Size sizes[kPropKinds] = {
       {150, 220, 105, 150, 8, 16},  // book
       {100, 170, 70, 120, 25, 60},  // box
@@ -419,7 +433,8 @@ Layer render_prop(const Prop& p, Point2 view) {
     SynthRng r(p.seed);
     draw_prop(flat, p, true, r, V3(0, 0, 0));
     const cv::Scalar mean = cv::mean(flat.colour, flat.mask);
-    side_colour = V3(static_cast<float>(mean[0]), static_cast<float>(mean[1]), static_cast<float>(mean[2])) * (0.6f / 255);
+    side_colour =
+        V3(static_cast<float>(mean[0]), static_cast<float>(mean[1]), static_cast<float>(mean[2])) * (0.6f / 255);
   }
   for (int i = 0; i < sweeps; ++i) {
     const double f = static_cast<double>(i) / std::max(1, sweeps);
@@ -432,7 +447,8 @@ Layer render_prop(const Prop& p, Point2 view) {
   draw_prop(pc, p, true, r, side_colour);
 
   // Turn the canvas into place: image = R (canvas - centre) + prop centre.
-  const int x0 = static_cast<int>(std::floor(p.centre.x - side / 2.0)), y0 = static_cast<int>(std::floor(p.centre.y - side / 2.0));
+  const int x0 = static_cast<int>(std::floor(p.centre.x - side / 2.0)),
+            y0 = static_cast<int>(std::floor(p.centre.y - side / 2.0));
   const double tx = p.centre.x - x0, ty = p.centre.y - y0, h = side / 2.0;
   const cv::Matx23d m(c, -s, tx - (c * h - s * h), s, c, ty - (s * h + c * h));
   cv::Mat colour8, mask8;

@@ -6,15 +6,15 @@
 #include <opencv2/core.hpp>
 
 #include "datasets/synth_canvas.h"
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
 
 enum class BackdropStyle {
-  PlainTable,   // white table, mild tint and texture (NBMOD's single-simple look)
-  PaperTable,   // the table with coloured paper discs and sheets lying on it
-  FoamMat,      // a coloured puzzle foam mat filling the view
-  WoodTable,    // wood grain
+  PlainTable,  // white table, mild tint and texture (NBMOD's single-simple look)
+  PaperTable,  // the table with coloured paper discs and sheets lying on it
+  FoamMat,     // a coloured puzzle foam mat filling the view
+  WoodTable,   // wood grain
 };
 
 struct Backdrop {
@@ -34,10 +34,10 @@ bool prop_blocks(PropKind kind);
 struct Prop {
   PropKind kind = PropKind::Box;
   Point2 centre;
-  double theta = 0;          // direction of its length, radians
+  double theta = 0;  // direction of its length, radians
   double length = 0, width = 0;
-  float height = 0;          // top above the table, pixels
-  uint64_t seed = 0;         // its colours and details
+  float height = 0;   // top above the table, pixels
+  uint64_t seed = 0;  // its colours and details
   // A circle around the centre that holds the whole prop.
   double reach() const;
 };

@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "ragrasp/file_io.h"
+#include "ragrasp/core/files.h"
 
 namespace ragrasp {
 

@@ -1,5 +1,5 @@
 #pragma once
-// The seeded train/test split (SPEC section 2), written to a file so that a run can be repeated.
+// The seeded train/test split (docs/method.md §2), written to a file so that a run can be repeated.
 // The shuffle is std::mt19937_64 (whose output the C++ standard fixes) driving a Fisher-Yates written
 // here, with a rejection-sampled bounded integer: std::shuffle and std::uniform_int_distribution are
 // implementation-defined, so they would give another split on another standard library.

@@ -63,7 +63,8 @@ void cast_shadow(const Layer& layer, const Light& light, float strength, cv::Mat
 void smooth_noise(cv::Size size, double cell, SynthRng& rng, cv::Mat& out) { smooth_noise(size, cell, cell, rng, out); }
 
 void smooth_noise(cv::Size size, double cell_x, double cell_y, SynthRng& rng, cv::Mat& out) {
-  const int gw = static_cast<int>(std::ceil(size.width / cell_x)) + 3, gh = static_cast<int>(std::ceil(size.height / cell_y)) + 3;
+  const int gw = static_cast<int>(std::ceil(size.width / cell_x)) + 3,
+            gh = static_cast<int>(std::ceil(size.height / cell_y)) + 3;
   thread_local cv::Mat grid, big;
   grid.create(gh, gw, CV_32F);
   for (int y = 0; y < gh; ++y)

@@ -12,6 +12,7 @@
 
 #include "datasets/label_io.h"
 #include "datasets/scene_props.h"
+#include "ragrasp/core/files.h"
 
 namespace ragrasp {
 
@@ -46,7 +47,9 @@ double reach_along(const Layer& layer, Point2 p, double phi) {
 }
 
 // The length of the fruit's chord through p at angle phi.
-double chord(const Layer& layer, Point2 p, double phi) { return reach_along(layer, p, phi) + reach_along(layer, p, phi + kPi); }
+double chord(const Layer& layer, Point2 p, double phi) {
+  return reach_along(layer, p, phi) + reach_along(layer, p, phi + kPi);
+}
 
 // NBMOD's rules: a round fruit gets a star of grasps through its centre; a long one parallel grasps
 // across the body, perpendicular to the spine, wherever the body is thick enough to hold.
@@ -59,7 +62,8 @@ std::vector<Grasp> candidate_grasps(const FruitBody& f, const Layer& layer, cons
   if (f.info().cls == FruitClass::Round) {
     const int n = rng.integer(6, 12);
     const double start = rng.uniform(0, kPi / n);
-    for (int i = 0; i < n; ++i) add({f.origin.x + rng.normal(0, 0.6), f.origin.y + rng.normal(0, 0.6)}, start + i * kPi / n);
+    for (int i = 0; i < n; ++i)
+      add({f.origin.x + rng.normal(0, 0.6), f.origin.y + rng.normal(0, 0.6)}, start + i * kPi / n);
     return out;
   }
   double t0 = 1, t1 = -1;
@@ -170,7 +174,7 @@ class SceneBuilder {
     BackdropStyle b = BackdropStyle::PlainTable;
     if (subset_ != SynthSubset::SingleSimple) {
       const double u = rng_.uniform();
-      b = u < 0.25 ? BackdropStyle::PlainTable
+      b = u < 0.25   ? BackdropStyle::PlainTable
           : u < 0.65 ? BackdropStyle::PaperTable
           : u < 0.82 ? BackdropStyle::WoodTable
                      : BackdropStyle::FoamMat;
@@ -179,7 +183,8 @@ class SceneBuilder {
   }
 
   bool on_table(const cv::Rect& r) const {
-    for (const cv::Point p : {r.tl(), r.br() - cv::Point(1, 1), cv::Point(r.x + r.width - 1, r.y), cv::Point(r.x, r.y + r.height - 1)})
+    for (const cv::Point p :
+         {r.tl(), r.br() - cv::Point(1, 1), cv::Point(r.x + r.width - 1, r.y), cv::Point(r.x, r.y + r.height - 1)})
       if (backdrop_.height.at<float>(p) < 0) return false;
     return true;
   }
@@ -204,8 +209,9 @@ class SceneBuilder {
         const cv::Rect padded(b.x - pad, b.y - pad, b.width + 2 * pad, b.height + 2 * pad);
         if ((padded & image) != padded || (attempt < 60 && !on_table(b))) continue;
         const bool apart = std::all_of(fruits_.begin(), fruits_.end(), [&](const PlacedFruit& o) {
-          return (o.body.bounds() & b).area() == 0 || std::hypot(o.body.origin.x - body.origin.x, o.body.origin.y - body.origin.y) >
-                                                          reach(o.body) + reach(body) + 4;
+          return (o.body.bounds() & b).area() == 0 ||
+                 std::hypot(o.body.origin.x - body.origin.x, o.body.origin.y - body.origin.y) >
+                     reach(o.body) + reach(body) + 4;
         });
         placed = apart && add_fruit(body, !fruits_.empty());
       }
@@ -230,7 +236,9 @@ class SceneBuilder {
     if (!check) return true;
     for (size_t i = 0; i < fruits_.size(); ++i) {
       const auto& c = fruits_[i].candidates;
-      const auto free = std::count_if(c.begin(), c.end(), [&](const Grasp& g) { return !blocked(g, cv::Mat(), owner_, static_cast<uchar>(i + 1)); });
+      const auto free = std::count_if(c.begin(), c.end(), [&](const Grasp& g) {
+        return !blocked(g, cv::Mat(), owner_, static_cast<uchar>(i + 1));
+      });
       if (free < kMinGrasps) {
         owner_.setTo(0, owner_ == id);
         fruits_.pop_back();
@@ -244,9 +252,7 @@ class SceneBuilder {
 
   Point2 view(Point2 at) const { return {size_.width / 2.0 - at.x, size_.height / 2.0 - at.y}; }
 
-  Prop random_prop(PropKind kind, Point2 centre) {
-    return make_prop(kind, centre, rng_.uniform(0, kPi), scale_, rng_);
-  }
+  Prop random_prop(PropKind kind, Point2 centre) { return make_prop(kind, centre, rng_.uniform(0, kPi), scale_, rng_); }
 
   Layer render(const Prop& p) { return render_prop(p, view(p.centre)); }
 
@@ -262,7 +268,8 @@ class SceneBuilder {
     for (int i = 0; i < n_books; ++i) {
       if (i == 0 && rng_.chance(0.4)) {
         const FruitBody& f = fruits_[static_cast<size_t>(rng_.integer(0, static_cast<int>(fruits_.size()) - 1))].body;
-        books_.push_back(render(random_prop(PropKind::Book, {f.origin.x + rng_.uniform(-40, 40), f.origin.y + rng_.uniform(-30, 30)})));
+        books_.push_back(render(
+            random_prop(PropKind::Book, {f.origin.x + rng_.uniform(-40, 40), f.origin.y + rng_.uniform(-30, 30)})));
         continue;
       }
       for (int attempt = 0; attempt < 15; ++attempt) {
@@ -279,7 +286,8 @@ class SceneBuilder {
     std::vector<PropKind> kinds;
     for (int k = 0; k < kPropKinds; ++k)
       if (prop_blocks(static_cast<PropKind>(k))) kinds.push_back(static_cast<PropKind>(k));
-    for (size_t k = kinds.size() - 1; k > 0; --k) std::swap(kinds[k], kinds[static_cast<size_t>(rng_.integer(0, static_cast<int>(k)))]);
+    for (size_t k = kinds.size() - 1; k > 0; --k)
+      std::swap(kinds[k], kinds[static_cast<size_t>(rng_.integer(0, static_cast<int>(k)))]);
     for (int i = 0; i < n_obstacles; ++i) {
       const PropKind kind = kinds[static_cast<size_t>(i) % kinds.size()];
       if (i == 0 && occluder && rng_.chance(nss ? 0.6 : 0.3)) {
@@ -312,7 +320,8 @@ class SceneBuilder {
         continue;
       }
       for (int attempt = 0; attempt < 15; ++attempt) {
-        Layer o = render(random_prop(kind, {rng_.uniform(-20, size_.width + 20), rng_.uniform(-20, size_.height + 20)}));
+        Layer o =
+            render(random_prop(kind, {rng_.uniform(-20, size_.width + 20), rng_.uniform(-20, size_.height + 20)}));
         if (covered(o, taken) == 0 && inside(o, size_) > area(o) / 2) {
           stamp_mask(o, taken);
           obstacles_.push_back(std::move(o));
@@ -424,14 +433,16 @@ class SceneBuilder {
     const double slope = rng_.uniform(0, 0.22), dir = rng_.uniform(0, 2 * kPi), vignette = rng_.uniform(0, 0.15);
     const bool blob = rng_.chance(0.35);
     const double bx = rng_.uniform(0, size_.width), by = rng_.uniform(0, size_.height);
-    const double ba = rng_.uniform(80, 250), bb = rng_.uniform(40, 120), bdark = rng_.uniform(0.1, 0.25), brot = rng_.uniform(0, kPi);
+    const double ba = rng_.uniform(80, 250), bb = rng_.uniform(40, 120), bdark = rng_.uniform(0.1, 0.25),
+                 brot = rng_.uniform(0, kPi);
     constexpr int kCell = 8;  // the field is smooth: work at 1/8 resolution
     cv::Mat& field = ws_.field;
     field.create(size_.height / kCell, size_.width / kCell, CV_32F);
     for (int y = 0; y < field.rows; ++y)
       for (int x = 0; x < field.cols; ++x) {
         const double X = (x + 0.5) * kCell - size_.width / 2.0, Y = (y + 0.5) * kCell - size_.height / 2.0;
-        double g = (1 + slope * (X * std::cos(dir) + Y * std::sin(dir)) / 400) * (1 - vignette * (X * X + Y * Y) / 160000);
+        double g =
+            (1 + slope * (X * std::cos(dir) + Y * std::sin(dir)) / 400) * (1 - vignette * (X * X + Y * Y) / 160000);
         if (blob) {
           const double dx = X + size_.width / 2.0 - bx, dy = Y + size_.height / 2.0 - by;
           const double u = dx * std::cos(brot) + dy * std::sin(brot), v = -dx * std::sin(brot) + dy * std::cos(brot);
@@ -506,10 +517,6 @@ std::string stem_for(int number) {
   return buf;
 }
 
-void write_png(const std::string& path, const cv::Mat& image) {
-  if (!cv::imwrite(path, image)) throw std::runtime_error("synth: cannot write " + path);
-}
-
 }  // namespace
 
 const char* synth_subset_folder(SynthSubset subset) {
@@ -578,9 +585,9 @@ SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOption
       const fs::path sub = synth_subset_folder(job.subset);
       cv::Mat bgr;
       cv::cvtColor(scene.rgb, bgr, cv::COLOR_RGB2BGR);
-      write_png((fs::path(root) / "img" / sub / (job.stem + ".png")).string(), bgr);
+      write_image((fs::path(root) / "img" / sub / (job.stem + ".png")).string(), bgr);
       const std::string depth_stem = job.stem.substr(0, job.stem.size() - 1) + options.depth_suffix;
-      write_png((fs::path(root) / options.depth_dir / sub / (depth_stem + ".png")).string(), scene.depth);
+      write_image((fs::path(root) / options.depth_dir / sub / (depth_stem + ".png")).string(), scene.depth);
       XmlLabels labels;
       labels.filename = job.stem;
       labels.size = {kSynthWidth, kSynthHeight};

@@ -1,5 +1,5 @@
 #pragma once
-// Synthetic NBMOD-like scenes (SPEC section 2) for training and testing without the real data set: one
+// Synthetic NBMOD-like scenes (docs/method.md §2) for training and testing without the real data set: one
 // fruit on a plain table (single-simple), one fruit among unlabelled clutter that may hide part of it
 // and block some grasps (single-complex), or several labelled fruit (multi-object), with NBMOD's
 // labelling rules and grasp sizes. Every image follows from (seed, subset, index) alone.
@@ -10,7 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "datasets/fruit_shapes.h"
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
 
@@ -22,14 +22,14 @@ enum class SynthSubset { SingleSimple, SingleComplex, MultiObject };
 const char* synth_subset_folder(SynthSubset subset);
 
 struct SynthFruit {
-  int kind = 0;                  // index into fruit_kinds()
+  int kind = 0;  // index into fruit_kinds()
   FruitClass cls = FruitClass::Round;
-  Point2 centre;                 // round fruit: the centre of its star of grasps; long fruit: the spine's middle
-  double axis = 0;               // direction of the long axis, radians in [0, pi)
-  double half_length = 0;        // from the middle to a tip along the axis, pixels
-  std::vector<Point2> spine;     // the centreline from end to end, image pixels
-  std::vector<Grasp> grasps;     // its labels, canonical, raw-image pixels
-  int candidates = 0;            // grasps proposed before obstacles and the image border removed some
+  Point2 centre;              // round fruit: the centre of its star of grasps; long fruit: the spine's middle
+  double axis = 0;            // direction of the long axis, radians in [0, pi)
+  double half_length = 0;     // from the middle to a tip along the axis, pixels
+  std::vector<Point2> spine;  // the centreline from end to end, image pixels
+  std::vector<Grasp> grasps;  // its labels, canonical, raw-image pixels
+  int candidates = 0;         // grasps proposed before obstacles and the image border removed some
 };
 
 struct SynthScene {
@@ -52,24 +52,25 @@ SynthScene render_scene(SynthSubset subset, int index, uint64_t seed);
 
 struct SynthOptions {
   uint64_t seed = 42;
-  int sss = 0, nss = 0, mos = 0;    // images per subset
+  int sss = 0, nss = 0, mos = 0;  // images per subset
   // Depth images go to <root>/<depth_dir>/<subset>/<stem>.png with the stem's trailing 'r' replaced by
   // depth_suffix: img/single-simple/000035r.png pairs with depth/single-simple/000035d.png.
   std::string depth_dir = "depth";
   std::string depth_suffix = "d";
-  int threads = 0;                  // 0: OpenMP's default
+  int threads = 0;  // 0: OpenMP's default
 };
 
 struct SynthSummary {
-  int sss = 0, nss = 0, mos = 0;    // images written
+  int sss = 0, nss = 0, mos = 0;  // images written
   long fruits = 0, grasps = 0;
-  double mean_w = 0, mean_h = 0;    // raw-image pixels (x 0.65 for the 416 model input)
+  double mean_w = 0, mean_h = 0;  // raw-image pixels (x 0.65 for the 416 model input)
 };
 
 // Writes the NBMOD layout under root: img/<subset>/<stem>.png (8-bit RGB), the depth images (16-bit
-// millimetres) and label/<subset>/<stem>.xml (roLabelImg, radians, raw pixels, each grasp's centre offset). Stems number the images
-// across subsets, six digits and 'r': single-simple 000000r.., then single-complex, then multi-object.
-// The files do not depend on the number of threads. Throws std::runtime_error when a file cannot be written.
+// millimetres) and label/<subset>/<stem>.xml (roLabelImg, radians, raw pixels, each grasp's centre offset). Stems
+// number the images across subsets, six digits and 'r': single-simple 000000r.., then single-complex, then
+// multi-object. The files do not depend on the number of threads. Throws std::runtime_error when a file cannot be
+// written.
 SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOptions& options);
 
 }  // namespace ragrasp

@@ -4,7 +4,7 @@
 #
 #   bash experiments/weighted_labels.sh [--config CONFIG] [--outer-weight W] [--centre-zone Z] [sweep options]
 #
-# CONFIG defaults to configs/ragt-3-3.yaml, W to 0.6 and Z to 0.5 (ragrasp/label_weighting.h). The other
+# CONFIG defaults to configs/ragt-3-3.yaml, W to 0.6 and Z to 0.5 (ragrasp/core/label_weighting.h). The other
 # options go to experiments/sweep.sh (--data, --epochs, --input-size, ...); the data must carry centre
 # offsets, which the built-in synthetic scenes do. Output: experiments/sweeps/weighted-<model>-<size>/
 # with report.md (plain and weighted side by side, with both sensitivity sweeps) and run-info.md.

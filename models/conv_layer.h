@@ -1,5 +1,5 @@
 #pragma once
-// Convolution building blocks of SPEC section 6.
+// Convolution building blocks of docs/method.md §6.
 //
 // Two naming schemes meet in the authors' checkpoints: the MobileViT backbone follows Apple's ml-cvnets
 // (`<name>.block.conv`, `<name>.block.norm`, `<name>.block.act`), the heads name plain children

@@ -1,5 +1,5 @@
 #pragma once
-// ConvSet (SPEC section 6): `blocks` ResBlock(C, C/2), then, in the RAGT form, ConvBNSiLU 3x3 C->C'.
+// ConvSet (docs/method.md §6): `blocks` ResBlock(C, C/2), then, in the RAGT form, ConvBNSiLU 3x3 C->C'.
 // Registered as the authors do: a Sequential `convset` of res_conv_block1..n, conv_3x3, bn, act.
 #include <torch/torch.h>
 

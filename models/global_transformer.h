@@ -1,5 +1,5 @@
 #pragma once
-// The global transformer of RAGT and RAST (SPEC section 6): the feature map's H*W positions as tokens
+// The global transformer of RAGT and RAST (docs/method.md §6): the feature map's H*W positions as tokens
 // (row-major) plus a fixed sinusoidal position code, L pre-norm encoder layers as PyTorch's
 // nn.TransformerEncoderLayer(norm_first=True) computes them (ReLU feed-forward), and a final LayerNorm.
 // Names follow PyTorch, including the encoder's registered but unused template layer

@@ -1,6 +1,6 @@
 #pragma once
 // The interface of the three RA-GraspNet heads (RAGT, RAST, RARA): backbone features in, the raw
-// anchor map [N, 6k, Hg, Wg] out (SPEC section 3).
+// anchor map [N, 6k, Hg, Wg] out (docs/method.md §3).
 #include <torch/torch.h>
 
 #include "models/feature_taps.h"

@@ -4,14 +4,11 @@
 // gets. `zero_residual` also zeroes the scale of the last BatchNorm of every residual branch (each
 // ResBlock, and the MV2 blocks with a shortcut), as Goyal et al. ("Accurate, Large Minibatch SGD") do for
 // ResNets: every such block then starts as its shortcut, and the deep head trains as a shallow one at first.
-// torch::nn::Module is only declared, so that ragrasp/config.h can name the scheme without torch's headers.
-namespace torch::nn {
-class Module;
-}
+#include <torch/nn/module.h>
+
+#include "ragrasp/core/config.h"
 
 namespace ragrasp::models {
-
-enum class Initialisation { kPytorch, kZeroResidual };
 
 // Applies the scheme to a freshly built net; kPytorch leaves it as built. Returns the number of
 // BatchNorm scales it zeroed.

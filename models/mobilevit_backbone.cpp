@@ -17,9 +17,10 @@ torch::nn::Sequential vit_stage(int64_t in, int64_t out, int64_t dim, int64_t ff
 MobileViTBackboneImpl::MobileViTBackboneImpl(const MobileViTBackboneOptions& o) {
   conv_1 = register_module("conv_1", ConvLayer(ConvLayerOptions(3, 16, 3).stride(2)));
   layer_1 = register_module("layer_1", torch::nn::Sequential(InvertedResidual(InvertedResidualOptions(16, 32))));
-  layer_2 = register_module("layer_2", torch::nn::Sequential(InvertedResidual(InvertedResidualOptions(32, 64).stride(2)),
-                                                             InvertedResidual(InvertedResidualOptions(64, 64)),
-                                                             InvertedResidual(InvertedResidualOptions(64, 64))));
+  layer_2 =
+      register_module("layer_2", torch::nn::Sequential(InvertedResidual(InvertedResidualOptions(32, 64).stride(2)),
+                                                       InvertedResidual(InvertedResidualOptions(64, 64)),
+                                                       InvertedResidual(InvertedResidualOptions(64, 64))));
   layer_3 = register_module("layer_3", vit_stage(64, kChannelsS8, 144, 288, 2, o.dropout()));
   layer_4 = register_module("layer_4", vit_stage(kChannelsS8, kChannelsS16, 192, 384, 4, o.dropout()));
   layer_5 = register_module("layer_5", vit_stage(kChannelsS16, kChannelsS32, 240, 480, 3, o.dropout()));

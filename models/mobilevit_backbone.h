@@ -1,10 +1,11 @@
 #pragma once
-// MobileViT-S (SPEC section 6), module names as in ml-cvnets so that Apple's ImageNet checkpoint and the
+// MobileViT-S (docs/method.md §6), module names as in ml-cvnets so that Apple's ImageNet checkpoint and the
 // authors' checkpoints load by name. Returns the features at strides 8, 16 and 32 (96, 128, 160 channels).
 #include <torch/torch.h>
 
 #include "models/conv_layer.h"
 #include "models/feature_taps.h"
+#include "ragrasp/core/config.h"
 
 namespace ragrasp::models {
 
@@ -13,7 +14,7 @@ struct BackboneFeatures {
 };
 
 struct MobileViTBackboneOptions {
-  TORCH_ARG(double, dropout) = 0.1;
+  TORCH_ARG(double, dropout) = kAuthorsDropout;
 };
 
 class MobileViTBackboneImpl : public torch::nn::Module {

@@ -33,8 +33,10 @@ torch::Tensor MobileViTBlockImpl::forward(const torch::Tensor& x) {
   const int64_t new_h = (height + p - 1) / p * p, new_w = (width + p - 1) / p * p;
   const bool resized = new_h != height || new_w != width;
   if (resized)
-    fm = F::interpolate(fm, F::InterpolateFuncOptions().size(std::vector<int64_t>{new_h, new_w})
-                                .mode(torch::kBilinear).align_corners(false));
+    fm = F::interpolate(fm, F::InterpolateFuncOptions()
+                                .size(std::vector<int64_t>{new_h, new_w})
+                                .mode(torch::kBilinear)
+                                .align_corners(false));
   const int64_t nh = new_h / p, nw = new_w / p;
   // [B, d, nh, p, nw, p] -> [B, p, p, nh, nw, d] -> [B*p*p, nh*nw, d]: tokens at the same position inside
   // each patch form one sequence.
@@ -42,8 +44,10 @@ torch::Tensor MobileViTBlockImpl::forward(const torch::Tensor& x) {
   patches = global_rep->forward(patches);
   fm = patches.reshape({-1, p, p, nh, nw, dim}).permute({0, 5, 3, 1, 4, 2}).reshape({-1, dim, new_h, new_w});
   if (resized)
-    fm = F::interpolate(fm, F::InterpolateFuncOptions().size(std::vector<int64_t>{height, width})
-                                .mode(torch::kBilinear).align_corners(false));
+    fm = F::interpolate(fm, F::InterpolateFuncOptions()
+                                .size(std::vector<int64_t>{height, width})
+                                .mode(torch::kBilinear)
+                                .align_corners(false));
   fm = conv_proj->forward(fm);
   return fusion->forward(torch::cat({x, fm}, 1));
 }

@@ -1,5 +1,5 @@
 #pragma once
-// The MobileViT block (SPEC section 6): local 3x3 + 1x1 representation, 2x2 patch unfolding, L transformer
+// The MobileViT block (docs/method.md §6): local 3x3 + 1x1 representation, 2x2 patch unfolding, L transformer
 // layers over same-position tokens, folding, 1x1 projection and 3x3 fusion with the block's input.
 #include <torch/torch.h>
 

@@ -12,15 +12,16 @@ RagtHeadImpl::RagtHeadImpl(const RagtHeadOptions& o) : options(o) {
     convset1 = register_module("convset1", ConvSet(ConvSetOptions(o.downsample1_out() + s16, o.convset1_out())));
     into_s32 = o.convset1_out();
   }
-  conv_downsampling2 = register_module(
-      "conv_downsampling2", DownsampleConv(DownsampleConvOptions(into_s32, o.downsample2_hidden(), o.downsample2_out())));
+  conv_downsampling2 =
+      register_module("conv_downsampling2",
+                      DownsampleConv(DownsampleConvOptions(into_s32, o.downsample2_hidden(), o.downsample2_out())));
   convset2 = register_module("convset2", ConvSet(ConvSetOptions(o.downsample2_out() + s32, o.width())));
-  transformer_encoder = register_module(
-      "transformer_encoder", GlobalTransformer(GlobalTransformerOptions(o.width(), o.ffn_dim(), o.tokens())
-                                                   .layers(o.transformer_layers())
-                                                   .dropout(o.dropout())));
-  detector = register_module(
-      "detector", Detector(DetectorOptions(o.width(), 6 * o.anchors()).blocks(o.detector_blocks())));
+  transformer_encoder = register_module("transformer_encoder",
+                                        GlobalTransformer(GlobalTransformerOptions(o.width(), o.ffn_dim(), o.tokens())
+                                                              .layers(o.transformer_layers())
+                                                              .dropout(o.dropout())));
+  detector =
+      register_module("detector", Detector(DetectorOptions(o.width(), 6 * o.anchors()).blocks(o.detector_blocks())));
 }
 
 torch::Tensor RagtHeadImpl::forward(const BackboneFeatures& f, FeatureTaps* taps) {

@@ -6,12 +6,13 @@ namespace ragrasp::models {
 
 RaraHeadImpl::RaraHeadImpl(const RaraHeadOptions& o) {
   convset = register_module("convset", stride16_convset(o.convset_blocks()));
-  region_attention = register_module(
-      "region_attention",
-      RegionAttention(RegionAttentionOptions(MobileViTBackboneImpl::kChannelsS32, o.attention_hidden(), kTrunkChannels)));
-  res_sppf = register_module("res_sppf", ResSPPF(ResSPPFOptions(kTrunkChannels, o.sppf_pooled()).fuse_kernel(o.sppf_fuse_kernel())));
-  detector = register_module(
-      "detector", Detector(DetectorOptions(kTrunkChannels, 6 * o.anchors()).blocks(o.detector_blocks())));
+  region_attention = register_module("region_attention",
+                                     RegionAttention(RegionAttentionOptions(MobileViTBackboneImpl::kChannelsS32,
+                                                                            o.attention_hidden(), kTrunkChannels)));
+  res_sppf = register_module(
+      "res_sppf", ResSPPF(ResSPPFOptions(kTrunkChannels, o.sppf_pooled()).fuse_kernel(o.sppf_fuse_kernel())));
+  detector = register_module("detector",
+                             Detector(DetectorOptions(kTrunkChannels, 6 * o.anchors()).blocks(o.detector_blocks())));
 }
 
 torch::Tensor RaraHeadImpl::forward(const BackboneFeatures& f, FeatureTaps* taps) {

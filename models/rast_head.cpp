@@ -10,12 +10,13 @@ RastHeadImpl::RastHeadImpl(const RastHeadOptions& o) {
   convset = register_module("convset", stride16_convset(o.convset_blocks()));
   semi_transformer = torch::nn::Sequential();
   for (int64_t i = 0; i < o.stb_blocks(); ++i)
-    semi_transformer->push_back(SemiTransformerBlock(SemiTransformerBlockOptions(kTrunkChannels, o.ffn_dim(), o.tokens())
-                                                         .layers(o.transformer_layers())
-                                                         .dropout(o.dropout())));
+    semi_transformer->push_back(
+        SemiTransformerBlock(SemiTransformerBlockOptions(kTrunkChannels, o.ffn_dim(), o.tokens())
+                                 .layers(o.transformer_layers())
+                                 .dropout(o.dropout())));
   register_module("semi_transformer", semi_transformer);
-  detector = register_module(
-      "detector", Detector(DetectorOptions(kTrunkChannels, 6 * o.anchors()).blocks(o.detector_blocks())));
+  detector = register_module("detector",
+                             Detector(DetectorOptions(kTrunkChannels, 6 * o.anchors()).blocks(o.detector_blocks())));
 }
 
 torch::Tensor RastHeadImpl::forward(const BackboneFeatures& f, FeatureTaps* taps) {

@@ -5,14 +5,12 @@
 namespace ragrasp::models {
 
 ResBlockImpl::ResBlockImpl(const ResBlockOptions& opts) : options(opts) {
-  res_conv_block = torch::nn::Sequential(conv2d(opts.channels(), opts.hidden(), 3), batch_norm(opts.hidden()),
-                                         torch::nn::SiLU(), conv2d(opts.hidden(), opts.channels(), 3),
-                                         batch_norm(opts.channels()));
+  res_conv_block =
+      torch::nn::Sequential(conv2d(opts.channels(), opts.hidden(), 3), batch_norm(opts.hidden()), torch::nn::SiLU(),
+                            conv2d(opts.hidden(), opts.channels(), 3), batch_norm(opts.channels()));
   register_module("res_conv_block", res_conv_block);
 }
 
-torch::Tensor ResBlockImpl::forward(const torch::Tensor& x) {
-  return torch::silu(res_conv_block->forward(x) + x);
-}
+torch::Tensor ResBlockImpl::forward(const torch::Tensor& x) { return torch::silu(res_conv_block->forward(x) + x); }
 
 }  // namespace ragrasp::models

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The main job on the built-in default: set up, generate synthetic NBMOD scenes (600 SSS + 1,600 NSS, 100 of
 # each held out), train RAGT-3/3 from scratch with the short-run recipe of configs/quick/ragt-3-3.yaml (192 px,
-# 7 epochs of 2,000 images: about 25 minutes on a 2-core CPU with bf16 instructions), evaluate, and leave the
-# run folder under runs/. Extra arguments go to `ragrasp train` (e.g. --epochs 4, --resume runs/ragt-3-3-1).
+# 7 epochs of 2,000 images; docs/recipes.md), evaluate, and leave the run folder under runs/. Extra arguments
+# go to `ragrasp train` (e.g. --epochs 4, --resume runs/ragt-3-3-1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh

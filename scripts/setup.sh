@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(
-  build-essential cmake ccache pkg-config
+  build-essential cmake ccache pkg-config clang-format
   libtorch-dev           # LibTorch 1.13 (CPU); an official LibTorch works too: pass -DCMAKE_PREFIX_PATH=...
   libopenblas0-openmp    # without it libtorch falls back to the reference BLAS: linear layers 3-5x slower
   libopencv-dev libeigen3-dev libyaml-cpp-dev libfmt-dev libgtest-dev

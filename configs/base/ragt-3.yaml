@@ -1,4 +1,4 @@
-# RAGT-3: the authors' published widths (SPEC section 6).
+# RAGT-3: the authors' published widths (docs/method.md §6).
 base: train.yaml
 model:
   architecture: ragt3

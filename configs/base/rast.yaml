@@ -1,4 +1,4 @@
-# RAST: stride-16 trunk, two Semi Transformer Blocks (SPEC section 6).
+# RAST: stride-16 trunk, two Semi Transformer Blocks (docs/method.md §6).
 base: train.yaml
 model:
   architecture: rast

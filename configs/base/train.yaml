@@ -1,4 +1,4 @@
-# What every model shares: the paper's optimiser and schedule (SPEC section 4) and NBMOD's anchor size.
+# What every model shares: the paper's optimiser and schedule (docs/method.md §4) and NBMOD's anchor size.
 model:
   anchor_w: 85.72   # mean label width at 416 on NBMOD's training split
   anchor_h: 19.15

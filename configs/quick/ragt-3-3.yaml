@@ -1,10 +1,10 @@
 # RAGT-3/3 trained from scratch in minutes on a CPU: the main job's recipe (scripts/main_job.sh).
 # The paper's recipe (configs/ragt-3-3.yaml: constant lr 1e-3, lambda 2 / 0.024 / 10) assumes an ImageNet
-# backbone and ~10k steps. From scratch and for 1,750 steps on this CPU (README, "The main job's recipe";
+# backbone and ~10k steps. From scratch and for 1,750 steps (docs/recipes.md; the runs behind each choice are in
 # experiments/results/main-job-recipes/):
 # - every residual branch starts at zero (init: zero_residual), so the net leaves its constant-output start
 #   within the first two epochs; with PyTorch's initialisation that took 3 to 14 epochs, and bf16 runs none;
-# - which makes bf16 autocast and no dropout usable from the first step: 1.4x the steps of fp32 with dropout;
+# - which makes bf16 autocast and no dropout usable from the first step: more steps in the time;
 # - a warm-up and a cosine decay from 3e-4, clipped gradients, lambda_reg 1;
 # - lambda_neg 10: the negatives that matter (a bin whose grasps an obstacle blocks, a distractor's cell) are
 #   a few of the grid's 108 and their mean weighs them little against the ~3 positives;
@@ -12,8 +12,8 @@
 #   right for the metric), not the last in file order: less than half the offset loss;
 # - the test scores and best.ckpt use a moving average of the weights;
 # - 192 px rather than 128 (grasps 8.8 px high instead of 5.9), on the built-in data's 3 cluttered scenes
-#   for each plain one (ragrasp/training_data.h): 2.2x the time per image, 7 epochs instead of 30 of half
-#   the images; the net learns the cluttered scenes in fewer epochs and gets better boxes at strict thresholds.
+#   for each plain one (ragrasp/train/training_data.h): more time per image, 7 epochs instead of 30 of half the
+#   images; the net learns the cluttered scenes in fewer epochs and gets better boxes at strict thresholds.
 base: ../ragt-3-3.yaml
 model:
   input_size: 192   # a 6x6 grid at stride 32

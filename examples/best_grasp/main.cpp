@@ -2,7 +2,7 @@
 // by `ragrasp export CONFIG --weights W --out ARCHIVE --decode`. Needs LibTorch and OpenCV, nothing of ragrasp:
 // the archive's forward decodes the boxes itself, and its extra file ragrasp.json gives the input size.
 //
-// The image goes in as the model was trained (SPEC section 2): padded with black at the bottom (or right) to a
+// The image goes in as the model was trained (docs/method.md §2): padded with black at the bottom (or right) to a
 // square, resized to the input size with area interpolation, RGB, float in [0, 1], NCHW. The box comes back in
 // model-input pixels and is scaled back to the image's own.
 #include <torch/cuda.h>
@@ -50,7 +50,9 @@ void draw_grasp(cv::Mat& image, float cx, float cy, float w, float h, float thet
 
 int main(int argc, char** argv) {
   if (argc < 3 || argc > 4) {
-    std::fprintf(stderr, "usage: %s ARCHIVE.pt IMAGE [OUT.png]\n  ARCHIVE: ragrasp export CONFIG --weights W --out ARCHIVE.pt --decode\n",
+    std::fprintf(stderr,
+                 "usage: %s ARCHIVE.pt IMAGE [OUT.png]\n  ARCHIVE: ragrasp export CONFIG --weights W --out ARCHIVE.pt "
+                 "--decode\n",
                  argv[0]);
     return 2;
   }
@@ -84,7 +86,8 @@ int main(int argc, char** argv) {
   }
   const int side = std::max(image.cols, image.rows);
   cv::Mat square, input, rgb;
-  cv::copyMakeBorder(image, square, 0, side - image.rows, 0, side - image.cols, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::copyMakeBorder(image, square, 0, side - image.rows, 0, side - image.cols, cv::BORDER_CONSTANT,
+                     cv::Scalar::all(0));
   if (side != input_size) {
     cv::resize(square, input, cv::Size(input_size, input_size), 0, 0, cv::INTER_AREA);
   } else {
@@ -108,8 +111,8 @@ int main(int argc, char** argv) {
   const float scale = static_cast<float>(side) / static_cast<float>(input_size);  // model pixels -> image pixels
   const float cx = b[1] * scale, cy = b[2] * scale, w = b[3] * scale, h = b[4] * scale, theta = b[5];
   std::printf("%s: %s\n", archive.c_str(), json_value(meta, "model").c_str());
-  std::printf("best grasp: confidence %.4f  cx %.2f  cy %.2f  w %.2f  h %.2f  theta %.2f deg (image pixels)\n", b[0], cx,
-              cy, w, h, theta);
+  std::printf("best grasp: confidence %.4f  cx %.2f  cy %.2f  w %.2f  h %.2f  theta %.2f deg (image pixels)\n", b[0],
+              cx, cy, w, h, theta);
 
   cv::Mat drawn = image.clone();
   draw_grasp(drawn, cx, cy, w, h, theta);

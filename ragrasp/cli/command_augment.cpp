@@ -1,4 +1,4 @@
-// ragrasp augment PREPARED OUT: the authors' offline 8x training set (SPEC section 2).
+// ragrasp augment PREPARED OUT: the authors' offline 8x training set (docs/method.md §2).
 #include <chrono>
 #include <iostream>
 #include <memory>

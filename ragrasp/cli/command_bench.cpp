@@ -7,11 +7,11 @@
 
 #include <fmt/format.h>
 
-#include "ragrasp/benchmark.h"
+#include "ragrasp/analysis/benchmark.h"
 #include "ragrasp/cli/commands.h"
-#include "ragrasp/cli/inference_flags.h"
-#include "ragrasp/config.h"
-#include "ragrasp/file_io.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/core/files.h"
 
 namespace ragrasp::cli {
 
@@ -30,11 +30,11 @@ void run(BenchArgs& args) {
   const Config config = load_config(args.config);
   BenchOptions o = args.options;
   o.inference = args.flags.options();
-  o.threads = args.flags.threads;
+  o.threads = args.flags.runtime.threads;
   o.batches = args.batches;
   o.paths = args.paths;
   for (const std::string& p : o.paths)
-    if (p != "eager-default") parse_inference_path(p);  // names a bad path before any work
+    if (p != "eager-default") parse_choice<InferencePath>(p, "inference path");  // names a bad path before any work
   for (int b : o.batches)
     if (b < 1) throw std::invalid_argument(fmt::format("--batches: {} is not a batch size", b));
   if (args.no_train) o.train_batch = 0;

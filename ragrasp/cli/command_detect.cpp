@@ -5,14 +5,12 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "datasets/grasp_drawing.h"
 #include "ragrasp/cli/commands.h"
-#include "ragrasp/cli/inference_flags.h"
-#include "ragrasp/file_io.h"
-#include "ragrasp/image_tensor.h"
-#include "ragrasp/predictor.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/deploy/predictor.h"
 
 namespace ragrasp::cli {
 
@@ -40,12 +38,16 @@ void run(const DetectArgs& args) {
     const Grasp in_image = to_image_space(d.grasp, result.letterbox);
     on_image.push_back(in_image);
     const Grasp& g = args.original_coords ? in_image : d.grasp;
-    detections.push_back({{"confidence", d.confidence}, {"cx", g.cx}, {"cy", g.cy}, {"w", g.w}, {"h", g.h},
+    detections.push_back({{"confidence", d.confidence},
+                          {"cx", g.cx},
+                          {"cy", g.cy},
+                          {"w", g.w},
+                          {"h", g.h},
                           {"theta", g.theta * 180.0 / kPi}});
   }
-  std::cout << fmt::format("{}: {} grasps ({})\n", args.image, result.detections.size(),
-                           args.top_k > 0 ? fmt::format("top {}", args.top_k)
-                                          : fmt::format("confidence >= {}", args.threshold));
+  std::cout << fmt::format(
+      "{}: {} grasps ({})\n", args.image, result.detections.size(),
+      args.top_k > 0 ? fmt::format("top {}", args.top_k) : fmt::format("confidence >= {}", args.threshold));
   for (size_t i = 0; i < result.detections.size() && i < 5; ++i) {
     const auto& d = result.detections[i];
     std::cout << fmt::format("  {:.3f}  cx {:7.2f}  cy {:7.2f}  w {:6.2f}  h {:6.2f}  theta {:6.2f} deg\n",
@@ -55,13 +57,10 @@ void run(const DetectArgs& args) {
     const nlohmann::ordered_json out = {{"image", args.image}, {"detections", detections}};
     write_file_atomically(args.json, out.dump(1) + "\n");
   }
-  const std::string png = args.out.empty()
-                              ? (std::filesystem::path(args.image).stem().string() + "_grasps.png")
-                              : args.out;
+  const std::string png =
+      args.out.empty() ? (std::filesystem::path(args.image).stem().string() + "_grasps.png") : args.out;
   draw_grasps(image, on_image);
-  std::vector<uchar> bytes;
-  cv::imencode(".png", image, bytes);
-  write_file_atomically(png, std::string(bytes.begin(), bytes.end()));
+  write_image(png, image);
   std::cout << "drawn: " << png << "\n";
 }
 

@@ -1,4 +1,4 @@
-// ragrasp evaluate: the rectangle metric of SPEC section 5 and its two sensitivity sweeps. The boxes come
+// ragrasp evaluate: the rectangle metric of docs/method.md §5 and its two sensitivity sweeps. The boxes come
 // from a stored predictions CSV, or from a checkpoint run on a prepared set; the report (JSON, Markdown,
 // screen) is the same whatever their source.
 #include <array>
@@ -11,12 +11,12 @@
 #include <fmt/format.h>
 
 #include "ragrasp/cli/commands.h"
-#include "ragrasp/cli/inference_flags.h"
-#include "ragrasp/eval_report.h"
-#include "ragrasp/evaluator.h"
-#include "ragrasp/file_io.h"
-#include "ragrasp/metric.h"
-#include "ragrasp/predictions_io.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/core/metric.h"
+#include "ragrasp/eval/evaluator.h"
+#include "ragrasp/eval/predictions_io.h"
+#include "ragrasp/report/accuracy_tables.h"
 
 namespace ragrasp::cli {
 
@@ -27,7 +27,7 @@ namespace {
 struct EvaluateArgs {
   // Stored-predictions mode.
   std::string predictions, labels;
-  int input_size = 416;
+  int input_size = kPaperInputSize;
   // Checkpoint mode: a run folder or a ragrasp checkpoint, on a prepared set.
   std::string checkpoint, data;
   InferenceFlags flags;  // how the checkpoint runs
@@ -65,24 +65,26 @@ std::string sweeps_markdown(const MetricAccumulator& metric) {
   std::vector<std::string> angles, ious;
   for (double a : kAngleSweepDeg) angles.push_back(fmt::format("{:g}°", a));
   for (double t : kIouSweep) ious.push_back(fmt::format("{:.2f}", t));
-  return fmt::format("## Angle sweep (IoU >= {:.2f}), accuracy %\n\n{}\n## IoU sweep (angle <= {:g}°), accuracy %\n\n{}",
-                     kIouThreshold, sweep_table(metric, angles, &SweepResult::angle_accuracy), kAngleThresholdDeg,
-                     sweep_table(metric, ious, &SweepResult::iou_accuracy));
+  return fmt::format(
+      "## Angle sweep (IoU >= {:.2f}), accuracy %\n\n{}\n## IoU sweep (angle <= {:g}°), accuracy %\n\n{}",
+      kIouThreshold, sweep_table(metric, angles, &SweepResult::angle_accuracy), kAngleThresholdDeg,
+      sweep_table(metric, ious, &SweepResult::iou_accuracy));
 }
 
 void report(const MetricAccumulator& metric, const EvaluateArgs& args, const std::string& source) {
   const std::string tables = sweeps_markdown(metric);
   std::cout << fmt::format("evaluate: {} images, {}\n\n{}", metric.overall().images, source, tables);
   write_file_atomically(args.json, sweep_json(metric.overall()).dump(1) + "\n");
-  if (!args.markdown.empty()) write_file_atomically(args.markdown, fmt::format("# Evaluation: {}\n\n{}", source, tables));
+  if (!args.markdown.empty())
+    write_file_atomically(args.markdown, fmt::format("# Evaluation: {}\n\n{}", source, tables));
 }
 
 }  // namespace
 
 void add_evaluate_command(CLI::App& app) {
   auto args = std::make_shared<EvaluateArgs>();
-  auto* cmd = app.add_subcommand("evaluate",
-                                 "Grasp accuracy (angle and IoU sweeps) of stored predictions or a checkpoint");
+  auto* cmd =
+      app.add_subcommand("evaluate", "Grasp accuracy (angle and IoU sweeps) of stored predictions or a checkpoint");
   cmd->add_option("--predictions", args->predictions, "CSV: image,cx,cy,w,h,theta_deg in model-input pixels");
   cmd->add_option("--labels", args->labels, "Folder of label files <image>.xml (raw pixels) or <image>.txt");
   cmd->add_option("--input-size", args->input_size, "Model input side, to bring XML labels to it")
@@ -103,7 +105,8 @@ void add_evaluate_command(CLI::App& app) {
       report(e.metric, *args, fmt::format("{} ({}, epoch {}) on {}", e.checkpoint, e.model, e.epoch, e.data));
       return;
     }
-    if (args->predictions.empty() || args->labels.empty()) throw CLI::ValidationError("give --predictions and --labels");
+    if (args->predictions.empty() || args->labels.empty())
+      throw CLI::ValidationError("give --predictions and --labels");
     report(run_predictions_mode(*args), *args,
            fmt::format("predictions {} against labels {}", args->predictions, args->labels));
   });

@@ -5,15 +5,14 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
 
 #include "datasets/grasp_drawing.h"
+#include "ragrasp/analysis/eigen_cam.h"
+#include "ragrasp/analysis/layer_probe.h"
 #include "ragrasp/cli/commands.h"
-#include "ragrasp/eigen_cam.h"
-#include "ragrasp/file_io.h"
-#include "ragrasp/image_folder.h"
-#include "ragrasp/image_tensor.h"
-#include "ragrasp/layer_probe.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/io/image_folder.h"
 
 namespace ragrasp::cli {
 
@@ -25,6 +24,7 @@ struct ExplainArgs {
   std::string config, weights, image, folder, out;
   std::string layer = "head.detector.conv_input";
   bool list_layers = false;
+  DeviceFlags runtime;
 };
 
 std::string shape_text(const std::vector<int64_t>& shape) {
@@ -35,14 +35,15 @@ std::string shape_text(const std::vector<int64_t>& shape) {
 
 void run(const ExplainArgs& args) {
   const Config config = load_config(args.config);
+  const torch::Device device = args.runtime.apply();
   if (args.list_layers) {
-    LayerProbe probe(config, "");  // the layers do not depend on the weights
+    LayerProbe probe(config, "", device);  // the layers do not depend on the weights
     std::cout << fmt::format("{} at {} px: the layers (C x H x W) that --layer takes\n", config.model.name,
                              config.model.input_size);
     for (const auto& [name, shape] : probe.layers()) std::cout << fmt::format("  {:<28} {}\n", name, shape_text(shape));
     return;
   }
-  LayerProbe probe(config, args.weights);
+  LayerProbe probe(config, args.weights, device);
   std::cout << fmt::format("weights: {} ({} tensors loaded) from {}\n", probe.weights().kind, probe.weights().loaded,
                            args.weights);
   const std::vector<std::string> images = args.image.empty() ? image_files(args.folder) : std::vector{args.image};
@@ -60,9 +61,7 @@ void run(const ExplainArgs& args) {
           fmt::format("grasp {:.3f} at ({:.1f}, {:.1f}), {:.1f} deg", best.confidence, g.cx, g.cy, g.theta * 180 / kPi);
     }
     const std::string png = (fs::path(args.out) / (fs::path(path).stem().string() + "_eigencam.png")).string();
-    std::vector<uchar> bytes;
-    cv::imencode(".png", picture, bytes);
-    write_file_atomically(png, std::string(bytes.begin(), bytes.end()));
+    write_image(png, picture);
     std::cout << fmt::format(
         "{}: {} [{}], {} -> {}\n", path, args.layer,
         shape_text(std::vector<int64_t>(probed.activation.sizes().begin(), probed.activation.sizes().end())), grasp,
@@ -83,6 +82,7 @@ void add_explain_command(CLI::App& app) {
   cmd->add_option("--out", args->out, "Folder for the <image>_eigencam.png files");
   cmd->add_option("--layer", args->layer, "The layer (see --list-layers)")->capture_default_str();
   cmd->add_flag("--list-layers", args->list_layers, "Print the layers and their shapes, then stop");
+  args->runtime.add_to(cmd);
   cmd->callback([args] {
     if (!args->list_layers) {
       if (args->weights.empty()) throw CLI::ValidationError("--weights", "required (except with --list-layers)");

@@ -8,12 +8,12 @@
 #include <fmt/format.h>
 
 #include "ragrasp/cli/commands.h"
-#include "ragrasp/config.h"
-#include "ragrasp/inference_engine.h"
-#include "ragrasp/predictor.h"
-#include "ragrasp/registry.h"
-#include "ragrasp/torchscript_export.h"
-#include "ragrasp/weights.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/deploy/torchscript_export.h"
+#include "ragrasp/io/checkpoint.h"
+#include "ragrasp/io/weights.h"
+#include "ragrasp/ram/registry.h"
+#include "ragrasp/runtime/device.h"
 
 namespace ragrasp::cli {
 
@@ -28,14 +28,13 @@ struct ExportArgs {
   bool no_check = false;
 };
 
-// The archive, loaded back as a user would (and optimised for inference as the engine does), against the
-// eager model on two random images.
+// The archive, loaded back as a user would, against the eager model on two random images.
 double check_against_eager(const Config& config, const ArchiveInfo& info, const std::string& weights,
                            const std::string& archive) {
   models::GraspNet net = build_model(config.model);
   load_weights(net, weights, config.model.name);
   net->eval();
-  const AnchorConfig anchors = anchor_config_of_weights(config.model, weights);
+  const AnchorConfig anchors = anchors_of_weights(config.model, weights);
   torch::manual_seed(7);
   const auto images = torch::rand({2, 3, info.input_size, info.input_size});
   torch::Tensor want, got;
@@ -73,18 +72,20 @@ void run(const ExportArgs& args) {
                                         : "the raw head output [N, 6k, Hg, Wg]");
   if (args.no_check) return;
   const double diff = check_against_eager(config, info, args.weights, args.out);
-  std::cout << fmt::format("check: the loaded archive against the eager model on 2 random images: max {} difference {:.2e}\n",
-                           info.decoded ? "relative" : "absolute", diff);
+  std::cout << fmt::format(
+      "check: the loaded archive against the eager model on 2 random images: max {} difference {:.2e}\n",
+      info.decoded ? "relative" : "absolute", diff);
   if (!(diff <= kTolerance))
-    throw std::runtime_error(fmt::format("{}: differs from the eager model by {:.2e} (more than {:.0e})", args.out, diff,
-                                         kTolerance));
+    throw std::runtime_error(
+        fmt::format("{}: differs from the eager model by {:.2e} (more than {:.0e})", args.out, diff, kTolerance));
 }
 
 }  // namespace
 
 void add_export_command(CLI::App& app) {
   auto args = std::make_shared<ExportArgs>();
-  auto* cmd = app.add_subcommand("export", "Write a TorchScript archive of a model (torch::jit::load / torch.jit.load)");
+  auto* cmd =
+      app.add_subcommand("export", "Write a TorchScript archive of a model (torch::jit::load / torch.jit.load)");
   cmd->add_option("config", args->config, "Model config (YAML)")->required();
   cmd->add_option("--weights", args->weights, "ragrasp checkpoint or the authors' .pth")->required();
   cmd->add_option("--out", args->out, "The archive to write (.pt)")->required();

@@ -6,11 +6,11 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "ragrasp/analysis/model_info.h"
 #include "ragrasp/cli/commands.h"
-#include "ragrasp/config.h"
-#include "ragrasp/file_io.h"
-#include "ragrasp/model_info.h"
-#include "ragrasp/registry.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/ram/registry.h"
 
 namespace ragrasp::cli {
 

@@ -19,8 +19,8 @@ struct PrepareArgs {
 };
 
 void print_summary(const DatasetInfo& info) {
-  std::cout << fmt::format("| {:<16} | {:>12} | {:>12} | {:>11} | {:>11} |\n", "subset", "train images",
-                           "train grasps", "test images", "test grasps");
+  std::cout << fmt::format("| {:<16} | {:>12} | {:>12} | {:>11} | {:>11} |\n", "subset", "train images", "train grasps",
+                           "test images", "test grasps");
   std::cout << "|------------------|--------------|--------------|-------------|-------------|\n";
   for (const auto& [subset, splits] : info.counts) {
     const auto count = [&splits = splits](const char* split) {
@@ -36,7 +36,7 @@ void print_summary(const DatasetInfo& info) {
 }
 
 void run(PrepareArgs& args) {
-  args.options.policy = parse_bad_data_policy(args.on_bad_data);
+  args.options.policy = parse_choice<BadDataPolicy>(args.on_bad_data, "bad-data policy");
   const auto start = std::chrono::steady_clock::now();
   // Under refuse, bad data makes prepare_dataset throw with the whole report in its message.
   const PrepareResult result = prepare_dataset(args.raw, args.out, args.options);

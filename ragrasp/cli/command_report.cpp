@@ -7,13 +7,15 @@
 #include <iostream>
 #include <memory>
 
+#include "ragrasp/analysis/model_info.h"
 #include "ragrasp/cli/commands.h"
-#include "ragrasp/config.h"
-#include "ragrasp/file_io.h"
-#include "ragrasp/model_table.h"
-#include "ragrasp/registry.h"
-#include "ragrasp/run_folder.h"
-#include "ragrasp/sweep_report.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/core/text.h"
+#include "ragrasp/ram/registry.h"
+#include "ragrasp/report/model_table.h"
+#include "ragrasp/report/paper_results.h"
+#include "ragrasp/report/sweep_report.h"
 
 namespace ragrasp::cli {
 
@@ -43,21 +45,6 @@ void run_sweep(const ReportArgs& args) {
             << "\n";
 }
 
-// The paper's order of the architectures.
-int table_order(Architecture a) {
-  switch (a) {
-    case Architecture::kRara:
-      return 0;
-    case Architecture::kRast:
-      return 1;
-    case Architecture::kRagt2:
-      return 2;
-    case Architecture::kRagt3:
-      return 3;
-  }
-  return 4;
-}
-
 void run_models(const ReportArgs& args) {
   if (!fs::is_directory(args.config_dir))
     throw std::runtime_error(fmt::format("{}: no such config folder (use --config-dir)", args.config_dir));
@@ -67,13 +54,14 @@ void run_models(const ReportArgs& args) {
   for (const auto& entry : fs::directory_iterator(args.config_dir))
     if (entry.path().extension() == ".yaml") configs.push_back(load_config(entry.path().string()));
   std::sort(configs.begin(), configs.end(), [](const Config& a, const Config& b) {
-    return std::pair(table_order(a.model.architecture), a.model.anchors) <
-           std::pair(table_order(b.model.architecture), b.model.anchors);
+    return std::pair(paper_order(a.model.architecture), a.model.anchors) <
+           std::pair(paper_order(b.model.architecture), b.model.anchors);
   });
   std::vector<ModelTableRow> rows;
   for (const Config& config : configs) {
     auto net = build_model(config.model);
-    ModelTableRow row{describe_model(config.model, net), std::nullopt};
+    const ModelInfo info = describe_model(config.model, net);
+    ModelTableRow row{info.model, info.parameters, info.macs.counted(), info.input_size, std::nullopt};
     const fs::path bench = fs::path(args.bench) / (sanitise_model_name(config.model.name) + ".json");
     if (!args.bench.empty() && fs::exists(bench)) row.bench = read_bench_best(bench.string(), config.model.name);
     rows.push_back(row);

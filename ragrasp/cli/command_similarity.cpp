@@ -6,15 +6,14 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
 
+#include "ragrasp/analysis/contact_sheet.h"
+#include "ragrasp/analysis/feature_similarity.h"
+#include "ragrasp/analysis/layer_probe.h"
 #include "ragrasp/cli/commands.h"
-#include "ragrasp/contact_sheet.h"
-#include "ragrasp/feature_similarity.h"
-#include "ragrasp/file_io.h"
-#include "ragrasp/image_folder.h"
-#include "ragrasp/image_tensor.h"
-#include "ragrasp/layer_probe.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/io/image_folder.h"
 
 namespace ragrasp::cli {
 
@@ -28,6 +27,7 @@ struct SimilarityArgs {
   std::string layer = "backbone.layer_5";
   std::vector<std::string> queries;
   int top = 5;
+  DeviceFlags runtime;
 };
 
 std::vector<float> features(LayerProbe& probe, const cv::Mat& image, const std::string& layer) {
@@ -41,7 +41,7 @@ SheetTile tile(const std::string& path, const std::string& note) {
 
 void run(const SimilarityArgs& args) {
   if (args.top < 1) throw std::runtime_error("similarity: --top must be at least 1");
-  LayerProbe probe(load_config(args.config), args.weights);
+  LayerProbe probe(load_config(args.config), args.weights, args.runtime.apply());
   const std::vector<std::string> candidates = image_files(args.images);
   std::vector<std::vector<float>> query_features;
   for (const std::string& q : args.queries) query_features.push_back(features(probe, read_image(q), args.layer));
@@ -70,12 +70,10 @@ void run(const SimilarityArgs& args) {
     }
     const std::string title = fmt::format("{}: cosine similarity of {} over {} images",
                                           fs::path(query).filename().string(), args.layer, ranked.size());
-    std::vector<uchar> bytes;
-    cv::imencode(".png", draw_contact_sheet(title, tile(query, "query"), most, least), bytes);
     // The query's index keeps two queries of the same name apart.
     const std::string png =
         (fs::path(args.out) / fmt::format("{}-{}_similar.png", q + 1, fs::path(query).stem().string())).string();
-    write_file_atomically(png, std::string(bytes.begin(), bytes.end()));
+    write_image(png, draw_contact_sheet(title, tile(query, "query"), most, least));
     std::cout << fmt::format("{}: most similar {} ({:.4f}), least {} ({:.4f}) -> {}\n", query,
                              ranked.empty() ? "-" : fs::path(candidates[ranked.front().index]).filename().string(),
                              ranked.empty() ? 0.0 : ranked.front().cosine,
@@ -100,6 +98,7 @@ void add_similarity_command(CLI::App& app) {
   cmd->add_option("--layer", args->layer, "The layer (see ragrasp explain --list-layers)")->capture_default_str();
   cmd->add_option("--top", args->top, "The N most and N least similar on each sheet")->capture_default_str();
   cmd->add_option("--out", args->out, "Folder for the sheets and similarity.csv")->required();
+  args->runtime.add_to(cmd);
   cmd->callback([args] { run(*args); });
 }
 

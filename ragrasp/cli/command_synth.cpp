@@ -8,6 +8,7 @@
 #include "datasets/letterbox.h"
 #include "datasets/synth_scenes.h"
 #include "ragrasp/cli/commands.h"
+#include "ragrasp/core/config.h"
 
 namespace ragrasp::cli {
 
@@ -25,12 +26,12 @@ void run(const SynthArgs& args) {
   const auto start = std::chrono::steady_clock::now();
   const SynthSummary s = generate_synthetic_nbmod(args.out, o);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double scale = letterbox_for({kSynthWidth, kSynthHeight}, 416).scale;
+  const double scale = letterbox_for({kSynthWidth, kSynthHeight}, kPaperInputSize).scale;
   std::cout << fmt::format(
       "synth: {} single-simple, {} single-complex, {} multi-object images, {} fruit, {} grasps; mean w {:.2f} h "
-      "{:.2f} px raw, {:.2f} x {:.2f} at 416; {:.1f} s -> {}\n",
-      s.sss, s.nss, s.mos, s.fruits, s.grasps, s.mean_w, s.mean_h, s.mean_w * scale, s.mean_h * scale, seconds,
-      args.out);
+      "{:.2f} px raw, {:.2f} x {:.2f} at {} px; {:.1f} s -> {}\n",
+      s.sss, s.nss, s.mos, s.fruits, s.grasps, s.mean_w, s.mean_h, s.mean_w * scale, s.mean_h * scale, kPaperInputSize,
+      seconds, args.out);
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// ragrasp train CONFIG: trains a model into a run folder (ragrasp/trainer.h), or continues one (--resume).
+// ragrasp train CONFIG: trains a model into a run folder (ragrasp/train/trainer.h), or continues one (--resume).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -9,10 +9,11 @@
 
 #include "datasets/prepare.h"
 #include "ragrasp/cli/commands.h"
-#include "ragrasp/config.h"
-#include "ragrasp/progress_bar.h"
-#include "ragrasp/trainer.h"
-#include "ragrasp/training_data.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/report/progress_bar.h"
+#include "ragrasp/train/trainer.h"
+#include "ragrasp/train/training_data.h"
 
 namespace ragrasp::cli {
 
@@ -22,18 +23,14 @@ struct TrainArgs {
   std::string config, data, resume;
   int epochs = 0, input_size = 0, batch_size = 0;
   std::size_t train_limit = 0, test_limit = 0;
-  std::string device = "auto", augment = "auto";
+  std::string augment = "auto";
+  DeviceFlags runtime;
   TrainSettings settings;
 };
 
-torch::Device pick_device(const std::string& name) {
-  const bool cuda = torch::cuda::is_available();
-  if (name == "cuda" && !cuda) throw std::runtime_error("train: --device cuda, but no CUDA device is available");
-  return (name == "cuda" || (name == "auto" && cuda)) ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU);
-}
-
 void run(TrainArgs& args, const CLI::App& cmd) {
-  args.settings.device = pick_device(args.device);
+  args.settings.device = args.runtime.apply();
+  args.settings.threads = args.runtime.threads;
   args.settings.interactive = stdout_is_terminal();
   TrainResult result;
   if (!args.resume.empty()) {
@@ -74,7 +71,6 @@ void run(TrainArgs& args, const CLI::App& cmd) {
 
 void add_train_command(CLI::App& app) {
   auto args = std::make_shared<TrainArgs>();
-  args->settings.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   args->settings.workers = std::thread::hardware_concurrency() > 4 ? 2 : 1;
   auto* cmd = app.add_subcommand("train", "Train a model into a run folder, or continue one");
   cmd->add_option("config", args->config, "Model config (YAML); with --resume optional (the run's is used)");
@@ -86,15 +82,12 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--out", args->settings.out_root, "Folder of run folders")->capture_default_str();
   cmd->add_option("--input-size", args->input_size, "Model input side (a multiple of 32; default: the config's)");
   cmd->add_option("--batch-size", args->batch_size, "Images per step (default: the config's)");
-  cmd->add_option("--threads", args->settings.threads, "Torch intra-op threads")->capture_default_str();
   cmd->add_option("--workers", args->settings.workers, "Threads that load and augment images")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--train-limit", args->train_limit, "At most N training images per subset (0: all)");
   cmd->add_option("--test-limit", args->test_limit, "At most N test images per subset (0: all)");
-  cmd->add_option("--device", args->device, "auto: CUDA when available")
-      ->check(CLI::IsMember({"auto", "cpu", "cuda"}))
-      ->capture_default_str();
+  args->runtime.add_to(cmd);
   cmd->add_option("--augment", args->augment, "Online augmentation; auto: unless the set was augmented offline")
       ->check(CLI::IsMember({"auto", "online", "none"}))
       ->capture_default_str();

@@ -2,7 +2,7 @@
 #include <iostream>
 
 #include "ragrasp/cli/commands.h"
-#include "ragrasp/runtime.h"
+#include "ragrasp/runtime/process.h"
 
 int main(int argc, char** argv) {
   ragrasp::ensure_openmp_policy(argc, argv);

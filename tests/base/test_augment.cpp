@@ -1,4 +1,4 @@
-// The SPEC section 2 augmentations: image and labels move together, exact inverses, photometric
+// The docs/method.md §2 augmentations: image and labels move together, exact inverses, photometric
 // statistics, online drawing and the offline 8x set.
 #include <gtest/gtest.h>
 
@@ -92,7 +92,7 @@ TEST_P(Geometric, MarkerPixelsAndColouredEndFollowTheLabel) {
   // Every pixel: the transformed image is the marker drawn at the transformed labels.
   cv::Mat diff;
   cv::absdiff(out.image, expected, diff);
-  EXPECT_EQ(cv::countNonZero(diff.reshape(1)), 0) << transform_name(t);
+  EXPECT_EQ(cv::countNonZero(diff.reshape(1)), 0) << name_of(t);
 }
 
 TEST_P(Geometric, DepthMovesWithTheImage) {
@@ -112,7 +112,7 @@ TEST_P(Geometric, DepthMovesWithTheImage) {
 INSTANTIATE_TEST_SUITE_P(Augment, Geometric,
                          ::testing::Values(Transform::rot90, Transform::rot180, Transform::rot270, Transform::hflip,
                                            Transform::vflip),
-                         [](const auto& info) { return std::string(transform_name(info.param)); });
+                         [](const auto& info) { return std::string(name_of(info.param)); });
 
 void expect_same(const AugmentSample& a, const Marked& b) {
   EXPECT_EQ(cv::norm(a.image, b.image, cv::NORM_INF), 0);
@@ -147,9 +147,9 @@ TEST(Augment, LabelFormulasOfTheSpec) {
   const double S = kS;
   const auto check = [&](Transform t, double x, double y, double theta) {
     const Grasp o = transform_grasp(g, t, kS);
-    EXPECT_DOUBLE_EQ(o.cx, x) << transform_name(t);
-    EXPECT_DOUBLE_EQ(o.cy, y) << transform_name(t);
-    EXPECT_NEAR(o.theta, theta, 1e-12) << transform_name(t);
+    EXPECT_DOUBLE_EQ(o.cx, x) << name_of(t);
+    EXPECT_DOUBLE_EQ(o.cy, y) << name_of(t);
+    EXPECT_NEAR(o.theta, theta, 1e-12) << name_of(t);
   };
   check(Transform::rot90, S - 20, 10, 0.25 + kPi / 2);
   check(Transform::rot180, S - 10, S - 20, 0.25);
@@ -268,7 +268,7 @@ TEST(Augment, OnlineDrawsAtMostOneStepWithItsProbability) {
     for (Transform t : {Transform::rot90, Transform::rot180, Transform::rot270, Transform::hflip, Transform::vflip}) {
       std::mt19937_64 unused(0);
       if (cv::norm(out.image, apply_transform(sample_of(scene), t, unused).image, cv::NORM_INF) == 0)
-        which = transform_name(t);
+        which = name_of(t);
     }
     if (which == "identity" && cv::norm(out.image, scene.image, cv::NORM_INF) != 0) which = "photometric";
     ++seen[which];
@@ -296,10 +296,10 @@ TEST(Augment, ConfigValidationAndNames) {
   AugmentConfig negative;
   negative.steps = {{Transform::rot90, -0.1}};
   EXPECT_THROW(validate(negative), std::invalid_argument);
-  for (Transform t : all_transforms()) EXPECT_EQ(parse_transform(transform_name(t)), t);
-  EXPECT_THROW(parse_transform("rot45"), std::invalid_argument);
-  EXPECT_EQ(parse_augment_mode("online"), AugmentMode::online);
-  EXPECT_THROW(parse_augment_mode("sometimes"), std::invalid_argument);
+  for (Transform t : all_transforms()) EXPECT_EQ(parse_choice<Transform>(name_of(t), "augmentation"), t);
+  EXPECT_THROW(parse_choice<Transform>("rot45", "augmentation"), std::invalid_argument);
+  EXPECT_EQ(parse_choice<AugmentMode>("online", "augmentation mode"), AugmentMode::online);
+  EXPECT_THROW(parse_choice<AugmentMode>("sometimes", "augmentation mode"), std::invalid_argument);
   std::mt19937_64 rng(1);
   EXPECT_THROW(apply_transform(AugmentSample{cv::Mat(10, 12, CV_8UC3), cv::Mat(), {}}, Transform::rot90, rng),
                std::invalid_argument);
@@ -339,7 +339,7 @@ TEST(Augment, OfflineWritesTheEightfoldTrainingSetAndKeepsTest) {
   const PreparedSample& original = before.train[0];
   const cv::Mat image = cv::imread(original.image_path, cv::IMREAD_COLOR);
   for (Transform t : all_transforms()) {
-    const std::string stem = original.stem + "_" + transform_name(t);
+    const std::string stem = original.stem + "_" + name_of(t);
     const std::vector<Grasp> labels = read_txt_labels(prepared_label_path(augmented.str(), "single-simple", stem));
     ASSERT_EQ(labels.size(), original.grasps.size());
     const Grasp expected = transform_grasp(original.grasps[0], t, 416);

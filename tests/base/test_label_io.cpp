@@ -17,9 +17,8 @@ namespace fs = std::filesystem;
 class LabelIo : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("ragrasp_label_io_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("ragrasp_label_io_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -37,7 +36,8 @@ class LabelIo : public ::testing::Test {
 std::string xml_with_object(const std::string& robndbox) {
   return "<annotation><filename>a.png</filename><size><width>640</width><height>480</height></size>"
          "<object><robndbox><cx>1</cx><cy>2</cy><w>3</w><h>4</h><angle>0.5</angle></robndbox></object>"
-         "<object>" + robndbox + "</object></annotation>";
+         "<object>" +
+         robndbox + "</object></annotation>";
 }
 
 // The message must name the file and contain the given problem.
@@ -96,9 +96,10 @@ TEST_F(LabelIo, XmlWithoutSizeFilenameOrObjects) {
 }
 
 TEST_F(LabelIo, XmlBndboxBecomesAnUnrotatedRectangle) {
-  const XmlLabels labels = read_xml_labels(
-      write("box.xml", "<annotation><object><bndbox><xmin>10</xmin><ymin>20</ymin><xmax>50</xmax>"
-                       "<ymax>30</ymax></bndbox></object></annotation>"));
+  const XmlLabels labels =
+      read_xml_labels(write("box.xml",
+                            "<annotation><object><bndbox><xmin>10</xmin><ymin>20</ymin><xmax>50</xmax>"
+                            "<ymax>30</ymax></bndbox></object></annotation>"));
   ASSERT_EQ(labels.grasps.size(), 1u);
   expect_same(labels.grasps[0], Grasp{30, 25, 40, 10, 0});
 }
@@ -115,24 +116,31 @@ TEST_F(LabelIo, XmlErrorsNameTheFileAndProblem) {
   // tinyxml2 reports the line of the element left open.
   expect_error(read, write("broken.xml", "<annotation>\n<object>\n</annotation>"), "malformed XML at line 2");
   expect_error(read, write("root.xml", "<labels/>"), "no <annotation> root");
-  expect_error(read, write("nocy.xml", xml_with_object("<robndbox><cx>1</cx><w>3</w><h>4</h><angle>0</angle></robndbox>")),
+  expect_error(read,
+               write("nocy.xml", xml_with_object("<robndbox><cx>1</cx><w>3</w><h>4</h><angle>0</angle></robndbox>")),
                "object 1 (line 1): missing <cy>");
-  expect_error(read, write("text.xml", xml_with_object("<robndbox><cx>1</cx><cy>2</cy><w>wide</w><h>4</h>"
-                                                       "<angle>0</angle></robndbox>")),
+  expect_error(read,
+               write("text.xml", xml_with_object("<robndbox><cx>1</cx><cy>2</cy><w>wide</w><h>4</h>"
+                                                 "<angle>0</angle></robndbox>")),
                "object 1 (line 1): <w> is not a number: 'wide'");
-  expect_error(read, write("empty.xml", xml_with_object("<robndbox><cx>1</cx><cy>2</cy><w/><h>4</h>"
-                                                        "<angle>0</angle></robndbox>")),
+  expect_error(read,
+               write("empty.xml", xml_with_object("<robndbox><cx>1</cx><cy>2</cy><w/><h>4</h>"
+                                                  "<angle>0</angle></robndbox>")),
                "<w> is not a number");
-  expect_error(read, write("nan.xml", xml_with_object("<robndbox><cx>nan</cx><cy>2</cy><w>3</w><h>4</h>"
-                                                      "<angle>0</angle></robndbox>")),
+  expect_error(read,
+               write("nan.xml", xml_with_object("<robndbox><cx>nan</cx><cy>2</cy><w>3</w><h>4</h>"
+                                                "<angle>0</angle></robndbox>")),
                "object 1 (line 1): <cx> is not finite");
-  expect_error(read, write("inf.xml", xml_with_object("<robndbox><cx>1</cx><cy>2</cy><w>3</w><h>4</h>"
-                                                      "<angle>-inf</angle></robndbox>")),
+  expect_error(read,
+               write("inf.xml", xml_with_object("<robndbox><cx>1</cx><cy>2</cy><w>3</w><h>4</h>"
+                                                "<angle>-inf</angle></robndbox>")),
                "<angle> is not finite");
-  expect_error(read, write("neg.xml", xml_with_object("<robndbox><cx>1</cx><cy>2</cy><w>-3</w><h>4</h>"
-                                                      "<angle>0</angle></robndbox>")),
+  expect_error(read,
+               write("neg.xml", xml_with_object("<robndbox><cx>1</cx><cy>2</cy><w>-3</w><h>4</h>"
+                                                "<angle>0</angle></robndbox>")),
                "object 1 (line 1): negative width or height");
-  expect_error(read, write("polygon.xml", xml_with_object("<polygon/>")), "object 1 (line 1): neither <robndbox> nor <bndbox>");
+  expect_error(read, write("polygon.xml", xml_with_object("<polygon/>")),
+               "object 1 (line 1): neither <robndbox> nor <bndbox>");
   expect_error(read, write("size.xml", "<annotation><size><width>640</width><height>big</height></size></annotation>"),
                "<size>: <height> is not a non-negative integer: 'big'");
   expect_error(read, write("nowidth.xml", "<annotation><size><height>480</height></size></annotation>"),

@@ -1,5 +1,5 @@
 // Weighted grasp labels: the centre offsets the synthetic scenes carry, through the label files, the
-// prepared set and the augmentations, to the weights of ragrasp/label_weighting.h.
+// prepared set and the augmentations, to the weights of ragrasp/core/label_weighting.h.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -16,7 +16,7 @@
 #include "datasets/label_io.h"
 #include "datasets/prepare.h"
 #include "datasets/synth_scenes.h"
-#include "ragrasp/label_weighting.h"
+#include "ragrasp/core/label_weighting.h"
 
 namespace ragrasp {
 namespace {
@@ -167,7 +167,7 @@ TEST_F(WeightedLabels, OffsetsSurvivePreparationAndEveryAugmentation) {
   std::mt19937_64 rng(3);
   for (Transform t : all_transforms()) {
     const AugmentSample out = apply_transform(sample, t, rng);
-    EXPECT_EQ(out.centre_offsets, s.centre_offsets) << transform_name(t);
+    EXPECT_EQ(out.centre_offsets, s.centre_offsets) << name_of(t);
     EXPECT_EQ(out.grasps.size(), s.grasps.size());
   }
 }

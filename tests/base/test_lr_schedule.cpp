@@ -1,9 +1,9 @@
-// The learning-rate schedule of ragrasp/lr_schedule.h: known values of the warm-up and the cosine decay.
+// The learning-rate schedule of ragrasp/core/lr_schedule.h: known values of the warm-up and the cosine decay.
 #include <gtest/gtest.h>
 
 #include <stdexcept>
 
-#include "ragrasp/lr_schedule.h"
+#include "ragrasp/core/lr_schedule.h"
 
 namespace ragrasp {
 namespace {
@@ -40,8 +40,8 @@ TEST(LrSchedule, CosineFallsFromThePeakToTheFinalRatio) {
 }
 
 TEST(LrSchedule, DecayNamesRoundTripAndUnknownOnesAreRefused) {
-  for (LrDecay d : {LrDecay::kConstant, LrDecay::kCosine}) EXPECT_EQ(parse_lr_decay(lr_decay_name(d)), d);
-  EXPECT_THROW(parse_lr_decay("linear"), std::invalid_argument);
+  for (LrDecay d : {LrDecay::kConstant, LrDecay::kCosine}) EXPECT_EQ(parse_choice<LrDecay>(name_of(d), "decay"), d);
+  EXPECT_THROW(parse_choice<LrDecay>("linear", "decay"), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,10 +1,11 @@
-#include "ragrasp/metric.h"
+#include "ragrasp/core/metric.h"
+#include "test_support.h"
 
 #include <gtest/gtest.h>
 
 #include <stdexcept>
 
-#include "ragrasp/eval_report.h"
+#include "ragrasp/report/accuracy_tables.h"
 
 namespace ragrasp {
 namespace {
@@ -33,8 +34,8 @@ TEST(Metric, CorrectNeedsOneLabelPassingBothTests) {
 
   Grasp rotated = label;
   rotated.theta = rad(40 + 31);
-  EXPECT_FALSE(is_correct(rotated, {label}));                 // 31 degrees off
-  EXPECT_TRUE(is_correct(rotated, {label}, 35.0, 0.0));       // a looser angle, any overlap
+  EXPECT_FALSE(is_correct(rotated, {label}));            // 31 degrees off
+  EXPECT_TRUE(is_correct(rotated, {label}, 35.0, 0.0));  // a looser angle, any overlap
 
   Grasp far = label;
   far.cx += 200;
@@ -119,28 +120,18 @@ TEST(Metric, SubsetsAndTheirMean) {
   EXPECT_EQ(MetricAccumulator().overall().accuracy(), 0.0);
 }
 
-SweepResult counts(int images, std::array<int, 5> angle, std::array<int, 5> iou) {
-  SweepResult r;
-  r.images = images;
-  r.angle_correct = angle;
-  r.iou_correct = iou;
-  for (int i = 0; i < 5; ++i) {
-    r.angle_accuracy[i] = static_cast<double>(angle[i]) / images;
-    r.iou_accuracy[i] = static_cast<double>(iou[i]) / images;
-  }
-  return r;
-}
-
 TEST(EvalReport, JsonHasTheExactLayout) {
-  const SweepResult r = counts(200, {156, 154, 150, 143, 135}, {156, 148, 143, 138, 130});
+  const SweepResult r = test::sweep_counts(200, {156, 154, 150, 143, 135}, {156, 148, 143, 138, 130});
   EXPECT_EQ(sweep_json(r).dump(),
             R"({"images":200,"angle_sweep":{"30":0.78,"25":0.77,"20":0.75,"15":0.715,"10":0.675},)"
             R"("iou_sweep":{"0.25":0.78,"0.30":0.74,"0.35":0.715,"0.40":0.69,"0.45":0.65}})");
 }
 
 TEST(EvalReport, AccuracyTableInTable3Layout) {
-  const SweepResult sss = counts(500, {496, 0, 0, 0, 0}, {}), nss = counts(500, {494, 0, 0, 0, 0}, {});
-  const SweepResult rast_sss = counts(500, {488, 0, 0, 0, 0}, {}), rast_nss = counts(500, {486, 0, 0, 0, 0}, {});
+  const SweepResult sss = test::sweep_counts(500, {496, 0, 0, 0, 0}, {}),
+                    nss = test::sweep_counts(500, {494, 0, 0, 0, 0}, {});
+  const SweepResult rast_sss = test::sweep_counts(500, {488, 0, 0, 0, 0}, {}),
+                    rast_nss = test::sweep_counts(500, {486, 0, 0, 0, 0}, {});
   EXPECT_EQ(accuracy_table_markdown({{"RAGT-3/3", sss, nss}, {"RAST-9", rast_sss, rast_nss}}),
             "| Model | SSS (%) | NSS (%) | Mean (%) |\n"
             "|---|---|---|---|\n"
@@ -149,8 +140,8 @@ TEST(EvalReport, AccuracyTableInTable3Layout) {
 }
 
 TEST(EvalReport, SensitivityTables) {
-  const SweepResult sss = counts(500, {497, 496, 496, 488, 420}, {497, 494, 492, 488, 480});
-  const SweepResult nss = counts(500, {493, 492, 492, 482, 394}, {493, 490, 488, 484, 475});
+  const SweepResult sss = test::sweep_counts(500, {497, 496, 496, 488, 420}, {497, 494, 492, 488, 480});
+  const SweepResult nss = test::sweep_counts(500, {493, 492, 492, 482, 394}, {493, 490, 488, 484, 475});
   EXPECT_EQ(angle_sweep_markdown(sss, nss),
             "| Subset | 30° | 25° | 20° | 15° | 10° |\n"
             "|---|---|---|---|---|---|\n"

@@ -205,9 +205,9 @@ TEST(NbmodReader, SubsetCodesAndMissingFolders) {
 }
 
 TEST(NbmodReader, PolicyNames) {
-  EXPECT_EQ(parse_bad_data_policy("skip"), BadDataPolicy::skip);
-  EXPECT_EQ(parse_bad_data_policy("refuse"), BadDataPolicy::refuse);
-  EXPECT_THROW(parse_bad_data_policy("ignore"), std::invalid_argument);
+  EXPECT_EQ(parse_choice<BadDataPolicy>("skip", "bad-data policy"), BadDataPolicy::skip);
+  EXPECT_EQ(parse_choice<BadDataPolicy>("refuse", "bad-data policy"), BadDataPolicy::refuse);
+  EXPECT_THROW(parse_choice<BadDataPolicy>("ignore", "bad-data policy"), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "ragrasp/rotated_iou.h"
+#include "ragrasp/core/rotated_iou.h"
 
 #include <gtest/gtest.h>
 
@@ -128,8 +128,8 @@ TEST(RotatedIou, MatchesIndependentClippingAndIsSymmetric) {
   for (int k = 0; k < 2000; ++k) {
     const Grasp a{pos(rng), pos(rng), side(rng), side(rng), angle(rng)};
     Grasp b{pos(rng), pos(rng), side(rng), side(rng), angle(rng)};
-    if (coin(rng) == 0) b.theta = a.theta;              // parallel edges, as same-angle anchors give
-    if (coin(rng) == 0) b.theta = a.theta + kPi / 2;    // perpendicular
+    if (coin(rng) == 0) b.theta = a.theta;            // parallel edges, as same-angle anchors give
+    if (coin(rng) == 0) b.theta = a.theta + kPi / 2;  // perpendicular
     const double area = intersection_area(a, b);
     EXPECT_NEAR(area, clipped_area(a, b), 1e-7 * (1 + area)) << k;
     EXPECT_NEAR(rotated_iou(a, b), rotated_iou(b, a), 1e-12) << k;

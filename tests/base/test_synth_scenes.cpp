@@ -100,7 +100,8 @@ TEST(SynthScenes, TwentyFruitKindsRoundOnesFirst) {
   EXPECT_EQ(names.size(), 20u);
   EXPECT_GE(round, 8);
   EXPECT_GE(20 - round, 5);
-  for (size_t i = 1; i < kinds.size(); ++i) EXPECT_FALSE(kinds[i - 1].cls == FruitClass::Long && kinds[i].cls == FruitClass::Round);
+  for (size_t i = 1; i < kinds.size(); ++i)
+    EXPECT_FALSE(kinds[i - 1].cls == FruitClass::Long && kinds[i].cls == FruitClass::Round);
 }
 
 TEST(SynthScenes, EveryKindRendersAsASolidShadedBody) {
@@ -112,7 +113,8 @@ TEST(SynthScenes, EveryKindRendersAsASolidShadedBody) {
     const Layer layer = render_fruit(f, light, 0);
     const int area = cv::countNonZero(layer.alpha >= 0.5f);
     // At least the area of a disc of the smallest radius, and the body really has height and shading.
-    EXPECT_GT(area, 0.5 * kPi * fruit_kinds()[static_cast<size_t>(kind)].radius_min * fruit_kinds()[static_cast<size_t>(kind)].radius_min)
+    EXPECT_GT(area, 0.5 * kPi * fruit_kinds()[static_cast<size_t>(kind)].radius_min *
+                        fruit_kinds()[static_cast<size_t>(kind)].radius_min)
         << fruit_kinds()[static_cast<size_t>(kind)].name;
     double top = 0;
     cv::minMaxLoc(layer.height, nullptr, &top);
@@ -142,7 +144,8 @@ TEST(SynthScenes, OtherSeedOrIndexOtherScene) {
     EXPECT_FALSE(same_pixels(a.rgb, render_scene(subset, 4, 42).rgb));
     EXPECT_FALSE(same_grasps(a.grasps(), render_scene(subset, 3, 43).grasps()));
   }
-  EXPECT_FALSE(same_pixels(render_scene(SynthSubset::SingleSimple, 0, 42).rgb, render_scene(SynthSubset::SingleComplex, 0, 42).rgb));
+  EXPECT_FALSE(same_pixels(render_scene(SynthSubset::SingleSimple, 0, 42).rgb,
+                           render_scene(SynthSubset::SingleComplex, 0, 42).rgb));
 }
 
 TEST(SynthScenes, ImagesHaveTheRawNbmodFormat) {
@@ -166,7 +169,9 @@ TEST(SynthScenes, GraspSizesMatchNbmod) {
   double w = 0, h = 0, w416 = 0, h416 = 0;
   long n = 0;
   for (int i = 0; i < 200; ++i) {
-    const SynthSubset subset = i % 5 == 4 ? SynthSubset::MultiObject : i % 2 ? SynthSubset::SingleComplex : SynthSubset::SingleSimple;
+    const SynthSubset subset = i % 5 == 4 ? SynthSubset::MultiObject
+                               : i % 2    ? SynthSubset::SingleComplex
+                                          : SynthSubset::SingleSimple;
     for (const Grasp& g : render_scene(subset, i, 42).grasps()) {
       const Grasp m = to_model_space(g, box);
       w += g.w, h += g.h, w416 += m.w, h416 += m.h, ++n;
@@ -297,7 +302,8 @@ TEST(SynthScenes, FruitIsWhereTheLabelsAreAndStandsOutOfTheDepth) {
     ASSERT_GT(cv::countNonZero(on_fruit), 100);
     ASSERT_GT(cv::countNonZero(ring), 100);
     double table_mm = cv::mean(s.depth, ring)[0];
-    if (cv::countNonZero(ring & (s.depth < 1000)) > cv::countNonZero(ring) / 2) table_mm = cv::mean(s.depth, ring & (s.depth < 1000))[0];
+    if (cv::countNonZero(ring & (s.depth < 1000)) > cv::countNonZero(ring) / 2)
+      table_mm = cv::mean(s.depth, ring & (s.depth < 1000))[0];
     EXPECT_GT(table_mm, 600);
     EXPECT_LT(table_mm, 900);
     // Even a thin chili rises more than a centimetre at its top.
@@ -334,8 +340,10 @@ TEST(SynthScenes, WritesTheNbmodLayout) {
     SynthSubset subset;
     int index;
     const char* stem;
-  } expected[] = {{SynthSubset::SingleSimple, 0, "000000"}, {SynthSubset::SingleSimple, 1, "000001"},
-                  {SynthSubset::SingleComplex, 0, "000002"}, {SynthSubset::SingleComplex, 1, "000003"},
+  } expected[] = {{SynthSubset::SingleSimple, 0, "000000"},
+                  {SynthSubset::SingleSimple, 1, "000001"},
+                  {SynthSubset::SingleComplex, 0, "000002"},
+                  {SynthSubset::SingleComplex, 1, "000003"},
                   {SynthSubset::MultiObject, 0, "000004"}};
   int files = 0;
   for (const auto& e : expected) {

@@ -12,7 +12,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "ragrasp/grasp.h"
+#include "ragrasp/core/grasp.h"
 
 namespace ragrasp::test {
 

@@ -9,12 +9,12 @@
 #include <tuple>
 #include <vector>
 
-#include "ragrasp/anchor_coder.h"
+#include "ragrasp/ram/anchor_coder.h"
 
 namespace ragrasp {
 namespace {
 
-constexpr double kLnEps = -13.815510557964274;  // ln(1e-6): the logit target of a fraction 0
+constexpr double kLnEps = -13.815510557964274;    // ln(1e-6): the logit target of a fraction 0
 constexpr double kLnInvEps = 13.815510557935518;  // ln((1 - eps + eps) / eps): the capped fraction 1 - eps
 
 double rad(double degrees) { return degrees * kPi / 180.0; }
@@ -34,8 +34,9 @@ std::tuple<int64_t, int64_t, int64_t> slot_of(const Grasp& g, const AnchorConfig
   return {hits[0][1].item<int64_t>(), hits[0][2].item<int64_t>(), hits[0][3].item<int64_t>()};
 }
 
-int64_t anchor_of(double degrees, int anchors) { return std::get<0>(slot_of({100, 100, 80, 20, rad(degrees)},
-                                                                          config_of(anchors, 32))); }
+int64_t anchor_of(double degrees, int anchors) {
+  return std::get<0>(slot_of({100, 100, 80, 20, rad(degrees)}, config_of(anchors, 32)));
+}
 
 // A raw head output that predicts the targets exactly: confidence logit +20 on positives, -20 elsewhere.
 torch::Tensor perfect_raw(const AnchorTargets& t) {
@@ -160,8 +161,8 @@ TEST(AnchorCoder, BadSizesThrow) {
 TEST(AnchorCoder, LastLabelOnASlotWins) {
   const auto c = config_of(3, 32);
   // Labels 0 and 2 share cell (3, 3) and bin 0; label 1 is in bin 1 of the same cell.
-  const std::vector<Grasp> image{{100, 100, c.anchor_w, 20, rad(10)}, {101, 101, 80, 20, rad(70)},
-                                 {110, 105, 2 * c.anchor_w, 20, rad(20)}};
+  const std::vector<Grasp> image{
+      {100, 100, c.anchor_w, 20, rad(10)}, {101, 101, 80, 20, rad(70)}, {110, 105, 2 * c.anchor_w, 20, rad(20)}};
   const std::vector<std::vector<float>> weights{{0.5f, 0.25f, 3.0f}};
   const auto t = encode_targets({image}, c, &weights);
   EXPECT_EQ(t.positive.sum().item<int64_t>(), 2);
@@ -185,8 +186,8 @@ TEST(AnchorCoder, CentralLabelOnASlotWinsInEitherOrder) {
   c.assignment = LabelAssignment::kCentral;
   // As above: labels 0 and 2 share cell (3, 3) and bin 0. Label 0 (bx = by = 0.125, btheta = 1/6) has
   // tx^2 + ty^2 + ttheta^2 = 10.16; label 2 (bx = 0.4375, by = 0.28125, btheta = 1/3) 1.42, so label 2 stays.
-  const std::vector<Grasp> image{{100, 100, c.anchor_w, 20, rad(10)}, {101, 101, 80, 20, rad(70)},
-                                 {110, 105, 2 * c.anchor_w, 20, rad(20)}};
+  const std::vector<Grasp> image{
+      {100, 100, c.anchor_w, 20, rad(10)}, {101, 101, 80, 20, rad(70)}, {110, 105, 2 * c.anchor_w, 20, rad(20)}};
   const std::vector<Grasp> reversed{image[2], image[1], image[0]};
   const std::vector<std::vector<float>> weights{{0.5f, 0.25f, 3.0f}}, reversed_weights{{3.0f, 0.25f, 0.5f}};
   for (const auto& [labels, w] : {std::pair{image, weights}, std::pair{reversed, reversed_weights}}) {
@@ -201,7 +202,8 @@ TEST(AnchorCoder, CentralLabelOnASlotWinsInEitherOrder) {
     EXPECT_EQ(t.weight[0][1][3][3].item<float>(), 0.25f);
   }
   // Equals: the first stays (the same grasp twice, the second twice as wide).
-  const auto twins = encode_targets({{{100, 100, c.anchor_w, 20, rad(10)}, {100, 100, 2 * c.anchor_w, 20, rad(10)}}}, c);
+  const auto twins =
+      encode_targets({{{100, 100, c.anchor_w, 20, rad(10)}, {100, 100, 2 * c.anchor_w, 20, rad(10)}}}, c);
   EXPECT_NEAR(twins.offsets[0][0][2][3][3].item<double>(), 9.999995e-7, 1e-9);  // tw = ln(1 + eps)
 }
 
@@ -209,8 +211,8 @@ TEST(AnchorCoder, NearestAssignmentListsEveryLabelOfAnAnchor) {
   auto c = config_of(3, 32);
   c.assignment = LabelAssignment::kNearest;
   // As above: labels 0 and 2 share anchor 0 of cell (3, 3), label 1 has anchor 1 of it to itself.
-  const std::vector<Grasp> image{{100, 100, c.anchor_w, 20, rad(10)}, {101, 101, 80, 20, rad(70)},
-                                 {110, 105, 2 * c.anchor_w, 20, rad(20)}};
+  const std::vector<Grasp> image{
+      {100, 100, c.anchor_w, 20, rad(10)}, {101, 101, 80, 20, rad(70)}, {110, 105, 2 * c.anchor_w, 20, rad(20)}};
   const std::vector<std::vector<float>> weights{{0.5f, 0.25f, 3.0f}};
   const auto t = encode_targets({image}, c, &weights);
   EXPECT_EQ(t.positive.sum().item<int64_t>(), 2);

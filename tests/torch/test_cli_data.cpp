@@ -35,9 +35,8 @@ TEST(CliData, SynthThenPrepareThenAugment) {
     EXPECT_TRUE(fs::is_regular_file(dir / ("raw/" + std::string(f)))) << f;
   EXPECT_EQ(files_in(dir / "raw/img/single-complex"), 4u);
 
-  const CliRun prepare = test::run_ragrasp(
-      fmt::format("prepare {} {} --test-per-subset 1 --subsets SSS,NSS,MOS --on-bad-data refuse --threads 2", raw,
-                  prepared));
+  const CliRun prepare = test::run_ragrasp(fmt::format(
+      "prepare {} {} --test-per-subset 1 --subsets SSS,NSS,MOS --on-bad-data refuse --threads 2", raw, prepared));
   ASSERT_EQ(prepare.code, 0) << prepare.output;
   EXPECT_NE(prepare.output.find("10 samples kept, 0 skipped, 0 problems"), std::string::npos) << prepare.output;
   EXPECT_NE(prepare.output.find("anchor w"), std::string::npos) << prepare.output;
@@ -78,13 +77,15 @@ TEST(CliData, PrepareRefusesOrSkipsACorruptImage) {
   test::write_text(corrupt, "not a png");
   const std::string options = "--subsets single-simple --test-per-subset 1 --threads 1";
 
-  const CliRun refuse = test::run_ragrasp(fmt::format("prepare {} {} {} --on-bad-data refuse", raw, dir / "refused", options));
+  const CliRun refuse =
+      test::run_ragrasp(fmt::format("prepare {} {} {} --on-bad-data refuse", raw, dir / "refused", options));
   EXPECT_EQ(refuse.code, 1) << refuse.output;
   EXPECT_EQ(refuse.output.rfind("ragrasp: ", 0), 0u) << refuse.output;
   EXPECT_NE(refuse.output.find(corrupt), std::string::npos) << refuse.output;
   EXPECT_FALSE(fs::exists(dir / "refused/dataset.json"));
 
-  const CliRun skip = test::run_ragrasp(fmt::format("prepare {} {} {} --on-bad-data skip", raw, dir / "skipped", options));
+  const CliRun skip =
+      test::run_ragrasp(fmt::format("prepare {} {} {} --on-bad-data skip", raw, dir / "skipped", options));
   ASSERT_EQ(skip.code, 0) << skip.output;
   EXPECT_NE(skip.output.find("2 samples kept, 1 skipped, 1 problems"), std::string::npos) << skip.output;
   EXPECT_NE(skip.output.find(corrupt), std::string::npos) << skip.output;
@@ -109,9 +110,10 @@ TEST(CliData, EvaluateReproducesTheStoredCase) {
   const nlohmann::json expected = test::read_json_file(eval_case + "/expected.json");
   for (const char* labels : {"labels_txt", "labels_xml"}) {
     const std::string json = dir / (std::string(labels) + ".json"), markdown = dir / (std::string(labels) + ".md");
-    const CliRun run = test::run_ragrasp(fmt::format("evaluate --predictions {0}/predictions.csv --labels {0}/{1} --json {2} "
-                                        "--markdown {3}",
-                                        eval_case, labels, json, markdown));
+    const CliRun run =
+        test::run_ragrasp(fmt::format("evaluate --predictions {0}/predictions.csv --labels {0}/{1} --json {2} "
+                                      "--markdown {3}",
+                                      eval_case, labels, json, markdown));
     ASSERT_EQ(run.code, 0) << run.output;
     EXPECT_NE(run.output.find("evaluate: 200 images"), std::string::npos) << run.output;
     EXPECT_NE(run.output.find("| All | 200 | 78.0 | 77.0 | 75.0 | 71.5 | 67.5 |"), std::string::npos) << run.output;
@@ -127,16 +129,16 @@ TEST(CliData, EvaluateNamesTheFileAndTheProblem) {
   TempDir dir("cli_eval_errors");
   const std::string eval_case = std::string(RAGRASP_TEST_DATA) + "/eval_case";
   const std::string missing = dir / "no_such_labels";
-  const CliRun no_labels = test::run_ragrasp(fmt::format("evaluate --predictions {}/predictions.csv --labels {} --json {}",
-                                            eval_case, missing, dir / "out.json"));
+  const CliRun no_labels = test::run_ragrasp(fmt::format(
+      "evaluate --predictions {}/predictions.csv --labels {} --json {}", eval_case, missing, dir / "out.json"));
   EXPECT_EQ(no_labels.code, 1);
   EXPECT_EQ(no_labels.output, fmt::format("ragrasp: {}: no such labels folder\n", missing));
   EXPECT_FALSE(fs::exists(dir / "out.json"));
 
   const std::string csv = dir / "bad.csv";
   test::write_text(csv, "image,cx,cy,w,h,theta_deg\n000001r,1,2,3\n");
-  const CliRun bad_csv = test::run_ragrasp(fmt::format("evaluate --predictions {} --labels {}/labels_txt --json {}", csv,
-                                          eval_case, dir / "out.json"));
+  const CliRun bad_csv = test::run_ragrasp(
+      fmt::format("evaluate --predictions {} --labels {}/labels_txt --json {}", csv, eval_case, dir / "out.json"));
   EXPECT_EQ(bad_csv.code, 1);
   EXPECT_NE(bad_csv.output.find(csv + ": line 2: expected 6 fields, got 4"), std::string::npos) << bad_csv.output;
 }

@@ -7,6 +7,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cli_runner.h"
+#include "parity_weights.h"
+#include "test_support.h"
 
 namespace ragrasp {
 namespace {
@@ -15,12 +17,10 @@ namespace fs = std::filesystem;
 using test::read_json_file;
 using test::run_ragrasp;
 
-const std::string kData = RAGRASP_TEST_DATA;
-const std::string kConfigs = kData + "/../../configs";
+const std::string kData = test::kTestData;
+using test::kConfigs;
 
-std::string temp(const std::string& name) {
-  return (fs::temp_directory_path() / ("ragrasp_cli_" + std::to_string(getpid()) + "_" + name)).string();
-}
+std::string temp(const std::string& name) { return test::temp_path("cli", name); }
 
 TEST(CliInfo, JsonOfOneModel) {
   const std::string json = temp("info.json");
@@ -51,10 +51,10 @@ TEST(CliInfo, BadConfigIsNamed) {
   EXPECT_NE(run.output.find("no-such-model.yaml: no such config file"), std::string::npos) << run.output;
 }
 
-// The same boxes through the CLI as the authors' code computes (shared/reference/ragt33_parity_expected.json).
+// The same boxes through the CLI as the authors' code computes (tests/data/ragt33_parity_expected.json).
 TEST(CliDetect, ParityThroughTheCli) {
-  const char* weights = std::getenv("RAGRASP_PARITY_WEIGHTS");
-  if (!weights || !*weights) GTEST_SKIP() << "RAGRASP_PARITY_WEIGHTS is unset: scripts/test.sh sets it when ../shared/reference holds ragt33_parity_weights.pth";
+  const char* weights = test::parity_weights();
+  if (!weights) GTEST_SKIP() << test::kNoParityWeights;
   const std::string json = temp("detect.json"), png = temp("detect.png");
   const std::string image = kData + "/example_sss_000009r_416.png";
   const auto run = run_ragrasp("detect --config " + kConfigs + "/ragt-3-3.yaml --weights " + weights + " --image " +
@@ -78,8 +78,8 @@ TEST(CliDetect, ParityThroughTheCli) {
 
 // An image of another size is letterboxed in and the boxes mapped back with --original-coords.
 TEST(CliDetect, OriginalCoordinatesOfAnotherSize) {
-  const char* weights = std::getenv("RAGRASP_PARITY_WEIGHTS");
-  if (!weights || !*weights) GTEST_SKIP() << "RAGRASP_PARITY_WEIGHTS is unset: scripts/test.sh sets it when ../shared/reference holds ragt33_parity_weights.pth";
+  const char* weights = test::parity_weights();
+  if (!weights) GTEST_SKIP() << test::kNoParityWeights;
   // 640x480 with the 416 example scaled into its top-left 640x640 square: the letterbox undoes it exactly.
   cv::Mat example = cv::imread(kData + "/example_sss_000009r_416.png"), big;
   cv::resize(example, big, cv::Size(640, 640), 0, 0, cv::INTER_CUBIC);

@@ -16,15 +16,17 @@
 #include <torch/csrc/jit/serialization/import.h>
 
 #include "cli_runner.h"
-#include "ragrasp/batchnorm_folding.h"
-#include "ragrasp/checkpoint.h"
-#include "ragrasp/config.h"
-#include "ragrasp/fused_attention.h"
-#include "ragrasp/image_tensor.h"
-#include "ragrasp/inference_engine.h"
-#include "ragrasp/predictor.h"
-#include "ragrasp/registry.h"
-#include "ragrasp/torchscript_export.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/deploy/batchnorm_folding.h"
+#include "ragrasp/deploy/fused_attention.h"
+#include "ragrasp/deploy/inference_engine.h"
+#include "ragrasp/deploy/predictor.h"
+#include "ragrasp/deploy/torchscript_export.h"
+#include "ragrasp/io/checkpoint.h"
+#include "ragrasp/io/image_tensor.h"
+#include "ragrasp/ram/registry.h"
+#include "ragrasp/runtime/device.h"
+#include "test_support.h"
 
 namespace ragrasp {
 namespace {
@@ -33,13 +35,11 @@ namespace fs = std::filesystem;
 using test::read_json_file;
 using test::run_ragrasp;
 
-const std::string kData = RAGRASP_TEST_DATA;
-const std::string kConfigs = kData + "/../../configs";
+const std::string kData = test::kTestData;
+using test::kConfigs;
 constexpr double kTolerance = 1e-4;
 
-std::string temp(const std::string& name) {
-  return (fs::temp_directory_path() / ("ragrasp_deploy_" + std::to_string(getpid()) + "_" + name)).string();
-}
+std::string temp(const std::string& name) { return test::temp_path("deploy", name); }
 
 Config small_config(const std::string& name, int size = 160) {
   Config c = load_config(kConfigs + "/" + name + ".yaml");
@@ -50,8 +50,8 @@ Config small_config(const std::string& name, int size = 160) {
 // A config file at another input size, for the CLI.
 std::string small_config_file(const std::string& name, int size = 160) {
   const std::string path = temp(name + "_" + std::to_string(size) + ".yaml");
-  std::ofstream(path) << "base: " << fs::absolute(kConfigs + "/" + name + ".yaml").string() << "\nmodel:\n  input_size: "
-                      << size << "\n";
+  std::ofstream(path) << "base: " << fs::absolute(kConfigs + "/" + name + ".yaml").string()
+                      << "\nmodel:\n  input_size: " << size << "\n";
   return path;
 }
 
@@ -98,6 +98,14 @@ std::set<std::string> eager_names(models::GraspNet& net) {
   return names;
 }
 
+// The parameter and buffer names of a TorchScript module.
+std::set<std::string> module_names(const torch::jit::Module& m) {
+  std::set<std::string> names;
+  for (const auto& p : m.named_parameters()) names.insert(p.name);
+  for (const auto& b : m.named_buffers()) names.insert(b.name);
+  return names;
+}
+
 // One model of each head.
 class EveryHead : public ::testing::TestWithParam<std::string> {};
 INSTANTIATE_TEST_SUITE_P(Deploy, EveryHead, ::testing::Values("rara-3", "rast-9", "ragt-2-3", "ragt-3-3"),
@@ -132,10 +140,7 @@ TEST_P(EveryHead, TracedModuleHoldsTheEagerNamesAndTakesAnyBatch) {
   models::GraspNet net = random_net(config.model);
   const AnchorConfig anchors = anchor_config_of(config.model);
   torch::jit::Module traced = trace_grasp_net(net, anchors, /*decode=*/false);
-  std::set<std::string> traced_names;
-  for (const auto& p : traced.named_parameters()) traced_names.insert(p.name);
-  for (const auto& b : traced.named_buffers()) traced_names.insert(b.name);
-  EXPECT_EQ(traced_names, eager_names(net));
+  EXPECT_EQ(module_names(traced), eager_names(net));
   // The tracer ran on a batch of one; a batch of three goes through the same graph.
   const auto x = torch::rand({3, 3, 160, 160});
   torch::NoGradGuard no_grad;
@@ -171,7 +176,7 @@ TEST_P(EveryHead, EveryInferencePathMatchesEager) {
     options.path = path;
     InferenceEngine engine(config.model, net, anchors, options);
     const torch::Tensor got = engine.raw(x);
-    ASSERT_EQ(got.sizes(), want.sizes()) << inference_path_name(path);
+    ASSERT_EQ(got.sizes(), want.sizes()) << name_of(path);
     EXPECT_LT(max_diff(got, want), kTolerance) << engine.description();
     EXPECT_LT(max_relative_diff(engine.decoded(x), want_boxes), kTolerance) << engine.description();
     // The single image of a batch of one as well (the engine was warmed up at batch 1, measured at 2).
@@ -216,18 +221,20 @@ TEST(InferenceEngine, OptionsAreCheckedAndNamed) {
     options.precision = precision;
     try {
       InferenceEngine(config.model, random_net(config.model), anchor_config_of(config.model), options);
-      FAIL() << precision_name(precision) << " ran on the CPU";
+      FAIL() << name_of(precision) << " ran on the CPU";
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find("needs a GPU"), std::string::npos) << e.what();
     }
   }
-  EXPECT_EQ(parse_inference_path("eager-optimized"), InferencePath::kEagerOptimized);
-  EXPECT_EQ(parse_precision("bf16"), Precision::kBFloat16);
+  EXPECT_EQ(parse_choice<InferencePath>("eager-optimized", "inference path"), InferencePath::kEagerOptimized);
+  EXPECT_EQ(parse_choice<Precision>("bf16", "precision"), Precision::kBFloat16);
   try {
-    parse_inference_path("fast");
+    parse_choice<InferencePath>("fast", "inference path");
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("allowed: eager, eager-optimized, torchscript"), std::string::npos);
+    EXPECT_NE(
+        std::string(e.what()).find("unknown inference path 'fast' (allowed: eager, eager-optimized or torchscript)"),
+        std::string::npos);
   }
   if (!torch::cuda::is_available()) EXPECT_THROW(parse_device("cuda"), std::invalid_argument);
   EXPECT_TRUE(parse_device("cpu").is_cpu());
@@ -296,10 +303,7 @@ TEST(CliExport, UnfrozenArchiveKeepsTheEagerNames) {
   EXPECT_FALSE(info.frozen);
   models::GraspNet net = build_model(config.model);
   load_checkpoint(weights, net, nullptr, "RARA-3");
-  std::set<std::string> names;
-  for (const auto& p : loaded.named_parameters()) names.insert(p.name);
-  for (const auto& b : loaded.named_buffers()) names.insert(b.name);
-  EXPECT_EQ(names, eager_names(net));
+  EXPECT_EQ(module_names(loaded), eager_names(net));
   const auto x = torch::rand({2, 3, 160, 160});
   torch::NoGradGuard no_grad;
   EXPECT_LT(max_diff(loaded.forward({x}).toTensor(), eager_raw(net, x)), kTolerance);
@@ -335,7 +339,8 @@ TEST(CliExport, DecodedArchiveAndTheExampleProgram) {
   cv::resize(example, big, cv::Size(640, 640), 0, 0, cv::INTER_CUBIC);
   const std::string image = temp("wide.png"), drawn = temp("best.png");
   cv::imwrite(image, big(cv::Rect(0, 0, 640, 480)));
-  const std::string command = std::string("'") + RAGRASP_BEST_GRASP_BINARY + "' " + out + " " + image + " " + drawn + " 2>&1";
+  const std::string command =
+      std::string("'") + RAGRASP_BEST_GRASP_BINARY + "' " + out + " " + image + " " + drawn + " 2>&1";
   std::string output;
   FILE* pipe = popen(command.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
@@ -345,8 +350,8 @@ TEST(CliExport, DecodedArchiveAndTheExampleProgram) {
   const auto at = output.find("best grasp: confidence");
   ASSERT_NE(at, std::string::npos) << output;
   double conf = 0, cx = 0, cy = 0, w = 0, h = 0, theta = 0;
-  ASSERT_EQ(std::sscanf(output.c_str() + at, "best grasp: confidence %lf cx %lf cy %lf w %lf h %lf theta %lf", &conf, &cx,
-                        &cy, &w, &h, &theta),
+  ASSERT_EQ(std::sscanf(output.c_str() + at, "best grasp: confidence %lf cx %lf cy %lf w %lf h %lf theta %lf", &conf,
+                        &cx, &cy, &w, &h, &theta),
             6)
       << output;
 
@@ -409,7 +414,8 @@ TEST(CliBench, PrintsEveryPathAndWritesTheJson) {
   const std::string json = temp("bench.json");
   const auto run = run_ragrasp("bench " + small_config_file("ragt-2-3") +
                                " --batches 1,2 --seconds 0 --min-runs 2 --train-batch 2 --train-steps 1 "
-                               "--data-images 2 --profile 5 --peak-size 256 --json " + json);
+                               "--data-images 2 --profile 5 --peak-size 256 --json " +
+                               json);
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("peak: a 256x256 float matrix product"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("| torchscript | 1 |"), std::string::npos) << run.output;

@@ -10,11 +10,12 @@
 #include <sstream>
 
 #include "cli_runner.h"
-#include "ragrasp/checkpoint.h"
-#include "ragrasp/config.h"
-#include "ragrasp/eigen_cam.h"
-#include "ragrasp/layer_probe.h"
-#include "ragrasp/registry.h"
+#include "ragrasp/analysis/eigen_cam.h"
+#include "ragrasp/analysis/layer_probe.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/io/checkpoint.h"
+#include "ragrasp/ram/registry.h"
+#include "test_support.h"
 
 namespace ragrasp {
 namespace {
@@ -22,14 +23,9 @@ namespace {
 namespace fs = std::filesystem;
 using test::run_ragrasp;
 
-const std::string kConfigs = fs::absolute(RAGRASP_TEST_DATA "/../../configs").lexically_normal().string();
+using test::kConfigs;
 
-std::string temp_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("ragrasp_explain_" + std::to_string(getpid()) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
+std::string temp_dir(const std::string& name) { return test::fresh_temp_dir("explain", name); }
 
 std::vector<std::string> names_of(const models::FeatureTaps& taps) {
   std::vector<std::string> names;

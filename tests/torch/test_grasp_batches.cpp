@@ -5,8 +5,9 @@
 #include <algorithm>
 #include <map>
 
-#include "ragrasp/grasp_batches.h"
-#include "ragrasp/image_tensor.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/io/grasp_batches.h"
+#include "ragrasp/io/image_tensor.h"
 #include "tiny_training_set.h"
 
 namespace ragrasp {

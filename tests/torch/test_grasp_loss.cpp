@@ -1,4 +1,4 @@
-// Tests of the three-term grasp loss (SPEC section 4): hand-computed values, empty batches, label weights,
+// Tests of the three-term grasp loss (docs/method.md §4): hand-computed values, empty batches, label weights,
 // gradients, and a random case against the formula written out directly.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -6,8 +6,8 @@
 #include <cmath>
 #include <vector>
 
-#include "ragrasp/anchor_coder.h"
-#include "ragrasp/grasp_loss.h"
+#include "ragrasp/ram/anchor_coder.h"
+#include "ragrasp/ram/grasp_loss.h"
 
 namespace ragrasp {
 namespace {
@@ -86,7 +86,8 @@ TEST(GraspLoss, NoPositivesGivesZeroNotNaN) {
   EXPECT_EQ(l.pos.item<double>(), 0);
   EXPECT_EQ(l.reg.item<double>(), 0);
   // L2 is the mean of ln(1 + e^x) over all 2*3*16 confidences.
-  const double l2 = torch::nn::functional::softplus(raw.detach().unflatten(1, {3, 6}).select(2, 0)).mean().item<double>();
+  const double l2 =
+      torch::nn::functional::softplus(raw.detach().unflatten(1, {3, 6}).select(2, 0)).mean().item<double>();
   EXPECT_NEAR(l.neg.item<double>(), l2, 1e-6);
   EXPECT_NEAR(l.total.item<double>(), 0.024 * l2, 1e-6);
   l.total.backward();
@@ -196,7 +197,7 @@ TEST(GraspLoss, NearestAssignmentLearnsTheClosestLabel) {
   t.candidates = torch::zeros({1, 1, 3, 5, 1, 2});
   t.candidate_weight = torch::zeros({1, 1, 3, 1, 2});
   t.candidate_valid = torch::zeros({1, 1, 3, 1, 2}, torch::kBool);
-  t.candidates[0][0][1].fill_(1);  // slot 0: all offsets 0 (weight 1); slot 1: all 1 (weight 0.5)
+  t.candidates[0][0][1].fill_(1);    // slot 0: all offsets 0 (weight 1); slot 1: all 1 (weight 0.5)
   t.candidates[0][0][2].fill_(0.8);  // slot 2 is empty: its exact match must not count
   t.candidate_weight[0][0][0][0][0] = 1;
   t.candidate_weight[0][0][1][0][0] = 0.5;

@@ -4,29 +4,48 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
-#include "ragrasp/config.h"
-#include "ragrasp/mixed_precision.h"
-#include "ragrasp/registry.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/ram/registry.h"
+#include "ragrasp/runtime/mixed_precision.h"
 
 namespace ragrasp {
 namespace {
 
 TEST(MixedPrecision, NamesRoundTripAndUnknownOnesAreRefused) {
   for (auto p : {Precision::kFloat32, Precision::kFloat16, Precision::kBFloat16})
-    EXPECT_EQ(parse_precision(precision_name(p)), p);
+    EXPECT_EQ(parse_choice<Precision>(name_of(p), "precision"), p);
   try {
-    parse_precision("fp64");
+    parse_choice<Precision>("fp64", "precision");
     FAIL() << "fp64 accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("allowed: fp32, fp16, bf16"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("unknown precision 'fp64' (allowed: fp32, fp16 or bf16)"), std::string::npos)
+        << e.what();
   }
+}
+
+// One rule for every CPU: bf16 where it has bf16 instructions, else fp32 and the reason; fp16 never.
+TEST(MixedPrecision, PrecisionForTheDevice) {
+  const torch::Device cpu(torch::kCPU);
+  for (const bool bf16 : {true, false}) {
+    EXPECT_EQ(precision_for(Precision::kFloat32, cpu, bf16).precision, Precision::kFloat32);
+    EXPECT_EQ(precision_for(Precision::kFloat32, cpu, bf16).fallback, "");
+    EXPECT_THROW(precision_for(Precision::kFloat16, cpu, bf16), std::invalid_argument);
+  }
+  EXPECT_EQ(precision_for(Precision::kBFloat16, cpu, true).precision, Precision::kBFloat16);
+  EXPECT_EQ(precision_for(Precision::kBFloat16, cpu, true).fallback, "");
+  const PrecisionChoice fallback = precision_for(Precision::kBFloat16, cpu, false);
+  EXPECT_EQ(fallback.precision, Precision::kFloat32);
+  EXPECT_NE(fallback.fallback.find("no bf16 instructions"), std::string::npos) << fallback.fallback;
+  // The default asks this CPU.
+  EXPECT_EQ(precision_for(Precision::kBFloat16, cpu).precision,
+            cpu_has_fast_bf16() ? Precision::kBFloat16 : Precision::kFloat32);
 }
 
 TEST(MixedPrecision, Bf16TrainingStepOnTheCpu) {
   torch::set_num_threads(2);
   for (Architecture arch : {Architecture::kRagt3, Architecture::kRast}) {
     ModelConfig m;
-    m.name = architecture_name(arch);
+    m.name = name_of(arch);
     m.architecture = arch;
     m.input_size = 64;
     m.dropout = 0;  // the same function in both passes
@@ -56,7 +75,7 @@ TEST(MixedPrecision, Bf16TrainingStepOnTheCpu) {
     mixed.to(torch::kFloat).square().mean().backward();
     int with_grad = 0;
     for (const auto& p : net->parameters()) {
-      if (!p.grad().defined()) continue;  // the encoder's unused template layer (SPEC section 6)
+      if (!p.grad().defined()) continue;  // the encoder's unused template layer (docs/method.md §6)
       EXPECT_EQ(p.grad().scalar_type(), torch::kFloat);
       EXPECT_TRUE(torch::isfinite(p.grad()).all().item<bool>());
       with_grad += p.grad().abs().sum().item<double>() > 0;

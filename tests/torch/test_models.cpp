@@ -9,10 +9,10 @@
 #include "models/global_transformer.h"
 #include "models/initialisation.h"
 #include "models/res_block.h"
-#include "ragrasp/config.h"
-#include "ragrasp/model_info.h"
-#include "ragrasp/registry.h"
-#include "ragrasp/weights.h"
+#include "ragrasp/analysis/model_info.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/io/weights.h"
+#include "ragrasp/ram/registry.h"
 
 namespace ragrasp {
 namespace {
@@ -46,11 +46,11 @@ TEST(ModelZoo, TableOneSettings) {
   const auto rast9 = load_config(kConfigs + "/rast-9.yaml");
   EXPECT_EQ(rast9.model.name, "RAST-9");
   EXPECT_EQ(rast9.train.batch_size, 75);
-  EXPECT_DOUBLE_EQ(rast9.train.lambda_neg, 0.002);
+  EXPECT_DOUBLE_EQ(rast9.train.loss.neg, 0.002);
   EXPECT_DOUBLE_EQ(rast9.train.optimizer.beta2, 0.99);
   const auto ragt = load_config(kConfigs + "/ragt-3-15.yaml");
   EXPECT_EQ(ragt.train.batch_size, 75);
-  EXPECT_DOUBLE_EQ(ragt.train.lambda_neg, 0.006);
+  EXPECT_DOUBLE_EQ(ragt.train.loss.neg, 0.006);
   EXPECT_DOUBLE_EQ(ragt.model.anchor_w, 85.72);
 }
 
@@ -107,8 +107,8 @@ struct SizeTarget {
 };
 
 TEST(ModelZoo, SizesMeetTableTwo) {
-  const SizeTarget targets[] = {{"ragt-3-3", 17.77e6, 8.39}, {"ragt-2-3", 17.94e6, 6.88},
-                                {"rast-3", 19.64e6, 10.55}, {"rara-3", 17.96e6, 13.45}};
+  const SizeTarget targets[] = {
+      {"ragt-3-3", 17.77e6, 8.39}, {"ragt-2-3", 17.94e6, 6.88}, {"rast-3", 19.64e6, 10.55}, {"rara-3", 17.96e6, 13.45}};
   for (const auto& t : targets) {
     const auto config = load_config(kConfigs + "/" + t.config + ".yaml").model;
     auto net = build_model(config);
@@ -147,8 +147,8 @@ TEST(ModelZoo, RagtThreeLayoutIsTheAuthorsLayout) {
 TEST(ModelZoo, SinusoidalCodeIsTheStoredOne) {
   const auto pe = models::sinusoidal_position_code(169, 240);
   EXPECT_EQ(pe.sizes(), (std::vector<int64_t>{1, 169, 240}));
-  EXPECT_NEAR(pe[0][0][0].item<double>(), 0.0, 1e-7);   // sin(0)
-  EXPECT_NEAR(pe[0][0][1].item<double>(), 1.0, 1e-7);   // cos(0)
+  EXPECT_NEAR(pe[0][0][0].item<double>(), 0.0, 1e-7);  // sin(0)
+  EXPECT_NEAR(pe[0][0][1].item<double>(), 1.0, 1e-7);  // cos(0)
   EXPECT_NEAR(pe[0][5][0].item<double>(), std::sin(5.0), 1e-6);
   EXPECT_NEAR(pe[0][5][3].item<double>(), std::cos(5.0 / std::pow(10000.0, 2.0 / 240)), 1e-6);
 }
@@ -158,7 +158,7 @@ TEST(Initialisation, ZeroResidualStartsAResBlockAsItsShortcut) {
   models::ResBlock block(models::ResBlockOptions(8, 4));
   const auto x = torch::randn({2, 8, 5, 5});
   EXPECT_FALSE(torch::allclose(block->forward(x), torch::silu(x), 1e-4, 1e-4));
-  EXPECT_EQ(models::initialise(*block, models::Initialisation::kZeroResidual), 1);
+  EXPECT_EQ(models::initialise(*block, Initialisation::kZeroResidual), 1);
   EXPECT_TRUE(torch::allclose(block->forward(x), torch::silu(x)));
 }
 
@@ -170,7 +170,7 @@ TEST(Initialisation, ZeroResidualChangesOnlyTheResidualBranchScales) {
   config.input_size = 128;
   torch::manual_seed(5);
   auto plain = build_model(config);
-  config.init = models::Initialisation::kZeroResidual;
+  config.init = Initialisation::kZeroResidual;
   torch::manual_seed(5);
   auto zeroed = build_model(config);
   const auto plain_params = plain->named_parameters();
@@ -186,7 +186,7 @@ TEST(Initialisation, ZeroResidualChangesOnlyTheResidualBranchScales) {
   };
   for (const auto& name : changed)
     EXPECT_TRUE(ends_with(name, "res_conv_block.4.weight") || ends_with(name, "red_1x1.block.norm.weight")) << name;
-  EXPECT_EQ(models::initialise(*plain, models::Initialisation::kPytorch), 0);
+  EXPECT_EQ(models::initialise(*plain, Initialisation::kPytorch), 0);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // Parity with the authors' code: their RAGT-3/3 checkpoint layout, loaded by name, computes the raw head
-// output and the decoded boxes that their Python model computes (shared/reference/ragt33_parity_*).
+// output and the decoded boxes that their Python model computes (parity_weights.h,
+// tests/data/ragt33_parity_expected.json).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -7,21 +8,18 @@
 
 #include <nlohmann/json.hpp>
 
-#include "ragrasp/anchor_coder.h"
-#include "ragrasp/config.h"
-#include "ragrasp/image_tensor.h"
-#include "ragrasp/registry.h"
-#include "ragrasp/weights.h"
+#include "parity_weights.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/io/image_tensor.h"
+#include "ragrasp/io/weights.h"
+#include "ragrasp/ram/anchor_coder.h"
+#include "ragrasp/ram/registry.h"
 
 namespace ragrasp {
 namespace {
 
 const std::string kData = RAGRASP_TEST_DATA;
-
-const char* parity_weights() {
-  const char* path = std::getenv("RAGRASP_PARITY_WEIGHTS");
-  return path && *path ? path : nullptr;
-}
 
 nlohmann::json expected() {
   std::ifstream in(kData + "/ragt33_parity_expected.json");
@@ -31,12 +29,10 @@ nlohmann::json expected() {
 class Parity : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!parity_weights())
-      GTEST_SKIP() << "RAGRASP_PARITY_WEIGHTS is unset: it names the 71 MB ragt33_parity_weights.pth, which "
-                      ".ci/run passes from shared/reference";
+    if (!test::parity_weights()) GTEST_SKIP() << test::kNoParityWeights;
     config_ = load_config(kData + "/../../configs/ragt-3-3.yaml").model;
     net_ = build_model(config_);
-    const auto summary = load_weights(net_, parity_weights(), config_.name);
+    const auto summary = load_weights(net_, test::parity_weights(), config_.name);
     ASSERT_EQ(summary.kind, "the authors' model");
     net_->eval();
     torch::NoGradGuard no_grad;

@@ -10,11 +10,12 @@
 #include <sstream>
 
 #include "cli_runner.h"
-#include "ragrasp/config.h"
-#include "ragrasp/file_io.h"
-#include "ragrasp/model_table.h"
-#include "ragrasp/run_folder.h"
-#include "ragrasp/sweep_report.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/report/model_table.h"
+#include "ragrasp/report/run_results.h"
+#include "ragrasp/report/sweep_report.h"
+#include "test_support.h"
 
 namespace ragrasp {
 namespace {
@@ -22,14 +23,9 @@ namespace {
 namespace fs = std::filesystem;
 using test::run_ragrasp;
 
-const std::string kConfigs = fs::absolute(RAGRASP_TEST_DATA "/../../configs").lexically_normal().string();
+using test::kConfigs;
 
-std::string temp_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("ragrasp_reports_" + std::to_string(getpid()) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
+std::string temp_dir(const std::string& name) { return test::fresh_temp_dir("reports", name); }
 
 std::string read_text(const std::string& path) {
   std::ifstream in(path);
@@ -40,18 +36,6 @@ std::string read_text(const std::string& path) {
 
 bool has_line(const std::string& text, const std::string& line) {
   return ("\n" + text).find("\n" + line + "\n") != std::string::npos;
-}
-
-SweepResult counts(int images, std::array<int, 5> angle, std::array<int, 5> iou) {
-  SweepResult r;
-  r.images = images;
-  r.angle_correct = angle;
-  r.iou_correct = iou;
-  for (int i = 0; i < 5; ++i) {
-    r.angle_accuracy[i] = static_cast<double>(angle[i]) / images;
-    r.iou_accuracy[i] = static_cast<double>(iou[i]) / images;
-  }
-  return r;
 }
 
 // A finished run as the trainer leaves it: results.json through the trainer's own writer and, when
@@ -71,16 +55,16 @@ void write_run(const fs::path& dir, const std::string& config, const SweepResult
   r.mean = mean_of_subsets({sss, nss});
   r.overall = r.mean;
   write_results(dir.string(), r);
-  if (with_config) write_file_atomically((dir / "config.yaml").string(), resolved_config_yaml(c));
+  if (with_config) write_file_atomically((dir / "config.yaml").string(), config_to_yaml(c));
 }
 
-// RAGT-3/3 gets the paper's RAGT-3/3 figures (SPEC section 5); the others round numbers.
-const SweepResult kRagt33Sss = counts(500, {497, 496, 496, 488, 420}, {497, 494, 492, 488, 480});
-const SweepResult kRagt33Nss = counts(500, {493, 492, 492, 482, 394}, {493, 490, 488, 484, 475});
-const SweepResult kRagt39Sss = counts(500, {490, 485, 480, 470, 400}, {490, 480, 470, 460, 450});
-const SweepResult kRagt39Nss = counts(500, {480, 475, 470, 460, 380}, {480, 470, 460, 450, 440});
-const SweepResult kRast9Sss = counts(500, {488, 480, 470, 450, 350}, {488, 470, 460, 440, 420});
-const SweepResult kRast9Nss = counts(500, {486, 470, 460, 440, 340}, {486, 480, 460, 430, 400});
+// RAGT-3/3 gets the paper's RAGT-3/3 figures (docs/method.md §5); the others round numbers.
+const SweepResult kRagt33Sss = test::sweep_counts(500, {497, 496, 496, 488, 420}, {497, 494, 492, 488, 480});
+const SweepResult kRagt33Nss = test::sweep_counts(500, {493, 492, 492, 482, 394}, {493, 490, 488, 484, 475});
+const SweepResult kRagt39Sss = test::sweep_counts(500, {490, 485, 480, 470, 400}, {490, 480, 470, 460, 450});
+const SweepResult kRagt39Nss = test::sweep_counts(500, {480, 475, 470, 460, 380}, {480, 470, 460, 450, 440});
+const SweepResult kRast9Sss = test::sweep_counts(500, {488, 480, 470, 450, 350}, {488, 470, 460, 440, 420});
+const SweepResult kRast9Nss = test::sweep_counts(500, {486, 470, 460, 440, 340}, {486, 480, 460, 430, 400});
 
 // A sweep of seven models of two architectures: three done, one failed by the script, one pending, one
 // done without results.json and one done with a results.json that does not parse.
@@ -113,7 +97,7 @@ TEST(SweepReport, Table3RunsAndChartOfAMixedSweep) {
   EXPECT_TRUE(has_line(md, "# Sweep report: " + fs::path(dir).filename().string())) << md;
   EXPECT_TRUE(has_line(md,
                        "7 models: 3 done, 3 failed, 1 pending. Accuracy of the most confident grasp of each "
-                       "test image, correct within 30 deg and at IoU >= 0.25 of some label (SPEC section 5)."))
+                       "test image, correct within 30 deg and at IoU >= 0.25 of some label (docs/method.md §5)."))
       << md;
   const std::string table3 =
       "## Accuracy (the paper's Table 3)\n\n"
@@ -248,14 +232,9 @@ TEST(SweepReport, BadTsvIsNamed) {
   fs::remove_all(dir);
 }
 
-ModelInfo info(const std::string& model, int64_t parameters, int64_t conv_macs, int64_t linear_macs) {
-  ModelInfo i;
-  i.model = model;
-  i.parameters = parameters;
-  i.macs.conv = conv_macs;
-  i.macs.linear = linear_macs;
-  i.input_size = 416;
-  return i;
+ModelTableRow row(const std::string& model, int64_t parameters, int64_t conv_macs, int64_t linear_macs,
+                  std::optional<BenchBest> bench) {
+  return {model, parameters, conv_macs + linear_macs, 416, std::move(bench)};
 }
 
 TEST(ModelTable, Table2RowsWithAndWithoutBench) {
@@ -271,8 +250,8 @@ TEST(ModelTable, Table2RowsWithAndWithoutBench) {
   EXPECT_EQ(best->path, "torchscript");
   EXPECT_DOUBLE_EQ(best->images_per_s, 12.34);
 
-  const std::string md = model_table_markdown({{info("RAGT-3/3", 17765890, 8000000000, 390000000), best},
-                                               {info("RAGT-3/1", 17740000, 7990000000, 390000000), std::nullopt}});
+  const std::string md = model_table_markdown({row("RAGT-3/3", 17765890, 8000000000, 390000000, best),
+                                               row("RAGT-3/1", 17740000, 7990000000, 390000000, std::nullopt)});
   EXPECT_EQ(md,
             "Parameters as PyTorch counts them; GMACs of one forward pass at the config's input size (416 px), "
             "counted as the paper's thop does; images/s: the fastest path of `ragrasp bench` at batch 1 on this "

@@ -1,7 +1,8 @@
 // Tests of the reader for Python torch.save state dicts.
 //
-// tiny_state_dict.pth, tiny_state_dict_expected.json and ragt33_state_dict_keys.json are copies of
-// /work/shared/reference/. The other files in tests/data were written by Python's torch 1.13 with this
+// tiny_state_dict.pth, tiny_state_dict_expected.json and ragt33_state_dict_keys.json are the reference files
+// that came with the authors' checkpoint layout (a small checkpoint saved as theirs are, every value of it, and
+// their RAGT-3/3 key list). The other files in tests/data were written by Python's torch 1.13 with this
 // script, which also wrote python_checkpoints_expected.json (every key, dtype, shape, value,
 // requires_grad and `_metadata` version, as Python reads them):
 //
@@ -54,7 +55,8 @@
 //   torch.save(torch.nn.Linear(2, 2), "pickled_module.pth")
 //   torch.jit.save(torch.jit.script(torch.nn.Linear(2, 2)), "torchscript_module.pt")
 //   json.dump(expected, open("python_checkpoints_expected.json", "w"), indent=1)
-#include "ragrasp/state_dict_reader.h"
+#include "parity_weights.h"
+#include "ragrasp/io/state_dict_reader.h"
 
 #include <caffe2/serialize/inline_container.h>
 #include <gtest/gtest.h>
@@ -91,9 +93,7 @@ std::string read_bytes(const std::string& path) {
   return s.str();
 }
 
-void write_bytes(const std::string& path, const std::string& bytes) {
-  std::ofstream(path, std::ios::binary) << bytes;
-}
+void write_bytes(const std::string& path, const std::string& bytes) { std::ofstream(path, std::ios::binary) << bytes; }
 
 // A fresh directory, removed with everything in it at the end of the test. In memory where /dev/shm
 // exists: the tests below write thousands of small files.
@@ -359,11 +359,10 @@ TEST(StateDictReader, PickledModuleIsNotAStateDict) {
                   "TorchScript archive (torch.jit.save), load it with torch::jit::load");
 }
 
-// The authors' RAGT-3/3 checkpoint (71 MB, kept out of the repository): set RAGRASP_PARITY_WEIGHTS to
-// its path, e.g. /work/shared/reference/ragt33_parity_weights.pth.
+// The authors'-format RAGT-3/3 checkpoint (parity_weights.h).
 TEST(StateDictReader, ParityCheckpointHasTheAuthorsKeys) {
-  const char* weights = std::getenv("RAGRASP_PARITY_WEIGHTS");
-  if (!weights || !*weights) GTEST_SKIP() << "set RAGRASP_PARITY_WEIGHTS to ragt33_parity_weights.pth to run this test";
+  const char* weights = ragrasp::test::parity_weights();
+  if (!weights) GTEST_SKIP() << ragrasp::test::kNoParityWeights;
   const auto start = std::chrono::steady_clock::now();
   const PythonStateDict sd = read_python_state_dict(weights);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -9,16 +9,17 @@
 #include <sstream>
 
 #include "cli_runner.h"
-#include "ragrasp/anchor_coder.h"
-#include "ragrasp/checkpoint.h"
-#include "ragrasp/file_io.h"
-#include "ragrasp/grasp_batches.h"
-#include "ragrasp/grasp_loss.h"
-#include "ragrasp/mixed_precision.h"
-#include "ragrasp/predictor.h"
-#include "ragrasp/registry.h"
-#include "ragrasp/trainer.h"
 #include "datasets/label_io.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/deploy/predictor.h"
+#include "ragrasp/io/checkpoint.h"
+#include "ragrasp/io/grasp_batches.h"
+#include "ragrasp/ram/anchor_coder.h"
+#include "ragrasp/ram/grasp_loss.h"
+#include "ragrasp/ram/registry.h"
+#include "ragrasp/runtime/mixed_precision.h"
+#include "ragrasp/train/run_folder.h"
+#include "ragrasp/train/trainer.h"
 #include "tiny_training_set.h"
 
 namespace ragrasp {
@@ -32,7 +33,8 @@ std::string tiny_config(const std::string& dir, int epochs, const std::string& m
   fs::create_directories(dir);
   const std::string path = dir + "/tiny.yaml";
   std::ofstream(path) << "base: " << fs::absolute(RAGRASP_TEST_DATA "/../../configs/ragt-3-3.yaml").string() << "\n"
-                      << "model:\n  name: TINY-RAGT/3\n  input_size: " << testing::kTinyInput << "\n" << model_keys
+                      << "model:\n  name: TINY-RAGT/3\n  input_size: " << testing::kTinyInput << "\n"
+                      << model_keys
                       << "  head:\n    downsample1_hidden: 32\n    downsample1_out: 32\n    convset1_out: 32\n"
                       << "    downsample2_hidden: 32\n    downsample2_out: 32\n    width: 32\n    ffn_dim: 64\n"
                       << "train:\n  batch_size: 4\n  epochs: " << epochs << "\n  seed: 5\n";
@@ -79,7 +81,7 @@ TEST(Trainer, LossFallsOverAFewStepsOnATinyBatch) {
   const Batch batch = *batches.next();
   const AnchorConfig anchors = anchor_config_of(config.model);
   const AnchorTargets targets = encode_targets(batch.labels, anchors);
-  const LossWeights weights{config.train.lambda_pos, config.train.lambda_neg, config.train.lambda_reg};
+  const LossWeights weights{config.train.loss.pos, config.train.loss.neg, config.train.loss.reg};
   std::vector<double> losses;
   for (int step = 0; step < 8; ++step) {
     const LossTerms terms = grasp_loss(net->forward(batch.images), targets, weights);
@@ -208,7 +210,18 @@ TEST(Trainer, AveragedBf16RunResumesExactly) {
   expect_same_final_weights(straight, resumed);
   const Config used = load_config(straight + "/config.yaml");
   EXPECT_EQ(used.train.ema_decay, 0.9);
-  EXPECT_EQ(used.train.precision, Precision::kBFloat16);
+  // The precision the run trained in: bf16 where this CPU has bf16 instructions; else fp32, and the run says
+  // why in its log, run.json and results.md.
+  const std::string fallback = read_run_record(straight).precision_fallback;
+  if (cpu_has_fast_bf16()) {
+    EXPECT_EQ(used.train.precision, Precision::kBFloat16);
+    EXPECT_EQ(fallback, "");
+  } else {
+    EXPECT_EQ(used.train.precision, Precision::kFloat32);
+    EXPECT_NE(fallback.find("no bf16 instructions"), std::string::npos) << fallback;
+    EXPECT_NE(log1.str().find("train.precision: " + fallback), std::string::npos) << log1.str();
+    EXPECT_NE(read_text(straight + "/results.md").find("Note: train.precision: " + fallback), std::string::npos);
+  }
 
   auto average = build_model(used.model), raw = build_model(used.model), again = build_model(used.model);
   load_checkpoint(straight + "/last.ckpt", average, nullptr, used.model.name, &raw);
@@ -233,7 +246,7 @@ TEST(Trainer, AveragedBf16RunResumesExactly) {
 
 // train.fp32_epochs: the epochs it counts train in fp32 whatever train.precision says, the later ones in that.
 TEST(Trainer, Fp32EpochsComeBeforeTheConfiguredPrecision) {
-  if (!cpu_has_fast_bf16()) GTEST_SKIP() << "no bf16 instructions here: the trainer would stay in fp32 throughout";
+  const bool bf16 = cpu_has_fast_bf16();  // without bf16 instructions every epoch trains in fp32
   const std::string root = testing::TinyTrainingSet::get().root + "/runs-fp32-epochs";
   auto train = [&](const std::string& dir, const std::string& precision) {
     const std::string path = tiny_config(root + "/" + dir, 2);
@@ -250,10 +263,15 @@ TEST(Trainer, Fp32EpochsComeBeforeTheConfiguredPrecision) {
   ASSERT_EQ(f.size(), 2u);
   ASSERT_EQ(b.size(), 2u);
   EXPECT_EQ(f[0].loss, a[0].loss);  // epoch 1 in fp32
-  EXPECT_NE(f[1].loss, a[1].loss);  // epoch 2 in bf16
+  if (bf16)
+    EXPECT_NE(f[1].loss, a[1].loss);  // epoch 2 in bf16
+  else
+    EXPECT_EQ(f[1].loss, a[1].loss);  // epoch 2 in fp32 too
   EXPECT_EQ(b[1].loss, a[1].loss);
   expect_same_final_weights(fp32, both);
   EXPECT_EQ(load_config(first + "/config.yaml").train.fp32_epochs, 1);
+  EXPECT_EQ(load_config(first + "/config.yaml").train.precision, bf16 ? Precision::kBFloat16 : Precision::kFloat32);
+  EXPECT_EQ(read_run_record(first).precision_fallback.empty(), bf16);
 }
 
 // model.init and train.assignment reach the training: each changes the loss of the first epoch (the tiny
@@ -277,7 +295,7 @@ TEST(Trainer, InitAndAssignmentOptionsReachTheTraining) {
   EXPECT_NE(c[0].loss_reg, p[0].loss_reg);
   EXPECT_NE(z[0].loss, p[0].loss);
   EXPECT_EQ(load_config(central + "/config.yaml").train.assignment, LabelAssignment::kCentral);
-  EXPECT_EQ(load_config(zeroed + "/config.yaml").model.init, models::Initialisation::kZeroResidual);
+  EXPECT_EQ(load_config(zeroed + "/config.yaml").model.init, Initialisation::kZeroResidual);
   EXPECT_EQ(load_config(plain + "/config.yaml").train.assignment, LabelAssignment::kLast);
 }
 
@@ -286,7 +304,7 @@ TEST(Trainer, ResumeFromACorruptCheckpointNamesTheFile) {
   const fs::path dir = fs::path(testing::TinyTrainingSet::get().root) / "corrupt-run";
   fs::remove_all(dir);
   const Config config = load_config(tiny_config(dir.string(), 1));
-  write_file_atomically((dir / "config.yaml").string(), resolved_config_yaml(config));
+  write_file_atomically((dir / "config.yaml").string(), config_to_yaml(config));
   write_run_record(dir.string(), tiny_record());
   write_file_atomically((dir / "epochs.csv").string(), epochs_csv({EpochRow{1}}));
   std::ofstream(dir / "last.ckpt", std::ios::binary) << "PK\x03\x04 not the rest of a zip archive";

@@ -8,7 +8,7 @@
 
 #include "../base/tiny_nbmod_tree.h"
 #include "datasets/prepare.h"
-#include "ragrasp/training_data.h"
+#include "ragrasp/train/training_data.h"
 
 namespace ragrasp {
 namespace {

@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
-#include "ragrasp/config.h"
-#include "ragrasp/registry.h"
-#include "ragrasp/weight_average.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/ram/registry.h"
+#include "ragrasp/train/weight_average.h"
 
 namespace ragrasp {
 namespace {

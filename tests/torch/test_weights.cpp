@@ -5,10 +5,12 @@
 #include <filesystem>
 #include <fstream>
 
-#include "ragrasp/checkpoint.h"
-#include "ragrasp/config.h"
-#include "ragrasp/registry.h"
-#include "ragrasp/weights.h"
+#include "parity_weights.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/io/checkpoint.h"
+#include "ragrasp/io/weights.h"
+#include "ragrasp/ram/registry.h"
+#include "test_support.h"
 
 namespace ragrasp {
 namespace {
@@ -101,7 +103,7 @@ TEST(Weights, CheckpointRoundTripAndRefusals) {
   torch::optim::AdamW optimizer(net->parameters(), torch::optim::AdamWOptions(1e-3));
   CheckpointMeta meta;
   meta.model = config.name;
-  meta.architecture = architecture_name(config.architecture);
+  meta.architecture = name_of(config.architecture);
   meta.anchors = config.anchors;
   meta.input_size = config.input_size;
   meta.anchor_w = 80.5;
@@ -149,8 +151,8 @@ TEST(Weights, CheckpointRoundTripAndRefusals) {
 }
 
 TEST(Weights, ParityCheckpointRefusesAnotherModel) {
-  const char* path = std::getenv("RAGRASP_PARITY_WEIGHTS");
-  if (!path || !*path) GTEST_SKIP() << "RAGRASP_PARITY_WEIGHTS is unset: scripts/test.sh sets it when ../shared/reference holds ragt33_parity_weights.pth";
+  const char* path = test::parity_weights();
+  if (!path) GTEST_SKIP() << test::kNoParityWeights;
   auto nine = build_model(load_config(kConfigs + "/ragt-3-9.yaml").model);
   EXPECT_THROW(load_weights(nine, path, "RAGT-3/9"), std::runtime_error);
   auto rast = build_model(load_config(kConfigs + "/rast-3.yaml").model);

@@ -1,0 +1,36 @@
+#pragma once
+// What `ragrasp info` reports about a model: parameter counts and multiply-accumulates.
+#include <cstdint>
+#include <string>
+
+#include "models/grasp_net.h"
+#include "ragrasp/core/config.h"
+
+namespace ragrasp {
+
+// Multiply-accumulates of one forward pass, by kind of operator. `counted()` follows the convention of
+// the `thop` profiler behind the paper's Table 2: convolutions and nn.Linear layers; the attention
+// products (query x key, weights x value) are reported apart.
+struct MacCount {
+  int64_t conv = 0, linear = 0, attention = 0;
+  int64_t counted() const { return conv + linear; }
+};
+
+struct ModelInfo {
+  std::string model;
+  int64_t parameters = 0;       // every registered parameter, as PyTorch counts them
+  int64_t parameters_used = 0;  // without the unused template layers of the global transformers
+  MacCount macs;
+  int grid = 0;  // grid cells per side
+  int anchors = 0;
+  int input_size = 0;
+};
+
+// Counts by tracing one forward pass on a 1 x 3 x S x S input in eval mode.
+MacCount count_macs(models::GraspNet& net, int input_size);
+ModelInfo describe_model(const ModelConfig& config, models::GraspNet& net);
+
+// A parameter of the unused template layer (`...transformer_encoder_layer.*`).
+bool is_template_parameter(const std::string& name);
+
+}  // namespace ragrasp

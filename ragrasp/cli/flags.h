@@ -1,0 +1,65 @@
+#pragma once
+// The flags that several verbs share, spelt and checked the same way in each: --device and --threads (every
+// verb that runs a model), and --path, --precision, --channels-last (detect, evaluate, bench). Their defaults
+// are the fast ones: the GPU when there is one, a torch thread per hardware thread, the optimised
+// TorchScript path, float32, channels-last where it pays.
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+#include "ragrasp/core/choices.h"
+#include "ragrasp/deploy/inference_engine.h"
+#include "ragrasp/runtime/device.h"
+
+namespace ragrasp::cli {
+
+struct DeviceFlags {
+  std::string device = "auto";
+  int threads = 0;
+
+  void add_to(CLI::App* cmd) {
+    cmd->add_option("--device", device, kDeviceHelp)->capture_default_str();
+    cmd->add_option("--threads", threads, "torch threads; 0: one per hardware thread")->capture_default_str();
+  }
+
+  // Parses --device and sets torch's thread count (std::invalid_argument names a bad value).
+  torch::Device apply() const {
+    const torch::Device d = parse_device(device);
+    try {
+      configure_torch_threads(threads);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--threads: ") + e.what());
+    }
+    return d;
+  }
+};
+
+struct InferenceFlags {
+  std::string path = "torchscript";
+  std::string precision = "fp32";
+  std::string channels_last = "auto";
+  DeviceFlags runtime;
+
+  // Registers the flags on `cmd`; with_path false leaves out --path (bench measures every path).
+  void add_to(CLI::App* cmd, bool with_path = true) {
+    if (with_path)
+      cmd->add_option("--path", path, "Inference path: " + choice_list<InferencePath>())->capture_default_str();
+    runtime.add_to(cmd);
+    cmd->add_option("--precision", precision, "fp32, or on a GPU fp16 / bf16 (mixed precision)")->capture_default_str();
+    cmd->add_option("--channels-last", channels_last, "auto (GPU, and eager-optimized on the CPU), on, off")
+        ->check(CLI::IsMember({"auto", "on", "off"}))
+        ->capture_default_str();
+  }
+
+  // Parses the flags (std::invalid_argument names a bad value) and sets torch's thread count.
+  InferenceOptions options() const {
+    InferenceOptions o;
+    o.path = parse_choice<InferencePath>(path, "inference path");
+    o.device = runtime.apply();
+    o.precision = parse_choice<Precision>(precision, "precision");
+    o.channels_last = channels_last == "auto" ? -1 : channels_last == "on" ? 1 : 0;
+    return o;
+  }
+};
+
+}  // namespace ragrasp::cli

@@ -1,0 +1,383 @@
+#include "ragrasp/core/config.h"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <functional>
+#include <set>
+#include <sstream>
+#include <type_traits>
+#include <vector>
+
+namespace ragrasp {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+template <typename T>
+using Check = std::function<bool(const T&)>;
+
+template <typename T>
+Check<T> positive() {
+  return [](const T& v) { return v > 0; };
+}
+
+template <typename T>
+Check<T> non_negative() {
+  return [](const T& v) { return v >= 0; };
+}
+
+Check<double> in_unit_interval() {
+  return [](const double& v) { return v >= 0 && v < 1; };
+}
+
+// The schema: every key of a config in file order, with its type (the field's), its default (the struct's)
+// and what is allowed. The reader (YAML -> Config) and the writer (Config -> YAML) both walk it, so that they
+// cannot drift apart. A visitor V has:
+//   value(key, field, check, allowed)   a scalar; `check` and `allowed` are for the reader
+//   choice(key, field)                  an enum, by its names (ragrasp/core/choices.h)
+//   section(key, visit)                 a nested mapping, walked by visit(V&)
+//   kReads                              whether the walk fills the config (the reader) or reads it
+template <typename V>
+void visit_model(V& v, ModelConfig& m) {
+  v.value("name", m.name, Check<std::string>(), "");
+  v.choice("architecture", m.architecture);
+  v.value("anchors", m.anchors, positive<int>(), "an integer k >= 1");
+  v.value("anchor_w", m.anchor_w, positive<double>(), "a positive width in input pixels");
+  v.value("anchor_h", m.anchor_h, positive<double>(), "a positive height in input pixels");
+  v.value("input_size", m.input_size, Check<int>([](const int& s) { return s >= 64 && s % 32 == 0; }),
+          "a multiple of 32, at least 64");
+  v.value("dropout", m.dropout, in_unit_interval(), "in [0, 1)");
+  v.value("pretrained", m.pretrained, Check<std::string>(), "");
+  v.choice("init", m.init);
+  // The architecture decides which head keys there are; the reader has read it by now.
+  if constexpr (V::kReads) m.head = head_defaults(m.architecture);
+  v.section("head", [&](V& head) {
+    for (auto& [key, width] : m.head) head.value(key, width, positive<int>(), "a positive width");
+  });
+}
+
+template <typename V>
+void visit_train(V& v, TrainConfig& t) {
+  v.value("batch_size", t.batch_size, positive<int>(), "a positive integer");
+  v.value("epochs", t.epochs, positive<int>(), "a positive integer");
+  v.value("lambda_pos", t.loss.pos, non_negative<double>(), "a number >= 0");
+  v.value("lambda_neg", t.loss.neg, non_negative<double>(), "a number >= 0");
+  v.value("lambda_reg", t.loss.reg, non_negative<double>(), "a number >= 0");
+  v.value("seed", t.seed, Check<unsigned>(), "");
+  v.value("ema_decay", t.ema_decay, in_unit_interval(), "in [0, 1) (0: no average)");
+  v.choice("precision", t.precision);
+  v.value("fp32_epochs", t.fp32_epochs, non_negative<int>(), "a number of epochs >= 0");
+  v.choice("assignment", t.assignment);
+  v.section("optimizer", [&](V& o) {
+    o.value("lr", t.optimizer.lr, positive<double>(), "a positive learning rate");
+    o.value("beta1", t.optimizer.beta1, in_unit_interval(), "in [0, 1)");
+    o.value("beta2", t.optimizer.beta2, in_unit_interval(), "in [0, 1)");
+    o.value("eps", t.optimizer.eps, positive<double>(), "a positive number");
+    o.value("weight_decay", t.optimizer.weight_decay, non_negative<double>(), "a number >= 0");
+    o.value("clip_grad_norm", t.optimizer.clip_grad_norm, non_negative<double>(), "a number >= 0 (0: no clipping)");
+  });
+  v.section("schedule", [&](V& s) {
+    s.choice("decay", t.schedule.decay);
+    s.value("warmup_steps", t.schedule.warmup_steps, non_negative<std::int64_t>(), "a number of steps >= 0");
+    s.value("final_ratio", t.schedule.final_ratio, Check<double>([](const double& r) { return r >= 0 && r <= 1; }),
+            "in [0, 1]");
+  });
+  v.section("label_weights", [&](V& w) {
+    w.value("enabled", t.label_weights.enabled, Check<bool>(), "");
+    w.value("centre_zone", t.label_weights.centre_zone, Check<double>([](const double& z) { return z >= 0 && z <= 1; }),
+            "in [0, 1]");
+    w.value("outer_weight", t.label_weights.outer_weight,
+            Check<double>([](const double& o) { return o > 0 && o <= 1; }), "in (0, 1]");
+  });
+}
+
+template <typename V>
+void visit_config(V& v, Config& c) {
+  v.section("model", [&](V& m) { visit_model(m, c.model); });
+  v.section("train", [&](V& t) { visit_train(t, c.train); });
+}
+
+template <typename T>
+std::string type_name() {
+  if constexpr (std::is_same_v<T, std::string>)
+    return "a string";
+  else if constexpr (std::is_floating_point_v<T>)
+    return "a number";
+  else if constexpr (std::is_same_v<T, bool>)
+    return "true or false";
+  else
+    return "an integer";
+}
+
+// Reads the keys of one mapping, remembering which were read so that the rest can be reported.
+class Section {
+ public:
+  static constexpr bool kReads = true;
+
+  Section(const YAML::Node& node, std::string file, std::string prefix)
+      : node_(node),
+        present_(node.IsDefined() && !node.IsNull()),  // `key:` with nothing under it = absent
+        file_(std::move(file)),
+        prefix_(std::move(prefix)) {
+    if (present_ && !node_.IsMap()) fail(prefix_.empty() ? "top level" : prefix_, "must be a mapping");
+  }
+
+  template <typename T>
+  void value(const std::string& key, T& value, const Check<T>& valid, const std::string& allowed) {
+    known_.insert(key);
+    const YAML::Node item = get(key);
+    if (!item.IsDefined()) return;
+    try {
+      value = item.as<T>();
+    } catch (const YAML::Exception&) {
+      fail(path(key), fmt::format("has the wrong type: expected {}", type_name<T>()));
+    }
+    if (valid && !valid(value)) fail(path(key), "is not allowed: " + allowed);
+  }
+
+  template <typename E>
+  void choice(const std::string& key, E& value) {
+    std::string name = name_of(value);
+    this->value<std::string>(
+        key, name, [](const std::string& n) { return is_choice<E>(n); }, choice_list<E>());
+    value = parse_choice<E>(name, key);
+  }
+
+  void section(const std::string& key, const std::function<void(Section&)>& visit) {
+    known_.insert(key);
+    Section child(present_ ? get(key) : YAML::Node(YAML::NodeType::Undefined), file_, path(key));
+    visit(child);
+    child.finish();
+  }
+
+  // Every key that was not read is unknown.
+  void finish() const {
+    if (!present_) return;
+    for (const auto& kv : node_) {
+      const auto key = kv.first.as<std::string>();
+      if (!known_.count(key)) {
+        std::ostringstream allowed;
+        for (const auto& k : known_) allowed << (allowed.tellp() ? ", " : "") << k;
+        fail(path(key), fmt::format("is not a known key (allowed here: {})", allowed.str()));
+      }
+    }
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& problem) const {
+    throw ConfigError(fmt::format("{}: key '{}' {}", file_, key, problem));
+  }
+
+  std::string path(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
+
+ private:
+  YAML::Node get(const std::string& key) const {
+    if (!present_) return YAML::Node(YAML::NodeType::Undefined);
+    const YAML::Node& self = node_;  // const lookup: a missing key must not be created
+    return self[key];
+  }
+
+  YAML::Node node_;
+  bool present_;
+  std::string file_, prefix_;
+  std::set<std::string> known_;
+};
+
+// Writes every key, in the schema's order. Numbers are written in the shortest form that reads back as the
+// same value.
+class Writer {
+ public:
+  static constexpr bool kReads = false;
+
+  explicit Writer(YAML::Emitter& out) : out_(out) {}
+
+  template <typename T>
+  void value(const std::string& key, const T& value, const Check<T>&, const std::string&) {
+    out_ << YAML::Key << key << YAML::Value;
+    if constexpr (std::is_floating_point_v<T>)
+      out_ << fmt::format("{}", value);
+    else
+      out_ << value;
+  }
+
+  template <typename E>
+  void choice(const std::string& key, const E& value) {
+    out_ << YAML::Key << key << YAML::Value << name_of(value);
+  }
+
+  void section(const std::string& key, const std::function<void(Writer&)>& visit) {
+    out_ << YAML::Key << key << YAML::Value << YAML::BeginMap;
+    visit(*this);
+    out_ << YAML::EndMap;
+  }
+
+ private:
+  YAML::Emitter& out_;
+};
+
+// Lists the dotted name of every key, in the schema's order.
+class KeyLister {
+ public:
+  static constexpr bool kReads = false;
+
+  KeyLister(std::vector<std::string>& keys, std::string prefix) : keys_(keys), prefix_(std::move(prefix)) {}
+
+  template <typename T>
+  void value(const std::string& key, const T&, const Check<T>&, const std::string&) {
+    keys_.push_back(prefix_ + key);
+  }
+  template <typename E>
+  void choice(const std::string& key, const E&) {
+    keys_.push_back(prefix_ + key);
+  }
+  void section(const std::string& key, const std::function<void(KeyLister&)>& visit) {
+    KeyLister child(keys_, prefix_ + key + ".");
+    visit(child);
+  }
+
+ private:
+  std::vector<std::string>& keys_;
+  std::string prefix_;
+};
+
+// A key that a mapping holds twice is an error: YAML leaves it undefined which one counts.
+void check_unique_keys(const YAML::Node& node, const std::string& file, const std::string& prefix) {
+  if (!node.IsMap()) return;
+  std::set<std::string> seen;
+  for (const auto& kv : node) {
+    const auto key = kv.first.as<std::string>();
+    const std::string path = prefix.empty() ? key : prefix + "." + key;
+    if (!seen.insert(key).second) throw ConfigError(fmt::format("{}: key '{}' appears twice", file, path));
+    check_unique_keys(kv.second, file, path);
+  }
+}
+
+// Deep-merges `over` onto `base` (maps merge key by key; anything else replaces).
+YAML::Node merge(const YAML::Node& base, const YAML::Node& over) {
+  if (!base.IsMap() || !over.IsMap()) return YAML::Clone(over);
+  YAML::Node out = YAML::Clone(base);
+  for (const auto& kv : over) {
+    const auto key = kv.first.as<std::string>();
+    out[key] = out[key] ? merge(out[key], kv.second) : YAML::Clone(kv.second);
+  }
+  return out;
+}
+
+// The top-level mapping of a config text.
+YAML::Node parse_mapping(const std::function<YAML::Node()>& parse, const std::string& origin) {
+  YAML::Node node;
+  try {
+    node = parse();
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(fmt::format("{}: not valid YAML: {}", origin, e.what()));
+  }
+  if (node.IsNull()) node = YAML::Node(YAML::NodeType::Map);
+  if (!node.IsMap()) throw ConfigError(fmt::format("{}: the top level must be a mapping", origin));
+  check_unique_keys(node, origin, "");
+  return node;
+}
+
+YAML::Node load_with_bases(const fs::path& path, std::vector<fs::path>& chain) {
+  const std::string by = chain.empty() ? "" : fmt::format(" (named as base: by {})", chain.back().string());
+  if (fs::is_directory(path)) throw ConfigError(fmt::format("{}: a folder, not a config file{}", path.string(), by));
+  if (!fs::exists(path)) throw ConfigError(fmt::format("{}: no such config file{}", path.string(), by));
+  for (const auto& seen : chain)
+    if (fs::equivalent(seen, path)) throw ConfigError(fmt::format("{}: base files form a cycle", path.string()));
+  YAML::Node node = parse_mapping([&] { return YAML::LoadFile(path.string()); }, path.string());
+  chain.push_back(path);
+  if (!node["base"]) return node;
+  if (!node["base"].IsScalar() || node["base"].as<std::string>().empty())
+    throw ConfigError(fmt::format("{}: key 'base' must name a config file (relative to this one)", path.string()));
+  const fs::path base = path.parent_path() / node["base"].as<std::string>();
+  YAML::Node merged = merge(load_with_bases(base, chain), node);
+  merged.remove("base");
+  return merged;
+}
+
+Config config_of(const YAML::Node& root, const std::string& origin) {
+  Config config;
+  config.path = origin;
+  Section top(root, origin, "");
+  visit_config(top, config);
+  top.finish();
+  const ModelConfig& m = config.model;
+  if (m.name.empty()) top.fail("model.name", "is missing: every config names its model");
+  if (m.head.count("width") && m.head.at("width") % 4 != 0)
+    top.fail("model.head.width", "must be a multiple of the 4 attention heads");
+  if (!m.pretrained.empty() && !fs::is_regular_file(m.pretrained))
+    top.fail("model.pretrained", fmt::format("names a file that does not exist: {}", m.pretrained));
+  return config;
+}
+
+}  // namespace
+
+Config load_config(const std::string& path) {
+  std::vector<fs::path> chain;
+  return config_of(load_with_bases(fs::path(path), chain), path);
+}
+
+Config config_from_yaml(const std::string& yaml, const std::string& origin) {
+  const YAML::Node root = parse_mapping([&] { return YAML::Load(yaml); }, origin);
+  if (root["base"]) throw ConfigError(fmt::format("{}: key 'base' is only allowed in a config file", origin));
+  return config_of(root, origin);
+}
+
+std::string config_to_yaml(const Config& config, const std::string& comment) {
+  YAML::Emitter out;
+  if (!comment.empty()) out << YAML::Comment(comment);
+  out << YAML::BeginMap;
+  Writer writer(out);
+  Config fields = config;  // the walk takes the fields by reference; the writer only reads them
+  visit_config(writer, fields);
+  out << YAML::EndMap;
+  if (!out.good()) throw std::logic_error("config_to_yaml: " + out.GetLastError());
+  return std::string(out.c_str()) + "\n";
+}
+
+std::vector<std::string> config_keys() {
+  std::vector<std::string> keys;
+  for (const Choice<Architecture>& a : choice_names(Architecture{})) {
+    Config config;
+    config.model.architecture = a.value;
+    config.model.head = head_defaults(a.value);
+    std::vector<std::string> these;
+    KeyLister lister(these, "");
+    visit_config(lister, config);
+    for (const std::string& key : these)
+      if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
+  }
+  return keys;
+}
+
+const std::map<std::string, int>& head_defaults(Architecture a) {
+  static const std::map<Architecture, std::map<std::string, int>> defaults = {
+      {Architecture::kRagt3,
+       {{"downsample1_hidden", kRagt3Widths.downsample1_hidden},
+        {"downsample1_out", kRagt3Widths.downsample1_out},
+        {"convset1_out", kRagt3Widths.convset1_out},
+        {"downsample2_hidden", kRagt3Widths.downsample2_hidden},
+        {"downsample2_out", kRagt3Widths.downsample2_out},
+        {"width", kRagt3Widths.width},
+        {"ffn_dim", kRagt3Widths.ffn_dim}}},
+      {Architecture::kRagt2,
+       {{"downsample2_hidden", kRagt2Widths.downsample2_hidden},
+        {"downsample2_out", kRagt2Widths.downsample2_out},
+        {"width", kRagt2Widths.width},
+        {"ffn_dim", kRagt2Widths.ffn_dim}}},
+      {Architecture::kRast, {{"ffn_dim", kRastFfnDim}}},
+      {Architecture::kRara,
+       {{"attention_hidden", kRaraWidths.attention_hidden},
+        {"sppf_pooled", kRaraWidths.sppf_pooled},
+        {"sppf_fuse_kernel", kRaraWidths.sppf_fuse_kernel}}},
+  };
+  return defaults.at(a);
+}
+
+int stride_of(Architecture a) { return a == Architecture::kRagt2 || a == Architecture::kRagt3 ? 32 : 16; }
+
+int grid_size(const ModelConfig& model) { return model.input_size / stride_of(model.architecture); }
+
+}  // namespace ragrasp

@@ -1,0 +1,35 @@
+#pragma once
+// Reading and writing files. Every file ragrasp writes goes through write_atomically: the content goes to a
+// temporary file in the same folder, which is renamed over the target only when it is complete, so that a
+// crash or a full disk never leaves a half-written file where a whole one was.
+#include <functional>
+#include <string>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+namespace ragrasp {
+
+// `write(tmp)` writes the new file at `tmp` (a name beside `path`); on success it is renamed to `path`. On
+// any failure the temporary file is removed and std::runtime_error names `path` and the reason (the OS's,
+// e.g. "No space left on device", where there is one); an exception of `write` is rethrown that way.
+void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write);
+
+// write_atomically with `content` as the file's bytes (flushed to the disk before the rename).
+void write_file_atomically(const std::string& path, const std::string& content);
+
+// Encodes `image` in the format of the path's extension (.png, .jpg, .tiff, ...) and writes it atomically.
+// Throws std::runtime_error naming the file when the image cannot be encoded in that format.
+void write_image(const std::string& path, const cv::Mat& image);
+
+// Decodes an image file (`flags` as cv::imread's: colour BGR by default, cv::IMREAD_UNCHANGED for depth).
+// Throws std::runtime_error naming the file when it is missing or does not decode.
+cv::Mat read_image(const std::string& path, int flags = cv::IMREAD_COLOR);
+
+// Copies a file over `to` (replacing it). Throws std::runtime_error naming both and the reason.
+void copy_file(const std::string& from, const std::string& to);
+
+// The whole file. Throws std::runtime_error naming the file and the OS's reason when it cannot be read.
+std::string read_text_file(const std::string& path);
+
+}  // namespace ragrasp

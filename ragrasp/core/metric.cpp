@@ -1,0 +1,100 @@
+#include "ragrasp/core/metric.h"
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+
+#include "ragrasp/core/rotated_iou.h"
+
+namespace ragrasp {
+namespace {
+
+double degrees(double radians) { return radians * 180.0 / kPi; }
+
+// What both sweeps need from one image: the smallest angle distance among labels that pass the headline
+// IoU, and the largest IoU among labels that pass the headline angle.
+struct ImageScore {
+  double best_angle = std::numeric_limits<double>::infinity();
+  double best_iou = -1;
+};
+
+ImageScore score_image(const Grasp& prediction, const std::vector<Grasp>& labels) {
+  ImageScore score;
+  const double predicted_deg = degrees(prediction.theta);
+  for (const Grasp& label : labels) {
+    const double angle = angle_distance_deg(predicted_deg, degrees(label.theta));
+    const double iou = rotated_iou(prediction, label);
+    if (iou >= kIouThreshold) score.best_angle = std::min(score.best_angle, angle);
+    if (angle <= kAngleThresholdDeg) score.best_iou = std::max(score.best_iou, iou);
+  }
+  return score;
+}
+
+void add_score(SweepResult& counts, const ImageScore& score) {
+  ++counts.images;
+  for (size_t i = 0; i < kAngleSweepDeg.size(); ++i) counts.angle_correct[i] += score.best_angle <= kAngleSweepDeg[i];
+  for (size_t i = 0; i < kIouSweep.size(); ++i) counts.iou_correct[i] += score.best_iou >= kIouSweep[i];
+}
+
+SweepResult with_accuracies(SweepResult r) {
+  for (size_t i = 0; i < r.angle_correct.size(); ++i)
+    r.angle_accuracy[i] = r.images > 0 ? static_cast<double>(r.angle_correct[i]) / r.images : 0.0;
+  for (size_t i = 0; i < r.iou_correct.size(); ++i)
+    r.iou_accuracy[i] = r.images > 0 ? static_cast<double>(r.iou_correct[i]) / r.images : 0.0;
+  return r;
+}
+
+}  // namespace
+
+bool is_correct(const Grasp& prediction, const std::vector<Grasp>& labels, double max_angle_deg, double min_iou) {
+  const double predicted_deg = degrees(prediction.theta);
+  return std::any_of(labels.begin(), labels.end(), [&](const Grasp& label) {
+    return angle_distance_deg(predicted_deg, degrees(label.theta)) <= max_angle_deg &&
+           rotated_iou(prediction, label) >= min_iou;
+  });
+}
+
+SweepResult mean_of_subsets(const std::vector<SweepResult>& subsets) {
+  if (subsets.empty()) throw std::invalid_argument("mean_of_subsets: no subsets");
+  SweepResult mean;
+  for (const SweepResult& s : subsets) {
+    mean.images += s.images;
+    for (size_t i = 0; i < mean.angle_correct.size(); ++i) {
+      mean.angle_correct[i] += s.angle_correct[i];
+      mean.angle_accuracy[i] += s.angle_accuracy[i] / subsets.size();
+    }
+    for (size_t i = 0; i < mean.iou_correct.size(); ++i) {
+      mean.iou_correct[i] += s.iou_correct[i];
+      mean.iou_accuracy[i] += s.iou_accuracy[i] / subsets.size();
+    }
+  }
+  return mean;
+}
+
+void MetricAccumulator::add(const Grasp& prediction, const std::vector<Grasp>& labels, const std::string& subset) {
+  const ImageScore score = score_image(prediction, labels);
+  add_score(overall_, score);
+  if (!subset.empty()) add_score(subsets_[subset], score);
+}
+
+SweepResult MetricAccumulator::overall() const { return with_accuracies(overall_); }
+
+SweepResult MetricAccumulator::subset(const std::string& name) const {
+  const auto it = subsets_.find(name);
+  if (it == subsets_.end()) throw std::out_of_range("metric: no images in subset '" + name + "'");
+  return with_accuracies(it->second);
+}
+
+std::vector<std::string> MetricAccumulator::subsets() const {
+  std::vector<std::string> names;
+  for (const auto& [name, counts] : subsets_) names.push_back(name);
+  return names;
+}
+
+SweepResult MetricAccumulator::subset_mean() const {
+  std::vector<SweepResult> results;
+  for (const auto& [name, counts] : subsets_) results.push_back(with_accuracies(counts));
+  return mean_of_subsets(results);
+}
+
+}  // namespace ragrasp

@@ -1,0 +1,202 @@
+#include "ragrasp/deploy/inference_engine.h"
+
+#include <fmt/format.h>
+
+#include <stdexcept>
+#include <thread>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <xmmintrin.h>
+#define RAGRASP_HAS_MXCSR 1
+#endif
+
+#include <torch/csrc/jit/ir/subgraph_matcher.h>
+#include <torch/csrc/jit/passes/constant_propagation.h>
+#include <torch/csrc/jit/passes/subgraph_rewrite.h>
+
+#include "ragrasp/deploy/batchnorm_folding.h"
+#include "ragrasp/deploy/fused_attention.h"
+#include "ragrasp/deploy/torchscript_export.h"
+#include "ragrasp/ram/registry.h"
+#include "ragrasp/runtime/device.h"
+#include "ragrasp/runtime/mixed_precision.h"
+
+namespace ragrasp {
+
+namespace {
+
+// Denormal floats (below 1.2e-38) cost tens of cycles per operation on x86. Attention maps hold many: exp()
+// of very negative scores in the softmax, then the product with the values. Flushing them to zero (the
+// MXCSR's FTZ and DAZ bits) changes results by less than 1e-37. The bits are per thread: this sets them on
+// the calling thread and on every thread of torch's pool for one forward pass and restores them after, so
+// that nothing else in the process (training, the eager path) sees the change.
+class DenormalsFlushed {
+ public:
+  explicit DenormalsFlushed(bool active) : active_(active) {
+#ifdef RAGRASP_HAS_MXCSR
+    if (!active_) return;
+    before_ = _mm_getcsr() & kBits;
+    on_every_thread([](unsigned csr) { return csr | kBits; });
+#endif
+  }
+  ~DenormalsFlushed() {
+#ifdef RAGRASP_HAS_MXCSR
+    if (active_) on_every_thread([this](unsigned csr) { return (csr & ~kBits) | before_; });
+#endif
+  }
+  DenormalsFlushed(const DenormalsFlushed&) = delete;
+  DenormalsFlushed& operator=(const DenormalsFlushed&) = delete;
+
+ private:
+#ifdef RAGRASP_HAS_MXCSR
+  template <typename F>
+  static void on_every_thread(F change) {
+    _mm_setcsr(change(_mm_getcsr()));
+    const int64_t n = at::get_num_threads();
+    at::parallel_for(0, n, 1, [&](int64_t, int64_t) { _mm_setcsr(change(_mm_getcsr())); });
+  }
+  static constexpr unsigned kBits = 0x8040u;  // FTZ (bit 15) and DAZ (bit 6)
+  unsigned before_ = 0;
+#endif
+  bool active_;
+};
+
+// The transformers' linear layers act on [B, N, d] tokens and trace as matmul(x, W^T) + b: BLAS, outside the
+// oneDNN groups, which in LibTorch 1.13 start at convolutions only. oneDNN's inner product is markedly faster
+// on these shapes, even with the layout copies on either side (docs/speed.md); with constant weights (a
+// frozen graph) this runs them there.
+void linear_through_onednn(std::shared_ptr<torch::jit::Graph>& graph) {
+  const std::string replacement = R"IR(
+graph(%x, %w, %b, %alpha):
+  %none : NoneType = prim::Constant()
+  %wt = aten::t(%w)
+  %xm = aten::to_mkldnn(%x, %none)
+  %ym = aten::mkldnn_linear(%xm, %wt, %b)
+  %y = aten::to_dense(%ym, %none)
+  return (%y))IR";
+  torch::jit::SubgraphRewriter rewriter;
+  for (const std::string add : {"aten::add_", "aten::add"})
+    rewriter.RegisterRewritePattern(R"IR(
+graph(%x, %w, %b, %alpha):
+  %y = aten::matmul(%x, %w)
+  %z = )IR" + add + R"IR((%y, %b, %alpha)
+  return (%z))IR",
+                                    replacement);
+  const auto constant_linear = [](const torch::jit::Match& match,
+                                  const std::unordered_map<std::string, torch::jit::Value*>& vmap) {
+    const auto constant = [&](const char* name) { return torch::jit::toIValue(match.values_map.at(vmap.at(name))); };
+    const auto w = constant("w"), b = constant("b"), alpha = constant("alpha");
+    return w && w->isTensor() && w->toTensor().dim() == 2 && w->toTensor().scalar_type() == torch::kFloat &&
+           !w->toTensor().is_mkldnn() && b && b->isTensor() && b->toTensor().dim() == 1 &&
+           b->toTensor().scalar_type() == torch::kFloat && alpha && alpha->isScalar() &&
+           alpha->toScalar().toDouble() == 1.0;
+  };
+  rewriter.runOnGraph(graph, constant_linear);
+  torch::jit::ConstantPropagation(graph);
+}
+
+void to_channels_last(torch::nn::Module& module) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : module.parameters())
+    if (p.dim() == 4) p.set_data(p.contiguous(torch::MemoryFormat::ChannelsLast));
+}
+
+}  // namespace
+
+InferenceEngine::InferenceEngine(const ModelConfig& config, models::GraspNet net, const AnchorConfig& anchors,
+                                 const InferenceOptions& options)
+    : options_(options), anchors_(anchors), input_size_(config.input_size) {
+  const torch::Device& device = options_.device;
+  // LibTorch 1.13's CPU autocast fails inside some bf16 kernels of this model, and Half has few CPU kernels.
+  if (options_.precision != Precision::kFloat32 && !device.is_cuda())
+    throw std::invalid_argument(
+        fmt::format("{} needs a GPU (--device cuda); the CPU paths run fp32", name_of(options_.precision)));
+  // Where it pays: on a GPU (cuDNN's NHWC kernels), and on the CPU for the optimised eager copy (ATen's oneDNN
+  // convolutions skip their layout reorders). The torchscript path's oneDNN groups use a blocked layout of
+  // their own, and the plain eager path stays the baseline.
+  channels_last_ = options_.channels_last < 0 ? device.is_cuda() || options_.path == InferencePath::kEagerOptimized
+                                              : options_.channels_last == 1;
+  std::string layout = channels_last_ ? ", channels-last" : "";
+  if (options_.path != InferencePath::kEager && device.is_cpu()) layout += ", denormals flushed";
+  switch (options_.path) {
+    case InferencePath::kEager:
+      net_ = net;
+      net_->to(device);
+      net_->eval();
+      if (channels_last_) to_channels_last(*net_);
+      what_ = "eager: the trained model as it is" + layout;
+      break;
+    case InferencePath::kEagerOptimized: {
+      FoldSummary folded;
+      net_ = folded_copy(config, net, &folded);
+      net_->to(device);
+      if (channels_last_) to_channels_last(*net_);
+      what_ = fmt::format("eager-optimized: {} BatchNorms folded into their convolutions{}", folded.folded, layout);
+      if (folded.kept) what_ += fmt::format(" ({} kept)", folded.kept);
+      break;
+    }
+    case InferencePath::kTorchScript: {
+      models::GraspNet model = clone_model(config, net);
+      model->to(device);
+      const auto dtype = scalar_type_of(options_.precision);
+      if (dtype != torch::kFloat) model->to(dtype);
+      if (channels_last_) to_channels_last(*model);
+      torch::jit::Module frozen = freeze_grasp_module(trace_grasp_net(model, anchors_, /*decode=*/false));
+      what_ = "torchscript: traced, frozen (BatchNorm folded)";
+      if (device.is_cpu() && dtype == torch::kFloat) what_ += ", oneDNN layouts with prepacked weights";
+      frozen = torch::jit::optimize_for_inference(frozen);
+      if (device.is_cpu() && dtype == torch::kFloat) {
+        auto graph = frozen.get_method("forward").graph();
+        linear_through_onednn(graph);
+        what_ += ", linear layers in oneDNN";
+        if (const int fused = fuse_attention(graph)) what_ += fmt::format(", {} attentions fused", fused);
+      }
+      what_ += layout;
+      script_ = std::make_unique<torch::jit::Module>(std::move(frozen));
+      // The graph executor profiles the first runs and optimises after: do that here, not in the caller's timing.
+      const auto warm = torch::zeros({1, 3, input_size_, input_size_});
+      for (int i = 0; i < 2; ++i) raw(warm);
+      break;
+    }
+  }
+}
+
+InferenceEngine::~InferenceEngine() = default;
+
+std::string InferenceEngine::description() const {
+  return fmt::format("{}; {}; {}; {} threads", what_, name_of(options_.precision), options_.device.str(),
+                     torch::get_num_threads());
+}
+
+torch::Tensor InferenceEngine::prepare_input(const torch::Tensor& images) const {
+  TORCH_CHECK(images.dim() == 4 && images.size(1) == 3, "expected images [N, 3, S, S], got ", images.sizes());
+  if (script_ && (images.size(2) != input_size_ || images.size(3) != input_size_))
+    throw std::invalid_argument(fmt::format("the torchscript path was traced at {0}x{0}; got {1}x{2} images",
+                                            input_size_, images.size(2), images.size(3)));
+  auto x = images.to(options_.device);
+  if (script_ && options_.precision != Precision::kFloat32) x = x.to(scalar_type_of(options_.precision));
+  if (channels_last_) x = x.contiguous(torch::MemoryFormat::ChannelsLast);
+  return x;
+}
+
+torch::Tensor InferenceEngine::raw(const torch::Tensor& images) {
+  torch::InferenceMode guard;
+  const DenormalsFlushed flushed(options_.path != InferencePath::kEager && options_.device.is_cpu());
+  const torch::Tensor x = prepare_input(images);
+  torch::Tensor out;
+  if (script_) {
+    out = script_->forward({x}).toTensor();
+  } else {
+    AutocastScope autocast(options_.precision, options_.device);
+    out = net_->forward(x);
+  }
+  return out.to(torch::kFloat).contiguous();
+}
+
+torch::Tensor InferenceEngine::decoded(const torch::Tensor& images) {
+  const torch::Tensor r = raw(images);
+  torch::InferenceMode guard;
+  return decode(r, anchors_);
+}
+
+}  // namespace ragrasp

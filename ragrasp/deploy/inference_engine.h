@@ -1,0 +1,80 @@
+#pragma once
+// Running a GraspNet for inference along one of three paths, all equal to the eager model within 1e-4 in
+// float32:
+//   eager            the torch::nn model as trained (eval mode, inference mode)
+//   eager-optimized  a copy with BatchNorm folded into the convolutions (ragrasp/deploy/batchnorm_folding.h),
+//                    channels-last, denormals flushed, mixed precision on request (autocast, GPU)
+//   torchscript      traced and frozen (ragrasp/deploy/torchscript_export.h), then torch::jit::optimize_for_inference:
+//                    on the CPU the convolutions, linear layers and the elementwise ops between them run in
+//                    oneDNN's blocked layout with prepacked weights (SiLU is rewritten as x * sigmoid(x)
+//                    first, which oneDNN groups can hold, so that a conv-BN-SiLU chain stays in one group)
+// The torchscript path is the default of detect, evaluate and the example deployment; `ragrasp bench`
+// measures all three.
+#include <torch/csrc/jit/api/module.h>
+#include <torch/torch.h>
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "models/grasp_net.h"
+#include "ragrasp/core/choices.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/ram/anchor_coder.h"
+
+namespace ragrasp {
+
+enum class InferencePath { kEager, kEagerOptimized, kTorchScript };
+constexpr std::array<Choice<InferencePath>, 3> choice_names(InferencePath) {
+  return {{{InferencePath::kEager, "eager"},
+           {InferencePath::kEagerOptimized, "eager-optimized"},
+           {InferencePath::kTorchScript, "torchscript"}}};
+}
+
+struct InferenceOptions {
+  InferencePath path = InferencePath::kTorchScript;
+  torch::Device device = torch::kCPU;
+  // fp16 / bf16 (GPU only): autocast on the eager paths; the whole traced model in that type on the
+  // torchscript path. Outputs are float32 either way.
+  Precision precision = Precision::kFloat32;
+  // -1: where it pays (on a GPU; on the CPU for eager-optimized only, since the torchscript path's oneDNN
+  // groups have a blocked layout of their own), 0: off, 1: on.
+  int channels_last = -1;
+};
+
+class InferenceEngine {
+ public:
+  // `net` holds the weights (any device). The eager path runs it as it is (put in eval mode, moved to the
+  // device); the other paths work on copies and leave it unchanged. Throws std::invalid_argument on an
+  // option the device cannot run (fp16 on the CPU).
+  InferenceEngine(const ModelConfig& config, models::GraspNet net, const AnchorConfig& anchors,
+                  const InferenceOptions& options = {});
+  ~InferenceEngine();
+  InferenceEngine(const InferenceEngine&) = delete;
+  InferenceEngine& operator=(const InferenceEngine&) = delete;
+
+  // The raw head output [N, 6k, Hg, Wg], float32 on the engine's device, of model-ready images [N, 3, S, S]
+  // (any device). The torchscript path takes S = the config's input size only.
+  torch::Tensor raw(const torch::Tensor& images);
+  // decode(raw(images)): [N, Hg*Wg*k, 6].
+  torch::Tensor decoded(const torch::Tensor& images);
+
+  const InferenceOptions& options() const { return options_; }
+  const torch::Device& device() const { return options_.device; }
+  bool channels_last() const { return channels_last_; }
+  // One line: path, what it does, precision, device, threads.
+  std::string description() const;
+
+ private:
+  torch::Tensor prepare_input(const torch::Tensor& images) const;
+
+  InferenceOptions options_;
+  AnchorConfig anchors_;
+  int input_size_ = 0;
+  bool channels_last_ = false;
+  models::GraspNet net_{nullptr};  // eager paths
+  std::unique_ptr<torch::jit::Module> script_;
+  std::string what_;
+};
+
+}  // namespace ragrasp

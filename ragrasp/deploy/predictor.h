@@ -1,0 +1,48 @@
+#pragma once
+// Running a trained model on images of any size: the letterbox of docs/method.md §2 in, decoded grasps out,
+// through an InferenceEngine (by default the optimised TorchScript path, on the GPU when there is one).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "datasets/letterbox.h"
+#include "models/grasp_net.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/deploy/inference_engine.h"
+#include "ragrasp/io/weights.h"
+#include "ragrasp/ram/anchor_coder.h"
+
+namespace ragrasp {
+
+struct ImageDetections {
+  Letterbox letterbox;                // how the image was mapped into the model's input
+  std::vector<Detection> detections;  // model-input pixels, most confident first
+};
+
+class Predictor {
+ public:
+  // Builds the config's model, loads `weights` (any kind load_weights accepts) and prepares the engine.
+  Predictor(const Config& config, const std::string& weights, const InferenceOptions& options = default_options());
+
+  ImageDetections detect(const cv::Mat& bgr, int top_k, double threshold);
+  // The raw head output for a batch of model-ready images [N, 3, S, S].
+  torch::Tensor raw(const torch::Tensor& images);
+
+  const AnchorConfig& anchors() const { return anchors_; }
+  const ModelConfig& model_config() const { return config_.model; }
+  const LoadSummary& weights() const { return weights_; }
+  const InferenceEngine& engine() const { return *engine_; }
+
+  // The optimised TorchScript path on default_inference_device().
+  static InferenceOptions default_options();
+
+ private:
+  Config config_;
+  AnchorConfig anchors_;
+  LoadSummary weights_;
+  std::unique_ptr<InferenceEngine> engine_;
+};
+
+}  // namespace ragrasp

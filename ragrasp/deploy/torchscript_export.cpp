@@ -1,0 +1,189 @@
+#include "ragrasp/deploy/torchscript_export.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include <torch/csrc/jit/frontend/tracer.h>
+#include <torch/csrc/jit/passes/subgraph_rewrite.h>
+#include <torch/csrc/jit/serialization/import.h>
+
+#include "ragrasp/core/files.h"
+#include "ragrasp/deploy/tracing_guard.h"
+#include "ragrasp/io/checkpoint.h"
+#include "ragrasp/io/weights.h"
+#include "ragrasp/ram/registry.h"
+
+namespace ragrasp {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// "ragrasp::models::ConvLayerImpl" -> "ConvLayer": a class name for the mirror's TorchScript type.
+std::string class_name_of(const torch::nn::Module& m) {
+  std::string name = m.name();
+  if (const auto colon = name.rfind("::"); colon != std::string::npos) name = name.substr(colon + 2);
+  if (name.size() > 4 && name.compare(name.size() - 4, 4, "Impl") == 0) name.resize(name.size() - 4);
+  std::string out;
+  for (char c : name) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '_') ? c : '_';
+  return out.empty() ? "Module" : out;
+}
+
+// A jit::Module with the same tree as `m`, holding m's own tensors (shared, not copied) under their names.
+torch::jit::Module mirror_of(const torch::nn::Module& m, const std::shared_ptr<torch::jit::CompilationUnit>& cu) {
+  torch::jit::Module out(c10::QualifiedName("__torch__.ragrasp." + class_name_of(m)), cu, /*shouldMangle=*/true);
+  for (const auto& p : m.named_parameters(/*recurse=*/false)) out.register_parameter(p.key(), p.value(), false);
+  for (const auto& b : m.named_buffers(/*recurse=*/false)) out.register_buffer(b.key(), b.value());
+  for (const auto& c : m.named_children()) out.register_module(c.key(), mirror_of(*c.value(), cu));
+  out.register_attribute("training", c10::BoolType::get(), false);
+  return out;
+}
+
+}  // namespace
+
+torch::jit::Module trace_grasp_net(models::GraspNet& net, const AnchorConfig& anchors, bool decode) {
+  torch::NoGradGuard no_grad;
+  const TracingGuard tracing(*net);  // until the traced module is built
+  auto cu = std::make_shared<torch::jit::CompilationUnit>();
+  torch::jit::Module self = mirror_of(*net, cu);
+  const torch::Device device = net->parameters().front().device();
+  const auto dtype = net->parameters().front().scalar_type();
+  const auto input =
+      torch::zeros({1, 3, anchors.input_size, anchors.input_size}, torch::TensorOptions().device(device).dtype(dtype));
+  const std::shared_ptr<torch::jit::Graph> graph =
+      torch::jit::tracer::trace(
+          {input},
+          [&](torch::jit::Stack in) -> torch::jit::Stack {
+            const torch::Tensor raw = net->forward(in[0].toTensor());
+            return {decode ? ragrasp::decode(raw, anchors) : raw};
+          },
+          [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/true,
+          /*force_outplace=*/false, &self, {"images"})
+          .first->graph;
+  auto* fn = cu->create_function(c10::QualifiedName(*self.type()->name(), "forward"), graph);
+  self.type()->addMethod(fn);
+  self.eval();
+  return self;
+}
+
+void rewrite_silu(const std::shared_ptr<torch::jit::Graph>& graph) {
+  torch::jit::SubgraphRewriter rewriter;
+  rewriter.RegisterRewritePattern(R"IR(
+graph(%x):
+  %y = aten::silu(%x)
+  return (%y))IR",
+                                  R"IR(
+graph(%x):
+  %s = aten::sigmoid(%x)
+  %y = aten::mul(%x, %s)
+  return (%y))IR");
+  auto g = graph;
+  rewriter.runOnGraph(g);
+}
+
+torch::jit::Module freeze_grasp_module(const torch::jit::Module& traced) {
+  torch::jit::Module m = traced.clone();
+  m.eval();
+  torch::jit::Module frozen = torch::jit::freeze(m);
+  rewrite_silu(frozen.get_method("forward").graph());
+  return frozen;
+}
+
+std::string archive_info_json(const ArchiveInfo& info) {
+  const nlohmann::ordered_json j = {
+      {"format", "ragrasp TorchScript archive 1"},
+      {"model", info.model},
+      {"input_size", info.input_size},
+      {"anchors", info.anchors},
+      {"stride", info.stride},
+      {"anchor_w", info.anchor_w},
+      {"anchor_h", info.anchor_h},
+      {"decoded", info.decoded},
+      {"frozen", info.frozen},
+      {"weights", info.weights},
+      {"input", fmt::format("[N, 3, {0}, {0}] float32 RGB in [0, 1], letterboxed (pad bottom/right, area resize)",
+                            info.input_size)},
+      {"output", info.decoded ? "[N, Hg*Wg*k, 6]: confidence, cx, cy, w, h, theta_deg (model-input pixels)"
+                              : "[N, 6k, Hg, Wg] raw logits; channel a*6+f, f = conf, tx, ty, tw, th, ttheta"}};
+  return j.dump(1) + "\n";
+}
+
+ArchiveInfo parse_archive_info(const std::string& json, const std::string& path) {
+  ArchiveInfo info;
+  try {
+    const auto j = nlohmann::json::parse(json);
+    info.model = j.at("model").get<std::string>();
+    info.input_size = j.at("input_size").get<int>();
+    info.anchors = j.at("anchors").get<int>();
+    info.stride = j.at("stride").get<int>();
+    info.anchor_w = j.at("anchor_w").get<double>();
+    info.anchor_h = j.at("anchor_h").get<double>();
+    info.decoded = j.at("decoded").get<bool>();
+    info.frozen = j.value("frozen", false);
+    info.weights = j.value("weights", "");
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(fmt::format("{}: unreadable {} ({})", path, kArchiveInfoFile, e.what()));
+  }
+  return info;
+}
+
+void save_archive(const torch::jit::Module& module, const ArchiveInfo& info, const std::string& path) {
+  const fs::path target(path);
+  const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  if (!fs::is_directory(folder))
+    throw std::runtime_error(fmt::format("{}: cannot write: no such folder {}", path, folder.string()));
+  if (access(folder.c_str(), W_OK) != 0)
+    throw std::runtime_error(fmt::format("{}: cannot write into {} ({})", path, folder.string(), std::strerror(errno)));
+  if (fs::is_directory(target)) throw std::runtime_error(fmt::format("{}: is a folder", path));
+  write_atomically(path, [&](const std::string& tmp) {
+    try {
+      module.save(tmp, {{kArchiveInfoFile, archive_info_json(info)}});
+    } catch (const c10::Error& e) {
+      throw std::runtime_error(e.what_without_backtrace());
+    }
+  });
+}
+
+torch::jit::Module load_archive(const std::string& path, ArchiveInfo* info, std::optional<torch::Device> device) {
+  if (!fs::is_regular_file(path)) throw std::runtime_error(fmt::format("{}: no such archive", path));
+  torch::jit::ExtraFilesMap extra{{kArchiveInfoFile, ""}};
+  torch::jit::Module m;
+  try {
+    m = device ? torch::jit::load(path, *device, extra) : torch::jit::load(path, c10::nullopt, extra);
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(fmt::format("{}: not a TorchScript archive ({})", path, e.what_without_backtrace()));
+  }
+  if (info) *info = extra[kArchiveInfoFile].empty() ? ArchiveInfo{} : parse_archive_info(extra[kArchiveInfoFile], path);
+  return m;
+}
+
+ArchiveInfo export_archive(const Config& config, const std::string& weights, const std::string& out,
+                           const ExportOptions& options) {
+  if (!fs::is_regular_file(weights)) throw std::runtime_error(fmt::format("{}: no such weights file", weights));
+  models::GraspNet net = build_model(config.model);
+  load_weights(net, weights, config.model.name);
+  net->eval();
+  const AnchorConfig anchors = anchors_of_weights(config.model, weights);
+  torch::jit::Module traced = trace_grasp_net(net, anchors, options.decode);
+  if (options.freeze) traced = freeze_grasp_module(traced);
+  ArchiveInfo info;
+  info.model = config.model.name;
+  info.input_size = anchors.input_size;
+  info.anchors = anchors.anchors;
+  info.stride = anchors.stride;
+  info.anchor_w = anchors.anchor_w;
+  info.anchor_h = anchors.anchor_h;
+  info.decoded = options.decode;
+  info.frozen = options.freeze;
+  info.weights = weights;
+  save_archive(traced, info, out);
+  return info;
+}
+
+}  // namespace ragrasp

@@ -1,0 +1,72 @@
+#pragma once
+// TorchScript from the C++ frontend (docs/deployment.md). There is no torch.jit.script for torch::nn
+// modules, so a GraspNet is traced: a torch::jit::Module mirrors the net's module tree and holds its
+// parameters and buffers under the same names (`backbone.conv_1.block.conv.weight`, ...), the tracer reads
+// them as attributes of that `self`, and the traced graph becomes its `forward`. Freezing then inlines the
+// weights as constants, folds every BatchNorm into its convolution and drops the dropouts.
+//
+// A traced graph takes any batch size but only the input size it was traced at: sizes read while tracing
+// (MobileViT's patches, the resizes, the position code) are constants of the graph.
+#include <torch/csrc/jit/api/module.h>
+#include <torch/torch.h>
+
+#include <optional>
+#include <string>
+
+#include "models/grasp_net.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/ram/anchor_coder.h"
+
+namespace ragrasp {
+
+// What an archive says about itself: the extra file `ragrasp.json` of the archive (Python:
+// torch.jit.load(path, _extra_files={"ragrasp.json": ""})).
+struct ArchiveInfo {
+  std::string model;  // e.g. "RAGT-3/3"; empty for an archive that ragrasp did not write
+  int input_size = 0, anchors = 0, stride = 0;
+  double anchor_w = 0, anchor_h = 0;
+  bool decoded =
+      false;  // forward returns [N, Hg*Wg*k, 6] (confidence, cx, cy, w, h, theta_deg); else raw [N, 6k, Hg, Wg]
+  bool frozen = false;  // weights are constants (BatchNorm folded); else attributes under the eager names
+  std::string weights;  // the file the weights came from
+};
+inline constexpr const char* kArchiveInfoFile = "ragrasp.json";
+
+// Traces `net` in eval mode on a [1, 3, S, S] input (S = anchors.input_size) without gradients; the
+// module's forward(images) returns the raw head output, or with `decode` the decoded boxes. The net's
+// training mode and requires_grad flags are left as they were; its tensors are shared, not copied.
+torch::jit::Module trace_grasp_net(models::GraspNet& net, const AnchorConfig& anchors, bool decode);
+
+// torch::jit::freeze: the weights become constants, BatchNorms fold into the convolutions; then SiLU is
+// written as x * sigmoid(x) (rewrite_silu). The result serialises (torch::jit::optimize_for_inference's oneDNN
+// form does not: apply that after loading).
+torch::jit::Module freeze_grasp_module(const torch::jit::Module& traced);
+
+// oneDNN groups (torch::jit::optimize_for_inference on the CPU) hold convolutions, linear layers, add, mul,
+// sigmoid and relu, but not SiLU: each conv-BN-SiLU would leave oneDNN's blocked layout and come back. As
+// x * sigmoid(x) the chain stays in one group (the same function, to float rounding).
+void rewrite_silu(const std::shared_ptr<torch::jit::Graph>& graph);
+
+// Writes `module` with `info` as its extra file through a temporary file in the same folder and a
+// rename. Throws std::runtime_error naming `path` when the folder is missing or not writable.
+void save_archive(const torch::jit::Module& module, const ArchiveInfo& info, const std::string& path);
+
+// Loads any TorchScript archive (its ragrasp.json into `info` when there is one). Throws
+// std::runtime_error naming `path` when it is missing or not a TorchScript archive.
+torch::jit::Module load_archive(const std::string& path, ArchiveInfo* info = nullptr,
+                                std::optional<torch::Device> device = std::nullopt);
+
+std::string archive_info_json(const ArchiveInfo& info);
+ArchiveInfo parse_archive_info(const std::string& json, const std::string& path);
+
+struct ExportOptions {
+  bool decode = false;  // forward returns decoded boxes
+  bool freeze = true;   // false: weights stay attributes under the eager names, BatchNorms unfolded
+};
+
+// `ragrasp export`: builds the config's model, loads `weights` (any kind load_weights takes), traces,
+// freezes and saves it to `out`. Returns what was written.
+ArchiveInfo export_archive(const Config& config, const std::string& weights, const std::string& out,
+                           const ExportOptions& options);
+
+}  // namespace ragrasp

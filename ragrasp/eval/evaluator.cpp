@@ -1,0 +1,151 @@
+#include "ragrasp/eval/evaluator.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgproc.hpp>
+
+#include "datasets/grasp_drawing.h"
+#include "datasets/nbmod_reader.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/io/checkpoint.h"
+#include "ragrasp/io/grasp_batches.h"
+#include "ragrasp/io/run_record.h"
+#include "ragrasp/ram/registry.h"
+
+namespace ragrasp {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kDrawnSize = 416;  // small model inputs are enlarged to this for the detection images
+
+Grasp scaled(Grasp g, double f) {
+  g.cx *= f, g.cy *= f, g.w *= f, g.h *= f;
+  return g;
+}
+
+}  // namespace
+
+std::vector<Detection> best_detections(const RawForward& forward, const std::vector<PreparedSample>& samples,
+                                       const AnchorConfig& anchors, const EvalOptions& options) {
+  std::vector<Detection> out(samples.size());
+  if (samples.empty()) return out;
+  BatchOptions batch_options;
+  batch_options.batch_size = options.batch_size;
+  batch_options.shuffle = false;
+  batch_options.workers = options.workers;
+  GraspBatches batches(samples, batch_options);
+  torch::NoGradGuard no_grad;
+  batches.start_epoch(0);
+  while (auto batch = batches.next()) {
+    const torch::Tensor decoded = decode(forward(batch->images), anchors).cpu();
+    for (std::size_t i = 0; i < batch->indices.size(); ++i)
+      out[batch->indices[i]] = select_detections(decoded[static_cast<int64_t>(i)], 1).front();
+  }
+  return out;
+}
+
+std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                       const AnchorConfig& anchors, const EvalOptions& options) {
+  net->eval();
+  return best_detections([&](const torch::Tensor& images) { return net->forward(images.to(options.device)); }, samples,
+                         anchors, options);
+}
+
+namespace {
+
+MetricAccumulator score(const std::vector<Detection>& best, const std::vector<PreparedSample>& samples) {
+  MetricAccumulator metric;
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    metric.add(best[i].grasp, samples[i].grasps, subset_code(samples[i].subset));
+  return metric;
+}
+
+}  // namespace
+
+MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                 const AnchorConfig& anchors, const EvalOptions& options) {
+  return score(best_detections(net, samples, anchors, options), samples);
+}
+
+MetricAccumulator evaluate_model(InferenceEngine& engine, const std::vector<PreparedSample>& samples,
+                                 const AnchorConfig& anchors, const EvalOptions& options) {
+  return score(
+      best_detections([&](const torch::Tensor& images) { return engine.raw(images); }, samples, anchors, options),
+      samples);
+}
+
+std::vector<std::string> write_detection_images(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                                const AnchorConfig& anchors, const std::string& dir, int count,
+                                                const EvalOptions& options) {
+  std::vector<PreparedSample> picked;
+  const std::size_t n = std::min<std::size_t>(samples.size(), static_cast<std::size_t>(std::max(count, 0)));
+  for (std::size_t i = 0; i < n; ++i) picked.push_back(samples[i * samples.size() / n]);
+  const std::vector<Detection> best = best_detections(net, picked, anchors, options);
+  fs::create_directories(dir);
+  std::vector<std::string> written;
+  const GraspStyle label_style{{150, 150, 150}, {150, 150, 150}, 1};
+  for (std::size_t i = 0; i < picked.size(); ++i) {
+    const PreparedSample& s = picked[i];
+    cv::Mat image = read_image(s.image_path);
+    const double f = std::max(1.0, std::ceil(static_cast<double>(kDrawnSize) / image.cols));
+    if (f > 1) cv::resize(image, image, {}, f, f, cv::INTER_LINEAR);
+    for (const Grasp& g : s.grasps) draw_grasp(image, scaled(g, f), label_style);
+    draw_grasp(image, scaled(best[i].grasp, f));
+    const bool correct = is_correct(best[i].grasp, s.grasps);
+    const std::string caption = fmt::format("{} {} conf {:.2f} {}", subset_code(s.subset), s.stem, best[i].confidence,
+                                            correct ? "correct" : "wrong");
+    int baseline = 0;
+    const cv::Size text = cv::getTextSize(caption, cv::FONT_HERSHEY_SIMPLEX, 0.55, 1, &baseline);
+    cv::rectangle(image, cv::Rect(4, 4, text.width + 8, text.height + baseline + 8), cv::Scalar(255, 255, 255),
+                  cv::FILLED);
+    cv::putText(image, caption, {8, 8 + text.height}, cv::FONT_HERSHEY_SIMPLEX, 0.55,
+                correct ? cv::Scalar(0, 140, 0) : cv::Scalar(0, 0, 220), 1, cv::LINE_AA);
+    const std::string path = (fs::path(dir) / fmt::format("{}_{}.png", s.subset, s.stem)).string();
+    write_image(path, image);
+    written.push_back(path);
+  }
+  return written;
+}
+
+CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const std::string& data,
+                                         const EvalOptions& options) {
+  const bool is_run = fs::is_directory(run_or_file);
+  CheckpointEvaluation out;
+  out.checkpoint = is_run ? (fs::path(run_or_file) / "best.ckpt").string() : run_or_file;
+  if (!fs::is_regular_file(out.checkpoint))
+    throw std::runtime_error(fmt::format("{}: no such checkpoint", out.checkpoint));
+  const CheckpointMeta meta = read_checkpoint_meta(out.checkpoint);
+  const Config config = checkpoint_config(out.checkpoint);
+  out.data = data;
+  std::size_t test_limit = 0;
+  if (out.data.empty()) {
+    const fs::path run = is_run ? fs::path(run_or_file) : fs::path(out.checkpoint).parent_path();
+    const RunRecord record = read_run_record(run.string());
+    out.data = record.data;
+    test_limit = record.test_limit;
+  }
+  const PreparedDataset set = load_prepared(out.data);
+  if (set.info.input_size != config.model.input_size)
+    throw std::runtime_error(fmt::format("{}: prepared at {} px, but {} takes {} px", out.data, set.info.input_size,
+                                         out.checkpoint, config.model.input_size));
+  models::GraspNet net = build_model(config.model);
+  load_checkpoint(out.checkpoint, net, nullptr, config.model.name);
+  out.model = meta.model;
+  out.epoch = meta.epoch;
+  // The anchors the model was trained with (recorded in the checkpoint), whatever the evaluation set's mean.
+  const AnchorConfig anchors = anchors_of_weights(config.model, out.checkpoint);
+  InferenceOptions inference = options.inference;
+  inference.device = options.device;
+  InferenceEngine engine(config.model, net, anchors, inference);
+  out.engine = engine.description();
+  out.metric = evaluate_model(engine, first_per_subset(set.test, test_limit), anchors, options);
+  return out;
+}
+
+}  // namespace ragrasp

@@ -1,0 +1,61 @@
+#pragma once
+// A model on a test split (docs/method.md §5): the single most confident box of each image against all of
+// its labels, collected by subset under the paper's codes (SSS, NSS, MOS).
+#include <torch/torch.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "datasets/prepare.h"
+#include "models/grasp_net.h"
+#include "ragrasp/core/metric.h"
+#include "ragrasp/deploy/inference_engine.h"
+#include "ragrasp/ram/anchor_coder.h"
+
+namespace ragrasp {
+
+struct EvalOptions {
+  int batch_size = 8;
+  int workers = 1;
+  torch::Device device = torch::kCPU;
+  // How evaluate_checkpoint runs the model (its device is `device`): by default the optimised TorchScript
+  // path. The functions that take a GraspNet run it eagerly, as the trainer does between epochs.
+  InferenceOptions inference{};
+};
+
+// The raw head output [N, 6k, Hg, Wg] of a batch of model-ready images.
+using RawForward = std::function<torch::Tensor(const torch::Tensor& images)>;
+
+// The most confident grasp of each sample, in the samples' order (the model is put in eval mode).
+std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                       const AnchorConfig& anchors, const EvalOptions& options);
+std::vector<Detection> best_detections(const RawForward& forward, const std::vector<PreparedSample>& samples,
+                                       const AnchorConfig& anchors, const EvalOptions& options);
+
+MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                 const AnchorConfig& anchors, const EvalOptions& options);
+MetricAccumulator evaluate_model(InferenceEngine& engine, const std::vector<PreparedSample>& samples,
+                                 const AnchorConfig& anchors, const EvalOptions& options);
+
+// Draws `count` samples spread over the list (every subset gets its share), the labels thin and grey, the
+// most confident grasp in the paper's colours, into <dir>/<subset>_<stem>.png, enlarged to at least
+// 416 pixels. Returns the files written.
+std::vector<std::string> write_detection_images(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                                const AnchorConfig& anchors, const std::string& dir, int count,
+                                                const EvalOptions& options);
+
+// The same metric for a ragrasp checkpoint: `run_or_file` is a run folder (its best.ckpt and
+// config.yaml) or a checkpoint file (the config beside it, else the one stored in it). `data` is a
+// prepared set, all of whose test images are scored; empty: the run's own test images (the data set and
+// test limit recorded in its run.json).
+struct CheckpointEvaluation {
+  std::string checkpoint, model, data;
+  std::string engine;  // how the model ran (InferenceEngine::description)
+  int epoch = 0;
+  MetricAccumulator metric;
+};
+CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const std::string& data,
+                                         const EvalOptions& options);
+
+}  // namespace ragrasp

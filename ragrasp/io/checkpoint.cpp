@@ -1,0 +1,173 @@
+#include "ragrasp/io/checkpoint.h"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+
+#include "ragrasp/core/files.h"
+
+namespace ragrasp {
+
+namespace {
+
+constexpr int64_t kFormatVersion = 1;
+const char* kFormatKey = "ragrasp_checkpoint_format";
+// The raw weights that training continues from, when "weights" holds their moving average.
+const char* kTrainingWeightsKey = "training_weights";
+
+torch::serialize::InputArchive open_archive(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path);
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(fmt::format("{}: not a readable ragrasp checkpoint (truncated or another format): {}",
+                                         path, e.what_without_backtrace()));
+  }
+  return archive;
+}
+
+template <typename T>
+T read_value(torch::serialize::InputArchive& archive, const std::string& path, const std::string& key) {
+  c10::IValue value;
+  if (!archive.try_read(key, value))
+    throw std::runtime_error(fmt::format("{}: ragrasp checkpoint without '{}'", path, key));
+  return value.to<T>();
+}
+
+CheckpointMeta read_meta(torch::serialize::InputArchive& archive, const std::string& path) {
+  c10::IValue format;
+  if (!archive.try_read(kFormatKey, format))
+    throw std::runtime_error(fmt::format("{}: a LibTorch archive, but not a ragrasp checkpoint", path));
+  if (format.toInt() > kFormatVersion)
+    throw std::runtime_error(
+        fmt::format("{}: checkpoint format {} is newer than this ragrasp ({})", path, format.toInt(), kFormatVersion));
+  CheckpointMeta m;
+  m.model = read_value<std::string>(archive, path, "model");
+  m.architecture = read_value<std::string>(archive, path, "architecture");
+  m.anchors = static_cast<int>(read_value<int64_t>(archive, path, "anchors"));
+  m.input_size = static_cast<int>(read_value<int64_t>(archive, path, "input_size"));
+  m.anchor_w = read_value<double>(archive, path, "anchor_w");
+  m.anchor_h = read_value<double>(archive, path, "anchor_h");
+  m.epoch = static_cast<int>(read_value<int64_t>(archive, path, "epoch"));
+  m.best_accuracy = read_value<double>(archive, path, "best_accuracy");
+  m.config_yaml = read_value<std::string>(archive, path, "config_yaml");
+  return m;
+}
+
+}  // namespace
+
+CheckpointMeta checkpoint_meta_of(const Config& config) {
+  CheckpointMeta m;
+  m.model = config.model.name;
+  m.architecture = name_of(config.model.architecture);
+  m.anchors = config.model.anchors;
+  m.input_size = config.model.input_size;
+  m.anchor_w = config.model.anchor_w;
+  m.anchor_h = config.model.anchor_h;
+  m.config_yaml = config_to_yaml(config, "The resolved config of the run: every key, as it was used.");
+  return m;
+}
+
+bool is_ragrasp_checkpoint(const std::string& path) {
+  // Both LibTorch archives and Python zip checkpoints are zip files; only ours holds the format key.
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    c10::IValue format;
+    return archive.try_read(kFormatKey, format);
+  } catch (const c10::Error&) {
+    return false;
+  }
+}
+
+void save_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,
+                     const CheckpointMeta& meta, models::GraspNet* training) {
+  torch::serialize::OutputArchive archive;
+  archive.write(kFormatKey, c10::IValue(kFormatVersion));
+  archive.write("model", c10::IValue(meta.model));
+  archive.write("architecture", c10::IValue(meta.architecture));
+  archive.write("anchors", c10::IValue(static_cast<int64_t>(meta.anchors)));
+  archive.write("input_size", c10::IValue(static_cast<int64_t>(meta.input_size)));
+  archive.write("anchor_w", c10::IValue(meta.anchor_w));
+  archive.write("anchor_h", c10::IValue(meta.anchor_h));
+  archive.write("epoch", c10::IValue(static_cast<int64_t>(meta.epoch)));
+  archive.write("best_accuracy", c10::IValue(meta.best_accuracy));
+  archive.write("config_yaml", c10::IValue(meta.config_yaml));
+  torch::serialize::OutputArchive weights;
+  net->save(weights);
+  archive.write("weights", weights);
+  if (training) {
+    torch::serialize::OutputArchive raw;
+    (*training)->save(raw);
+    archive.write(kTrainingWeightsKey, raw);
+  }
+  if (optimizer) {
+    torch::serialize::OutputArchive state;
+    optimizer->save(state);
+    archive.write("optimizer", state);
+  }
+  write_atomically(path, [&](const std::string& tmp) {
+    try {
+      archive.save_to(tmp);
+    } catch (const c10::Error& e) {
+      throw std::runtime_error(e.what_without_backtrace());
+    }
+  });
+}
+
+CheckpointMeta read_checkpoint_meta(const std::string& path) {
+  auto archive = open_archive(path);
+  return read_meta(archive, path);
+}
+
+Config checkpoint_config(const std::string& path) {
+  const std::filesystem::path beside = std::filesystem::path(path).parent_path() / "config.yaml";
+  if (std::filesystem::is_regular_file(beside)) return load_config(beside.string());
+  return config_from_yaml(read_checkpoint_meta(path).config_yaml, path);
+}
+
+AnchorConfig anchors_of_weights(const ModelConfig& model, const std::string& weights) {
+  AnchorConfig a = anchor_config_of(model);
+  if (!weights.empty() && is_ragrasp_checkpoint(weights)) {
+    const CheckpointMeta meta = read_checkpoint_meta(weights);
+    if (meta.anchor_w > 0 && meta.anchor_h > 0) a.anchor_w = meta.anchor_w, a.anchor_h = meta.anchor_h;
+  }
+  return a;
+}
+
+CheckpointMeta load_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,
+                               const std::string& expected_model, models::GraspNet* training) {
+  auto archive = open_archive(path);
+  const CheckpointMeta meta = read_meta(archive, path);
+  if (!expected_model.empty() && meta.model != expected_model)
+    throw std::runtime_error(
+        fmt::format("{}: a checkpoint of {}, not of {} (the config's model)", path, meta.model, expected_model));
+  try {
+    // Module::load replaces tensors whatever their shape: compare the shapes before and after.
+    auto load_into = [&](models::GraspNet& into, const char* key) {
+      torch::serialize::InputArchive weights;
+      if (!archive.try_read(key, weights))
+        throw std::runtime_error(
+            fmt::format("{}: no '{}' in the checkpoint (a run saved without a weight average?)", path, key));
+      std::vector<std::pair<std::string, std::vector<int64_t>>> shapes;
+      for (const auto& p : into->named_parameters()) shapes.emplace_back(p.key(), p.value().sizes().vec());
+      into->load(weights);
+      auto after = into->named_parameters();
+      for (const auto& [name, shape] : shapes)
+        if (after[name].sizes().vec() != shape)
+          throw std::runtime_error(fmt::format("{}: '{}' has another shape than in {}", path, name, expected_model));
+    };
+    load_into(net, "weights");
+    if (training) load_into(*training, kTrainingWeightsKey);
+    if (optimizer) {
+      torch::serialize::InputArchive state;
+      if (archive.try_read("optimizer", state)) optimizer->load(state);
+    }
+  } catch (const c10::Error& e) {
+    throw std::runtime_error(
+        fmt::format("{}: the weights do not fit {}: {}", path, expected_model, e.what_without_backtrace()));
+  }
+  return meta;
+}
+
+}  // namespace ragrasp

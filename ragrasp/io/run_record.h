@@ -1,0 +1,23 @@
+#pragma once
+// run.json in a run folder: the data set and the choices of the CLI that a run's result depends on beside
+// its config. The trainer writes it and reads it back on --resume; evaluate --checkpoint RUN reads it to find
+// the run's own test images.
+#include <cstddef>
+#include <string>
+
+namespace ragrasp {
+
+struct RunRecord {
+  std::string data;                             // the prepared set, an absolute path
+  std::size_t train_limit = 0, test_limit = 0;  // images per subset; 0: all
+  bool augment = true;                          // online augmentation of the training images
+  // Why the run trains in another precision than its config asked for (ragrasp/runtime/mixed_precision.h:
+  // precision_for); empty when it does not.
+  std::string precision_fallback;
+};
+
+void write_run_record(const std::string& run_dir, const RunRecord& record);
+// Throws std::runtime_error naming the file when it is missing or incomplete.
+RunRecord read_run_record(const std::string& run_dir);
+
+}  // namespace ragrasp

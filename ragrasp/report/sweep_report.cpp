@@ -1,0 +1,303 @@
+#include "ragrasp/report/sweep_report.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "ragrasp/core/files.h"
+#include "ragrasp/core/metric.h"
+#include "ragrasp/core/text.h"
+#include "ragrasp/report/line_chart.h"
+#include "ragrasp/report/paper_results.h"
+#include "ragrasp/report/run_results.h"
+
+namespace ragrasp {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* const kTsvHeader = "model\tconfig\tstatus\trun\tseconds";
+const char* const kChartFile = "accuracy_vs_anchors.png";
+
+// The architectures in the paper's order, with their names and chart colours (BGR).
+struct ArchitectureStyle {
+  Architecture architecture;
+  const char* name;
+  cv::Scalar colour;
+};
+const ArchitectureStyle kArchitectures[] = {{Architecture::kRara, "RARA", {0, 140, 255}},
+                                            {Architecture::kRast, "RAST", {0, 160, 0}},
+                                            {Architecture::kRagt2, "RAGT-2", {200, 80, 0}},
+                                            {Architecture::kRagt3, "RAGT-3", {40, 40, 200}}};
+
+fs::path resolve(const std::string& path, const fs::path& sweep_dir) {
+  const fs::path p(path);
+  if (p.is_absolute() || !fs::exists(sweep_dir / p)) return p;
+  return sweep_dir / p;
+}
+
+// Text for a Markdown table cell.
+std::string cell(std::string text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '|') out += '\\';
+    out += (c == '\n' || c == '\r') ? ' ' : c;
+  }
+  return out;
+}
+
+std::string percent(double fraction) { return fmt::format("{:.1f}", 100.0 * fraction); }
+
+// Architecture and anchors from the first of `configs` that loads.
+void read_anchors(SweepModel& m, const std::vector<fs::path>& configs) {
+  for (const fs::path& path : configs) {
+    if (path.empty() || !fs::is_regular_file(path)) continue;
+    try {
+      const Config config = load_config(path.string());
+      m.architecture = config.model.architecture;
+      m.anchors = config.model.anchors;
+      return;
+    } catch (const ConfigError&) {
+      // An unreadable config only costs the model its place on the chart; try the next one.
+    }
+  }
+}
+
+void read_run_results(SweepModel& m, const fs::path& run_dir) {
+  try {
+    const RunResults r = read_results(run_dir.string());
+    m.results = ModelResults{m.line.model, r.sss, r.nss};
+    m.epoch = r.epoch;
+    m.epochs = r.epochs;
+  } catch (const std::runtime_error& e) {
+    m.status = SweepStatus::kFailed;
+    m.failure = e.what();
+  }
+}
+
+std::string accuracy_rows(const std::vector<SweepModel>& models) {
+  std::string table = "| Model | SSS (%) | NSS (%) | Mean (%) |\n|---|---|---|---|\n";
+  for (const SweepModel& m : models) {
+    const std::string name = cell(m.line.model);
+    if (m.results) {
+      const auto& r = *m.results;
+      table += fmt::format("| {} | {} | {} | {} |\n", name, percent(r.sss.accuracy()), percent(r.nss.accuracy()),
+                           percent(mean_of_subsets({r.sss, r.nss}).accuracy()));
+    } else if (m.status == SweepStatus::kFailed) {
+      table += fmt::format("| {} | failed: {} | | |\n", name, cell(m.failure));
+    } else {
+      table += fmt::format("| {} | pending | | |\n", name);
+    }
+  }
+  return table;
+}
+
+std::string paper_rows(const std::vector<SweepModel>& models) {
+  std::string rows;
+  for (const SweepModel& m : models)
+    if (const PaperAccuracy* p = paper_entry(kPaperTable3, m.line.model))
+      rows += fmt::format("| {} | {:.1f} | {:.1f} | {:.1f} |\n", p->model, p->sss, p->nss, p->mean);
+  return rows.empty() ? rows : "| Model | SSS (%) | NSS (%) | Mean (%) |\n|---|---|---|---|\n" + rows;
+}
+
+std::string runs_table(const std::vector<SweepModel>& models) {
+  std::string table =
+      "| Model | Config | Anchors | Status | Run | Epochs (best) | Test images SSS / NSS | Hours |\n"
+      "|---|---|---|---|---|---|---|---|\n";
+  for (const SweepModel& m : models) {
+    const bool done = m.line.status == SweepStatus::kDone;
+    table += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} |\n", cell(m.line.model), cell(m.line.config),
+                         m.anchors > 0 ? std::to_string(m.anchors) : "-", name_of(m.status),
+                         done ? cell(m.line.run) : "", m.results ? fmt::format("{} ({})", m.epochs, m.epoch) : "",
+                         m.results ? fmt::format("{} / {}", m.results->sss.images, m.results->nss.images) : "",
+                         m.line.seconds ? fmt::format("{:.2f}", *m.line.seconds / 3600.0) : "-");
+  }
+  return table;
+}
+
+std::string paper_sweep_row(const std::array<double, 5>& means) {
+  std::string row = fmt::format("| {} (paper) | Mean |", kPaperSweepModel);
+  for (double v : means) row += fmt::format(" {:.1f} |", v);
+  return row + "\n";
+}
+
+std::string sensitivity_sections(const std::vector<SweepModel>& models, const std::vector<std::string>& names) {
+  std::vector<ModelResults> tables;
+  std::vector<std::string> notes;
+  bool paper_model = false;
+  for (const std::string& name : names) {
+    const auto it =
+        std::find_if(models.begin(), models.end(), [&](const SweepModel& m) { return same_model(m.line.model, name); });
+    if (it == models.end()) {
+      std::string known;
+      for (const SweepModel& m : models) known += (known.empty() ? "" : ", ") + m.line.model;
+      throw std::runtime_error(fmt::format("--sensitivity {}: no such model in the sweep (models: {})", name, known));
+    }
+    if (it->results) {
+      tables.push_back(*it->results);
+      paper_model = paper_model || same_model(it->line.model, kPaperSweepModel);
+    } else {
+      notes.push_back(fmt::format("{}: {}, not in these tables.\n", it->line.model, name_of(it->status)));
+    }
+  }
+  std::string md = "## Sensitivity to the angle threshold (IoU >= 0.25; the paper's Tables 4 to 7)\n\n";
+  if (!tables.empty())
+    md += angle_sweep_markdown(tables) + (paper_model ? paper_sweep_row(kPaperAngleSweepMean) : "") + "\n";
+  md += "## Sensitivity to the IoU threshold (angle <= 30 deg)\n\n";
+  if (!tables.empty())
+    md += iou_sweep_markdown(tables) + (paper_model ? paper_sweep_row(kPaperIouSweepMean) : "") + "\n";
+  for (const std::string& note : notes) md += note;
+  return md;
+}
+
+struct AnchorPoint {
+  int anchors;
+  double sss, nss, mean;  // in %
+};
+
+}  // namespace
+
+std::vector<SweepLine> read_sweep_tsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot open (not a sweep folder?)", path));
+  std::string line;
+  if (!std::getline(in, line) || line != kTsvHeader)
+    throw std::runtime_error(
+        fmt::format("{}:1: expected the header {}", path, "model<TAB>config<TAB>status<TAB>run<TAB>seconds"));
+  std::vector<SweepLine> out;
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    std::vector<std::string> fields;
+    for (std::string_view field : split(line, '\t')) fields.emplace_back(field);
+    const auto bad = [&](const std::string& why) {
+      return std::runtime_error(fmt::format("{}:{}: {}", path, number, why));
+    };
+    if (fields.size() != 5) throw bad(fmt::format("{} tab-separated fields, expected 5", fields.size()));
+    SweepLine l;
+    l.model = fields[0];
+    l.config = fields[1];
+    l.run = fields[3];
+    if (l.model.empty()) throw bad("no model name");
+    if (!is_choice<SweepStatus>(fields[2]))
+      throw bad(fmt::format("status '{}', expected {}", fields[2], choice_list<SweepStatus>()));
+    l.status = parse_choice<SweepStatus>(fields[2], "status");
+    if (l.status == SweepStatus::kDone && l.run.empty()) throw bad("a done model without its run folder");
+    if (!fields[4].empty() && fields[4] != "-") {
+      double seconds = 0;
+      if (!parse_number(fields[4], seconds)) throw bad(fmt::format("seconds '{}' is not a number", fields[4]));
+      l.seconds = seconds;
+    }
+    out.push_back(l);
+  }
+  return out;
+}
+
+std::vector<SweepModel> load_sweep(const std::string& sweep_dir) {
+  const fs::path dir(sweep_dir);
+  std::vector<SweepModel> models;
+  for (const SweepLine& line : read_sweep_tsv((dir / "models.tsv").string())) {
+    SweepModel m;
+    m.line = line;
+    m.status = line.status;
+    const fs::path config = line.config.empty() ? fs::path() : resolve(line.config, dir);
+    if (line.status == SweepStatus::kDone) {
+      const fs::path run = resolve(line.run, dir);
+      read_run_results(m, run);
+      read_anchors(m, {run / "config.yaml", config});
+    } else {
+      if (line.status == SweepStatus::kFailed) m.failure = line.run.empty() ? "no reason given" : line.run;
+      read_anchors(m, {config});
+    }
+    models.push_back(m);
+  }
+  return models;
+}
+
+std::string sweep_report_markdown(const std::string& title, const std::vector<SweepModel>& models,
+                                  const std::vector<std::string>& sensitivity) {
+  int done = 0, failed = 0, pending = 0;
+  for (const SweepModel& m : models)
+    ++(m.status == SweepStatus::kDone ? done : m.status == SweepStatus::kFailed ? failed : pending);
+  std::string md = fmt::format("# Sweep report: {}\n\n", title);
+  md += fmt::format(
+      "{} models: {} done, {} failed, {} pending. Accuracy of the most confident grasp of each test image, "
+      "correct within 30 deg and at IoU >= 0.25 of some label (docs/method.md §5).\n\n",
+      models.size(), done, failed, pending);
+  md += "## Accuracy (the paper's Table 3)\n\n" + accuracy_rows(models) + "\n";
+  const std::string paper = paper_rows(models);
+  if (!paper.empty()) md += "The paper's Table 3 for the models of this sweep that it reports:\n\n" + paper + "\n";
+  md += fmt::format("## Accuracy against the number of anchors\n\n![Accuracy against the number of anchors]({})\n\n",
+                    kChartFile);
+  md += "## Runs\n\n" + runs_table(models);
+  if (!sensitivity.empty()) md += "\n" + sensitivity_sections(models, sensitivity);
+  return md;
+}
+
+cv::Mat accuracy_vs_anchors_chart(const std::vector<SweepModel>& models) {
+  std::map<Architecture, std::vector<AnchorPoint>> points;
+  for (const SweepModel& m : models) {
+    if (!m.results || !m.architecture || m.anchors <= 0) continue;
+    const auto& r = *m.results;
+    points[*m.architecture].push_back(
+        {m.anchors, 100 * r.sss.accuracy(), 100 * r.nss.accuracy(), 100 * mean_of_subsets({r.sss, r.nss}).accuracy()});
+  }
+  for (auto& [architecture, list] : points)
+    std::stable_sort(list.begin(), list.end(),
+                     [](const AnchorPoint& a, const AnchorPoint& b) { return a.anchors < b.anchors; });
+  const auto column = [](const std::vector<AnchorPoint>& list, double AnchorPoint::*field) {
+    std::vector<double> x, y;
+    for (const AnchorPoint& p : list) x.push_back(p.anchors), y.push_back(p.*field);
+    return std::pair{x, y};
+  };
+  const cv::Size panel(640, 420);
+  if (points.size() <= 1) {
+    LineChart chart{"Accuracy against anchors", "anchors", "accuracy (%)", {}, {}};
+    if (!points.empty()) {
+      for (const auto& style : kArchitectures)
+        if (style.architecture == points.begin()->first)
+          chart.title = std::string(style.name) + ": accuracy against anchors";
+      const auto& list = points.begin()->second;
+      for (const auto& [label, field, colour] : {std::tuple{"mean", &AnchorPoint::mean, cv::Scalar(40, 40, 40)},
+                                                 std::tuple{"SSS", &AnchorPoint::sss, cv::Scalar(200, 120, 0)},
+                                                 std::tuple{"NSS", &AnchorPoint::nss, cv::Scalar(0, 0, 200)}}) {
+        auto [x, y] = column(list, field);
+        chart.series.push_back({label, y, colour, x});
+      }
+    }
+    return draw_line_chart(chart, panel);
+  }
+  std::vector<cv::Mat> panels;
+  for (const auto& [label, field] : {std::pair{"Mean", &AnchorPoint::mean}, std::pair{"SSS", &AnchorPoint::sss},
+                                     std::pair{"NSS", &AnchorPoint::nss}}) {
+    LineChart chart{fmt::format("{} accuracy against anchors", label), "anchors", "accuracy (%)", {}, {}};
+    for (const auto& style : kArchitectures) {
+      const auto it = points.find(style.architecture);
+      if (it == points.end()) continue;
+      auto [x, y] = column(it->second, field);
+      chart.series.push_back({style.name, y, style.colour, x});
+    }
+    panels.push_back(draw_line_chart(chart, panel));
+  }
+  cv::Mat image;
+  cv::hconcat(panels, image);
+  return image;
+}
+
+std::vector<SweepModel> write_sweep_report(const std::string& sweep_dir, const std::vector<std::string>& sensitivity) {
+  const auto models = load_sweep(sweep_dir);
+  fs::path name = fs::absolute(sweep_dir).lexically_normal();
+  if (!name.has_filename()) name = name.parent_path();  // "runs/sweep/" ends in an empty name
+  const std::string md = sweep_report_markdown(name.filename().string(), models, sensitivity);
+  write_image((fs::path(sweep_dir) / kChartFile).string(), accuracy_vs_anchors_chart(models));
+  write_file_atomically((fs::path(sweep_dir) / "report.md").string(), md);
+  return models;
+}
+
+}  // namespace ragrasp

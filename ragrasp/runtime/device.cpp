@@ -1,0 +1,63 @@
+#include "ragrasp/runtime/device.h"
+
+#include <fmt/format.h>
+#include <torch/cuda.h>
+#include <torch/utils.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <thread>
+
+namespace ragrasp {
+
+namespace {
+
+int hardware_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+int recorded_default_threads = 0;  // LibTorch's count before configure_torch_threads first changed it
+
+}  // namespace
+
+torch::Device default_device() {
+  return torch::cuda::is_available() ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU);
+}
+
+torch::Device parse_device(const std::string& name) {
+  if (name == "auto") return default_device();
+  torch::Device device(torch::kCPU);
+  try {
+    device = torch::Device(name);
+  } catch (const c10::Error&) {
+    throw std::invalid_argument(fmt::format("unknown device '{}' (allowed: {})", name, kDeviceHelp));
+  }
+  if (!device.is_cpu() && !device.is_cuda())
+    throw std::invalid_argument(fmt::format("device '{}': only cpu and cuda are supported", name));
+  if (device.is_cuda() && !torch::cuda::is_available())
+    throw std::invalid_argument(fmt::format(
+        "device '{}': this LibTorch has no CUDA or no GPU is present (build against a CUDA LibTorch: docs/gpu.md)",
+        name));
+  if (device.is_cuda() && device.has_index() && device.index() >= static_cast<int>(torch::cuda::device_count()))
+    throw std::invalid_argument(fmt::format("device '{}': there are {} GPUs (cuda:0 to cuda:{})", name,
+                                            torch::cuda::device_count(), torch::cuda::device_count() - 1));
+  return device;
+}
+
+int max_torch_threads() { return 4 * hardware_threads(); }
+
+int libtorch_default_threads() {
+  return recorded_default_threads > 0 ? recorded_default_threads : torch::get_num_threads();
+}
+
+int configure_torch_threads(int threads) {
+  if (threads < 0 || threads > max_torch_threads())
+    throw std::invalid_argument(
+        fmt::format("{} threads: allowed are 1 to {} (4 per hardware thread), or 0 for one "
+                    "per hardware thread",
+                    threads, max_torch_threads()));
+  if (recorded_default_threads == 0) recorded_default_threads = torch::get_num_threads();
+  const int n = threads > 0 ? threads : hardware_threads();
+  if (torch::get_num_threads() != n) torch::set_num_threads(n);
+  return torch::get_num_threads();
+}
+
+}  // namespace ragrasp

@@ -1,0 +1,49 @@
+#pragma once
+// Mixed precision: which floating-point type a forward pass can compute in on a device, and the autocast
+// scope that applies it. Weights, gradients and losses stay fp32; autocast runs the convolutions and matrix
+// products in fp16 / bf16. On a CPU with AVX512-BF16 (AMD Zen 4, Intel Sapphire Rapids) bf16 makes a training
+// step of these models markedly faster (docs/speed.md).
+#include <c10/core/Device.h>
+#include <c10/core/ScalarType.h>
+
+#include <string>
+
+#include "ragrasp/core/config.h"
+
+namespace ragrasp {
+
+// The tensor type of a precision: float, half or bfloat16.
+c10::ScalarType scalar_type_of(Precision precision);
+
+// Whether this CPU computes bf16 products in hardware (AVX512-BF16 or AMX-BF16). Without them oneDNN's bf16
+// kernels emulate the type and run slower than fp32.
+bool cpu_has_fast_bf16();
+
+// The precision a forward pass on `device` runs in when `requested` is asked for, and why it differs.
+struct PrecisionChoice {
+  Precision precision;
+  std::string fallback;  // empty when it is `requested`; else one sentence saying why it is not
+};
+// bf16 on a CPU without bf16 instructions (`cpu_bf16` false) falls back to fp32 (emulated bf16 runs slower
+// than fp32); fp16 on a CPU is refused (std::invalid_argument: LibTorch has few fp16 CPU kernels). Every other
+// choice stands.
+PrecisionChoice precision_for(Precision requested, const c10::Device& device, bool cpu_bf16 = cpu_has_fast_bf16());
+
+// Autocast to `precision` on `device` for the scope's lifetime (nothing for fp32); restores the previous
+// state. CPU autocast in LibTorch 1.13 passes bf16 input with fp32 weights to layer_norm, whose kernel
+// cannot mix them, and its bf16 SiLU is slow: while this library is linked, both run in fp32 under CPU
+// autocast (the next convolution or linear layer casts their output down again).
+class AutocastScope {
+ public:
+  AutocastScope(Precision precision, const c10::Device& device);
+  ~AutocastScope();
+  AutocastScope(const AutocastScope&) = delete;
+  AutocastScope& operator=(const AutocastScope&) = delete;
+
+ private:
+  bool active_, cuda_;
+  bool was_enabled_ = false;
+  c10::ScalarType was_dtype_ = c10::ScalarType::Float;
+};
+
+}  // namespace ragrasp

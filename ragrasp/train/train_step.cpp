@@ -1,0 +1,76 @@
+#include "ragrasp/train/train_step.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "ragrasp/core/label_weighting.h"
+#include "ragrasp/core/lr_schedule.h"
+#include "ragrasp/ram/grasp_loss.h"
+#include "ragrasp/runtime/mixed_precision.h"
+#include "ragrasp/train/weight_average.h"
+
+namespace ragrasp {
+
+TrainStep::TrainStep(const Config& config, models::GraspNet net, models::GraspNet average, const torch::Device& device,
+                     std::int64_t steps_per_epoch)
+    : train_(config.train),
+      anchors_(anchor_config_of(config.model)),
+      net_(std::move(net)),
+      average_(std::move(average)),
+      device_(device),
+      total_steps_(steps_per_epoch * config.train.epochs) {
+  anchors_.assignment = train_.assignment;
+  net_->to(device_);
+  if (average_) average_->to(device_);
+  const OptimizerConfig& o = train_.optimizer;
+  optimizer_ = std::make_unique<torch::optim::AdamW>(
+      net_->parameters(),
+      torch::optim::AdamWOptions(o.lr).betas({o.beta1, o.beta2}).eps(o.eps).weight_decay(o.weight_decay));
+}
+
+Precision TrainStep::precision(int epoch) const {
+  return epoch <= train_.fp32_epochs ? Precision::kFloat32 : train_.precision;
+}
+
+void TrainStep::move_optimizer_state() {
+  for (auto& [key, state] : optimizer_->state()) {
+    auto& s = static_cast<torch::optim::AdamWParamState&>(*state);
+    s.exp_avg(s.exp_avg().to(device_));
+    s.exp_avg_sq(s.exp_avg_sq().to(device_));
+    if (s.max_exp_avg_sq().defined()) s.max_exp_avg_sq(s.max_exp_avg_sq().to(device_));
+  }
+}
+
+StepLosses TrainStep::run(const Batch& batch, int epoch, std::int64_t step) {
+  std::vector<std::vector<float>> weights;
+  if (train_.label_weights.enabled)
+    for (std::size_t b = 0; b < batch.labels.size(); ++b)
+      weights.push_back(label_weights(batch.centre_offsets[b], batch.labels[b].size(), train_.label_weights,
+                                      fmt::format("training image {} of the batch", b + 1)));
+  const AnchorTargets targets =
+      encode_targets(batch.labels, anchors_, train_.label_weights.enabled ? &weights : nullptr);
+  torch::Tensor raw;
+  {
+    AutocastScope autocast(precision(epoch), device_);
+    raw = net_->forward(batch.images.to(device_));
+  }
+  const LossTerms terms = grasp_loss(raw.to(torch::kFloat), targets, train_.loss);
+  StepLosses out;
+  out.lr = scheduled_lr(train_.optimizer.lr, train_.schedule, step, total_steps_);
+  for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(out.lr);
+  optimizer_->zero_grad();
+  terms.total.backward();
+  if (train_.optimizer.clip_grad_norm > 0)
+    torch::nn::utils::clip_grad_norm_(net_->parameters(), train_.optimizer.clip_grad_norm);
+  optimizer_->step();
+  if (average_) update_weight_average(average_, net_, train_.ema_decay, step);
+  out.total = terms.total.item<double>();
+  if (!std::isfinite(out.total))
+    throw std::runtime_error(fmt::format("the loss is {} (lower the learning rate?)", out.total));
+  out.pos = terms.pos.item<double>(), out.neg = terms.neg.item<double>(), out.reg = terms.reg.item<double>();
+  return out;
+}
+
+}  // namespace ragrasp

@@ -1,0 +1,53 @@
+#pragma once
+// One optimisation step of a training run, as its config describes it: the anchor targets of the batch's
+// labels (train.assignment, train.label_weights), the forward pass under the configured precision (fp32 for
+// the first train.fp32_epochs epochs), the three-term loss, backward, gradient clipping, AdamW at the
+// scheduled learning rate, and the update of the weight average (train.ema_decay). The trainer runs it for
+// every batch; `ragrasp bench` times the same step.
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <memory>
+
+#include "models/grasp_net.h"
+#include "ragrasp/core/config.h"
+#include "ragrasp/io/grasp_batches.h"
+#include "ragrasp/ram/anchor_coder.h"
+
+namespace ragrasp {
+
+// The loss terms of one step (means over its batch) and the learning rate it ran at.
+struct StepLosses {
+  double total = 0, pos = 0, neg = 0, reg = 0;
+  double lr = 0;
+};
+
+class TrainStep {
+ public:
+  // Trains `net` in place on `device`; `average`, when defined, is the moving average of its weights. Both are
+  // moved to `device`. `steps_per_epoch` fixes the schedule's length (train.epochs epochs of it). The config's
+  // precision must be one the device runs (ragrasp/runtime/mixed_precision.h: precision_for).
+  TrainStep(const Config& config, models::GraspNet net, models::GraspNet average, const torch::Device& device,
+            std::int64_t steps_per_epoch);
+
+  // One step on `batch`, step number `step` (0-based, over the whole run) of epoch `epoch` (1-based). Throws
+  // std::runtime_error when the loss is not finite.
+  StepLosses run(const Batch& batch, int epoch, std::int64_t step);
+
+  // The precision of epoch `epoch`'s forward passes.
+  Precision precision(int epoch) const;
+
+  torch::optim::AdamW& optimizer() { return *optimizer_; }
+  // After loading optimiser state (read onto the CPU): moves it to the parameters' device.
+  void move_optimizer_state();
+
+ private:
+  TrainConfig train_;
+  AnchorConfig anchors_;
+  models::GraspNet net_, average_;
+  torch::Device device_;
+  std::int64_t total_steps_;
+  std::unique_ptr<torch::optim::AdamW> optimizer_;
+};
+
+}  // namespace ragrasp

@@ -1,0 +1,334 @@
+#include "ragrasp/train/trainer.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "datasets/nbmod_reader.h"
+#include "datasets/prepare.h"
+#include "ragrasp/core/files.h"
+#include "ragrasp/core/label_weighting.h"
+#include "ragrasp/eval/evaluator.h"
+#include "ragrasp/io/checkpoint.h"
+#include "ragrasp/io/grasp_batches.h"
+#include "ragrasp/io/weights.h"
+#include "ragrasp/ram/registry.h"
+#include "ragrasp/report/progress_bar.h"
+#include "ragrasp/report/run_results.h"
+#include "ragrasp/runtime/device.h"
+#include "ragrasp/runtime/mixed_precision.h"
+#include "ragrasp/train/run_folder.h"
+#include "ragrasp/train/train_step.h"
+
+namespace ragrasp {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kConfigComment = "The resolved config of this run: every key, as it trains.";
+
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// A subset's result, or an empty one when the test split has no image of it.
+SweepResult subset_or_empty(const MetricAccumulator& metric, const std::string& code) {
+  const auto names = metric.subsets();
+  return std::find(names.begin(), names.end(), code) == names.end() ? SweepResult{} : metric.subset(code);
+}
+
+double mean_accuracy(const MetricAccumulator& metric) {
+  return metric.subsets().empty() ? metric.overall().accuracy() : metric.subset_mean().accuracy();
+}
+
+// One run in memory: what it trains on, its model and optimiser, and its history.
+class TrainingRun {
+ public:
+  // Checks the data and builds the model; nothing is written until start() or restore().
+  TrainingRun(Config config, RunRecord record, const TrainSettings& settings)
+      : config_(std::move(config)),
+        record_(std::move(record)),
+        settings_(settings),
+        log_(settings.log ? *settings.log : std::cout) {
+    configure_torch_threads(settings_.threads);
+    data_ = load_prepared(record_.data);
+    if (data_.info.input_size != config_.model.input_size)
+      throw std::runtime_error(fmt::format("{}: prepared at {} px, but the model takes {} px", record_.data,
+                                           data_.info.input_size, config_.model.input_size));
+    train_ = first_per_subset(data_.train, record_.train_limit);
+    test_ = first_per_subset(data_.test, record_.test_limit);
+    if (train_.empty()) throw std::runtime_error(fmt::format("{}: no training images", record_.data));
+    if (test_.empty()) throw std::runtime_error(fmt::format("{}: no test images", record_.data));
+    // A run's precision is fixed when it starts: its config.yaml records the one it trains in.
+    PrecisionChoice precision;
+    try {
+      precision = precision_for(config_.train.precision, settings_.device);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(fmt::format("{}: train.precision: {}", config_.path, e.what()));
+    }
+    if (!precision.fallback.empty()) {
+      log_ << fmt::format("{}: train.precision: {}\n", config_.path, precision.fallback);
+      record_.precision_fallback = precision.fallback;
+      config_.train.precision = precision.precision;
+    }
+    anchors_ = anchor_config_of(config_.model);
+    // Weighted labels need every training label's centre offset: refuse now, naming the file, not mid-epoch.
+    if (config_.train.label_weights.enabled)
+      for (const PreparedSample& s : train_)
+        label_weights(s.centre_offsets, s.grasps.size(), config_.train.label_weights,
+                      prepared_label_path(data_.root, s.subset, s.stem));
+    torch::manual_seed(config_.train.seed);
+    net_ = build_model(config_.model);
+    // Built after net_: its random initial weights are overwritten, and each epoch reseeds torch's generator.
+    if (config_.train.ema_decay > 0) average_ = build_model(config_.model);
+    BatchOptions options;
+    options.batch_size = config_.train.batch_size;
+    options.seed = config_.train.seed;
+    options.workers = settings_.workers;
+    if (record_.augment) options.augment = AugmentConfig{AugmentMode::online};
+    batches_ = std::make_unique<GraspBatches>(train_, options);
+  }
+
+  // A fresh start in an empty run folder: its files, the ImageNet backbone if the config names one, the
+  // optimiser.
+  void start(const std::string& dir) {
+    dir_ = dir;
+    write_file_atomically(path("config.yaml"), config_to_yaml(config_, kConfigComment));
+    write_dataset_info(path("dataset.json"), data_.info);
+    write_run_record(dir_, record_);
+    if (!config_.model.pretrained.empty()) {
+      const LoadSummary s = load_weights(net_, config_.model.pretrained, config_.model.name);
+      log_ << fmt::format("weights: {} tensors from {} ({})\n", s.loaded, config_.model.pretrained, s.kind);
+    }
+    make_step();
+    if (average_) copy_weights(net_, average_);
+  }
+
+  // Back to the end of the last completed epoch of the run in `dir`.
+  void restore(const std::string& dir) {
+    dir_ = dir;
+    make_step();
+    const std::string last = path("last.ckpt");
+    if (!fs::is_regular_file(last))
+      throw std::runtime_error(fmt::format("{}: no such checkpoint: the run has not completed an epoch", last));
+    // With an average, last.ckpt's weights are the average and the raw weights lie beside them.
+    torch::optim::Optimizer* optimizer = &step_->optimizer();
+    const CheckpointMeta meta = average_ ? load_checkpoint(last, average_, optimizer, config_.model.name, &net_)
+                                         : load_checkpoint(last, net_, optimizer, config_.model.name);
+    net_->to(settings_.device);
+    if (average_) average_->to(settings_.device);
+    step_->move_optimizer_state();
+    done_ = meta.epoch;
+    best_accuracy_ = meta.best_accuracy;
+    best_epoch_ = read_checkpoint_meta(path("best.ckpt")).epoch;
+    // A run killed between writing the table and the checkpoint has a row too many.
+    rows_ = read_epochs_csv(path("epochs.csv"));
+    rows_.erase(std::remove_if(rows_.begin(), rows_.end(), [&](const EpochRow& r) { return r.epoch > done_; }),
+                rows_.end());
+    if (static_cast<int>(rows_.size()) != done_)
+      throw std::runtime_error(
+          fmt::format("{}: {} rows for the {} epochs of {}", path("epochs.csv"), rows_.size(), done_, last));
+    log_ << fmt::format("resumed {} after epoch {} (best mean accuracy {:.1f}% at epoch {})\n", dir_, done_,
+                        100 * best_accuracy_, best_epoch_);
+  }
+
+  TrainResult run() {
+    log_ << fmt::format(
+        "{}: {} training, {} test images at {} px, batch {}, anchors w {:.2f} h {:.2f}, {}, {}{}, "
+        "{} threads, {} workers -> {}\n",
+        config_.model.name, train_.size(), test_.size(), config_.model.input_size, config_.train.batch_size,
+        anchors_.anchor_w, anchors_.anchor_h, settings_.device.str(), name_of(config_.train.precision),
+        record_.precision_fallback.empty() ? "" : " (" + record_.precision_fallback + ")", torch::get_num_threads(),
+        settings_.workers, dir_);
+    double images = 0, seconds = 0;
+    for (int epoch = done_ + 1; epoch <= config_.train.epochs; ++epoch) {
+      const EpochRow row = run_epoch(epoch);
+      images += static_cast<double>(train_.size());
+      seconds += row.images_per_s > 0 ? train_.size() / row.images_per_s : 0;
+    }
+    TrainResult result = finish();
+    result.images_per_s = seconds > 0 ? images / seconds : 0;
+    return result;
+  }
+
+ private:
+  std::string path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+
+  // The weights that are scored and saved as the run's result: the average when the config keeps one.
+  models::GraspNet& scored() { return average_ ? average_ : net_; }
+
+  void make_step() {
+    step_ = std::make_unique<TrainStep>(config_, net_, average_, settings_.device,
+                                        static_cast<std::int64_t>(batches_->batches()));
+  }
+
+  EvalOptions eval_options() const { return {config_.train.batch_size, settings_.workers, settings_.device}; }
+
+  CheckpointMeta meta(int epoch) const {
+    CheckpointMeta m = checkpoint_meta_of(config_);
+    m.epoch = epoch;
+    m.best_accuracy = best_accuracy_;
+    return m;
+  }
+
+  EpochRow run_epoch(int epoch) {
+    const auto epoch_start = Clock::now();
+    // Dropout draws from torch's generator: seeding it per epoch makes a resumed epoch draw the same.
+    torch::manual_seed(epoch_seed(config_.train.seed, epoch));
+    net_->train();
+    GraspBatches& batches = *batches_;
+    ProgressBar bar(log_, fmt::format("epoch {}/{}", epoch, config_.train.epochs), batches.batches(),
+                    settings_.interactive);
+    double sum_total = 0, sum_pos = 0, sum_neg = 0, sum_reg = 0;
+    std::size_t seen = 0, done_batches = 0;
+    double data_wait = 0;  // time spent waiting for the workers: near 0 when loading keeps up
+    batches.start_epoch(epoch);
+    for (;;) {
+      const auto wait_start = Clock::now();
+      auto batch = batches.next();
+      data_wait += seconds_since(wait_start);
+      if (!batch) break;
+      const auto n = static_cast<double>(batch->indices.size());
+      const std::int64_t step = (epoch - 1) * static_cast<std::int64_t>(batches.batches()) + done_batches;
+      StepLosses losses;
+      try {
+        losses = step_->run(*batch, epoch, step);
+      } catch (const std::runtime_error& e) {
+        throw std::runtime_error(fmt::format("epoch {}, batch {}: {}", epoch, done_batches + 1, e.what()));
+      }
+      sum_total += n * losses.total, sum_pos += n * losses.pos, sum_neg += n * losses.neg, sum_reg += n * losses.reg;
+      seen += batch->indices.size();
+      ++done_batches;
+      const double m = static_cast<double>(seen);
+      bar.update(
+          done_batches, seen,
+          {{"loss", sum_total / m}, {"L1", sum_pos / m}, {"L2", sum_neg / m}, {"L3", sum_reg / m}, {"lr", losses.lr}});
+    }
+    bar.finish();
+    const double train_seconds = seconds_since(epoch_start);
+
+    const MetricAccumulator metric = evaluate_model(scored(), test_, anchors_, eval_options());
+    EpochRow row;
+    row.epoch = epoch;
+    row.loss = sum_total / seen, row.loss_pos = sum_pos / seen, row.loss_neg = sum_neg / seen;
+    row.loss_reg = sum_reg / seen;
+    row.sss_acc = subset_or_empty(metric, "SSS").accuracy();
+    row.nss_acc = subset_or_empty(metric, "NSS").accuracy();
+    row.mean_acc = mean_accuracy(metric);
+    row.images_per_s = seen / train_seconds;
+    row.seconds = seconds_since(epoch_start);
+    rows_.push_back(row);
+
+    // last.ckpt goes last: it marks the epoch complete (restore() drops a table row written after it).
+    write_file_atomically(path("epochs.csv"), epochs_csv(rows_));
+    write_curves_png(path("curves.png"), rows_);
+    const bool best = best_epoch_ == 0 || row.mean_acc > best_accuracy_;
+    if (best) {
+      best_accuracy_ = row.mean_acc;
+      best_epoch_ = epoch;
+      save_checkpoint(path("best.ckpt"), scored(), nullptr, meta(epoch));
+    }
+    save_checkpoint(path("last.ckpt"), scored(), &step_->optimizer(), meta(epoch), average_ ? &net_ : nullptr);
+    done_ = epoch;
+    log_ << fmt::format(
+        "epoch {}/{}: loss {:.4f} (L1 {:.4f}, L2 {:.4f}, L3 {:.4f}) | test SSS {:.1f}% NSS {:.1f}% "
+        "mean {:.1f}%{} | {:.2f} images/s, {:.1f} s waiting for data | {}\n",
+        epoch, config_.train.epochs, row.loss, row.loss_pos, row.loss_neg, row.loss_reg, 100 * row.sss_acc,
+        100 * row.nss_acc, 100 * row.mean_acc, best ? " (best)" : "", row.images_per_s, data_wait,
+        format_duration(row.seconds));
+    return row;
+  }
+
+  // Scores best.ckpt for results.md / results.json and draws a few of its detections.
+  TrainResult finish() {
+    const std::string best = path("best.ckpt");
+    const CheckpointMeta meta = load_checkpoint(best, net_, nullptr, config_.model.name);
+    net_->to(settings_.device);
+    const MetricAccumulator metric = evaluate_model(net_, test_, anchors_, eval_options());
+    RunResults r;
+    r.model = config_.model.name;
+    r.run_dir = dir_;
+    r.checkpoint = best;
+    r.epoch = meta.epoch;
+    r.epochs = done_;
+    r.sss = subset_or_empty(metric, "SSS");
+    r.nss = subset_or_empty(metric, "NSS");
+    r.mean = metric.subsets().empty() ? metric.overall() : metric.subset_mean();
+    r.overall = metric.overall();
+    double speed = 0;
+    for (const EpochRow& row : rows_) speed += row.images_per_s / rows_.size();
+    r.training = {{"data", record_.data},
+                  {"train_images", train_.size()},
+                  {"test_images", test_.size()},
+                  {"input_size", config_.model.input_size},
+                  {"batch_size", config_.train.batch_size},
+                  {"anchor_w", anchors_.anchor_w},
+                  {"anchor_h", anchors_.anchor_h},
+                  {"augment", record_.augment ? "online" : "none"},
+                  {"precision", name_of(config_.train.precision)},
+                  {"mean_images_per_s", speed},
+                  {"device", settings_.device.str()}};
+    if (!record_.precision_fallback.empty()) r.notes.push_back("train.precision: " + record_.precision_fallback);
+    write_results(dir_, r);
+    write_detection_images(net_, test_, anchors_, path("detections"), settings_.detection_images, eval_options());
+    log_ << fmt::format("results ({} at epoch {}): SSS {:.1f}% NSS {:.1f}% mean {:.1f}% -> {}\n", best, meta.epoch,
+                        100 * r.sss.accuracy(), 100 * r.nss.accuracy(), 100 * r.mean.accuracy(), path("results.md"));
+    TrainResult result;
+    result.run_dir = dir_;
+    result.epochs = done_;
+    result.best_epoch = best_epoch_;
+    result.best_accuracy = best_accuracy_;
+    result.results = std::move(r);
+    return result;
+  }
+
+  Config config_;
+  RunRecord record_;
+  std::string dir_;
+  TrainSettings settings_;
+  std::ostream& log_;
+  PreparedDataset data_;
+  std::vector<PreparedSample> train_, test_;
+  AnchorConfig anchors_;
+  models::GraspNet net_{nullptr};
+  models::GraspNet average_{nullptr};  // the moving average of net_'s weights (train.ema_decay > 0)
+  std::unique_ptr<GraspBatches> batches_;
+  std::unique_ptr<TrainStep> step_;
+  std::vector<EpochRow> rows_;
+  int done_ = 0, best_epoch_ = 0;
+  double best_accuracy_ = 0;
+};
+
+}  // namespace
+
+TrainResult train_new_run(Config config, const RunRecord& record, const TrainSettings& settings) {
+  const DatasetInfo info = read_dataset_info((fs::path(record.data) / "dataset.json").string());
+  // The anchors are the mean label size of the data set's training split (docs/method.md §3), not the config's.
+  config.model.anchor_w = info.anchor_w;
+  config.model.anchor_h = info.anchor_h;
+  TrainingRun run(config, record, settings);
+  run.start(create_run_folder(settings.out_root, config.model.name));
+  return run.run();
+}
+
+TrainResult resume_run(const std::string& run_dir, int epochs, const TrainSettings& settings) {
+  const std::string config_path = (fs::path(run_dir) / "config.yaml").string();
+  if (!fs::is_regular_file(config_path))
+    throw std::runtime_error(fmt::format("{}: not a run folder (no config.yaml)", run_dir));
+  Config config = load_config(config_path);
+  if (epochs > 0 && epochs != config.train.epochs) {
+    config.train.epochs = epochs;
+    write_file_atomically(config_path, config_to_yaml(config, kConfigComment));
+  }
+  TrainingRun run(config, read_run_record(run_dir), settings);
+  run.restore(run_dir);
+  return run.run();
+}
+
+}  // namespace ragrasp

@@ -1,0 +1,82 @@
+#include "ragrasp/train/training_data.h"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <ostream>
+
+#include "datasets/prepare.h"
+#include "datasets/synth_scenes.h"
+#include "ragrasp/core/files.h"
+
+namespace ragrasp {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool is_prepared(const fs::path& dir) { return fs::is_regular_file(dir / "dataset.json"); }
+bool is_raw(const fs::path& dir) { return fs::is_directory(dir / "img") && fs::is_directory(dir / "label"); }
+
+// DIR/prepared-<size>, made from the raw tree in DIR unless an earlier run finished it.
+std::string prepared_from_raw(const fs::path& raw, int input_size, std::size_t test_per_subset, std::ostream& log) {
+  const fs::path out = raw / fmt::format("prepared-{}", input_size);
+  if (is_prepared(out)) {
+    log << fmt::format("data: {} (prepared earlier)\n", out.string());
+    return out.string();
+  }
+  log << fmt::format("data: preparing {} at {} px into {}\n", raw.string(), input_size, out.string());
+  PrepareOptions options;
+  options.input_size = input_size;
+  options.test_per_subset = test_per_subset;
+  const PrepareResult result = prepare_dataset(raw.string(), out.string(), options);
+  log << "bad data: " << result.report.format();
+  return out.string();
+}
+
+// The synthetic tree, generated unless its record says that these very images are already there.
+void ensure_synthetic(const SyntheticDefault& s, std::ostream& log) {
+  const fs::path record = fs::path(s.root) / "synthetic.json";
+  const nlohmann::json wanted = {{"seed", s.seed}, {"sss", s.sss_images}, {"nss", s.nss_images}};
+  if (fs::is_regular_file(record)) {
+    std::ifstream in(record);
+    if (nlohmann::json::parse(in, nullptr, false) == wanted) return;
+  }
+  log << fmt::format("data: generating {} SSS + {} NSS synthetic NBMOD scenes into {}\n", s.sss_images, s.nss_images,
+                     s.root);
+  // Scenes of an older generation (other counts) would mix with the new ones.
+  fs::remove_all(s.root);
+  SynthOptions options;
+  options.seed = s.seed;
+  options.sss = s.sss_images;
+  options.nss = s.nss_images;
+  generate_synthetic_nbmod(s.root, options);
+  write_file_atomically(record.string(), wanted.dump() + "\n");
+}
+
+}  // namespace
+
+std::string resolve_training_data(const std::string& data, int input_size, std::ostream& log,
+                                  const SyntheticDefault& synthetic) {
+  if (data.empty()) {
+    ensure_synthetic(synthetic, log);
+    return prepared_from_raw(synthetic.root, input_size, synthetic.test_per_subset, log);
+  }
+  const fs::path dir(data);
+  if (is_prepared(dir)) {
+    const DatasetInfo info = read_dataset_info((dir / "dataset.json").string());
+    if (info.input_size != input_size)
+      throw std::runtime_error(
+          fmt::format("{}: prepared at {} px, but the model takes {} px (give --input-size {}, "
+                      "or --data the raw tree)",
+                      data, info.input_size, input_size, info.input_size));
+    return data;
+  }
+  if (is_raw(dir)) return prepared_from_raw(dir, input_size, PrepareOptions{}.test_per_subset, log);
+  throw std::runtime_error(
+      fmt::format("{}: neither a prepared set (dataset.json) nor a raw NBMOD tree (img/ and label/)", data));
+}
+
+}  // namespace ragrasp

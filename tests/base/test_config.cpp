@@ -1,0 +1,230 @@
+// Config errors name the file, the key and what is allowed.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "ragrasp/core/config.h"
+
+namespace ragrasp {
+namespace {
+
+namespace fs = std::filesystem;
+
+class ConfigFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("ragrasp_config_" + std::to_string(getpid()));
+    fs::create_directories(dir_);
+    write("base.yaml", "model:\n  architecture: rast\n  anchors: 3\ntrain:\n  batch_size: 70\n");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string write(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return (dir_ / name).string();
+  }
+
+  std::string error_of(const std::string& name, const std::string& text) {
+    const auto path = write(name, text);
+    try {
+      load_config(path);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(ConfigFiles, BaseIsMergedAndOverridden) {
+  const auto c = load_config(write("m.yaml", "base: base.yaml\nmodel:\n  name: RAST-9\n  anchors: 9\n"));
+  EXPECT_EQ(c.model.architecture, Architecture::kRast);
+  EXPECT_EQ(c.model.anchors, 9);
+  EXPECT_EQ(c.train.batch_size, 70);
+  EXPECT_EQ(c.model.head.at("ffn_dim"), 432);
+}
+
+TEST_F(ConfigFiles, UnknownKeyNamesFileKeyAndAllowed) {
+  const auto e = error_of("u.yaml", "base: base.yaml\nmodel:\n  name: X\n  anchros: 9\n");
+  EXPECT_NE(e.find("u.yaml: key 'model.anchros' is not a known key"), std::string::npos) << e;
+  EXPECT_NE(e.find("anchors"), std::string::npos) << e;
+}
+
+TEST_F(ConfigFiles, WrongTypeAndImpossibleValues) {
+  EXPECT_NE(error_of("t.yaml", "model:\n  name: X\n  anchors: three\n").find("key 'model.anchors' has the wrong type"),
+            std::string::npos);
+  EXPECT_NE(error_of("s.yaml", "model:\n  name: X\n  input_size: 400\n").find("a multiple of 32"), std::string::npos);
+  EXPECT_NE(error_of("k.yaml", "model:\n  name: X\n  anchors: 0\n").find("k >= 1"), std::string::npos);
+  EXPECT_NE(error_of("a.yaml", "model:\n  name: X\n  architecture: ragt4\n")
+                .find("is not allowed: ragt2, ragt3, rast or rara"),
+            std::string::npos);
+  EXPECT_NE(error_of("h.yaml", "model:\n  name: X\n  architecture: rara\n  head:\n    ffn_dim: 4\n")
+                .find("key 'model.head.ffn_dim' is not a known key"),
+            std::string::npos);
+  EXPECT_NE(error_of("n.yaml", "train:\n  epochs: 3\n").find("model.name"), std::string::npos);
+}
+
+TEST_F(ConfigFiles, LabelWeightsAreOffByDefaultAndChecked) {
+  const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
+  EXPECT_FALSE(plain.train.label_weights.enabled);
+  const auto c = load_config(write(
+      "w.yaml",
+      "base: base.yaml\nmodel:\n  name: X\ntrain:\n  label_weights:\n    enabled: true\n    outer_weight: 0.5\n"));
+  EXPECT_TRUE(c.train.label_weights.enabled);
+  EXPECT_EQ(c.train.label_weights.outer_weight, 0.5);
+  EXPECT_EQ(c.train.label_weights.centre_zone, 0.5);
+  EXPECT_NE(error_of("z.yaml", "model:\n  name: X\ntrain:\n  label_weights:\n    outer_weight: 0\n")
+                .find("key 'train.label_weights.outer_weight' is not allowed: in (0, 1]"),
+            std::string::npos);
+  EXPECT_NE(error_of("y.yaml", "model:\n  name: X\ntrain:\n  label_weights:\n    weight: 0.6\n")
+                .find("key 'train.label_weights.weight' is not a known key"),
+            std::string::npos);
+}
+
+TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecked) {
+  const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
+  EXPECT_EQ(plain.train.ema_decay, 0);
+  EXPECT_EQ(plain.train.precision, Precision::kFloat32);
+  EXPECT_EQ(plain.train.fp32_epochs, 0);
+  EXPECT_EQ(plain.model.init, Initialisation::kPytorch);
+  EXPECT_EQ(plain.train.assignment, LabelAssignment::kLast);
+  const auto c = load_config(write("a.yaml",
+                                   "base: base.yaml\nmodel:\n  name: X\n  init: zero_residual\ntrain:\n"
+                                   "  ema_decay: 0.995\n  precision: bf16\n  fp32_epochs: 4\n  assignment: central\n"));
+  EXPECT_EQ(c.train.assignment, LabelAssignment::kCentral);
+  EXPECT_EQ(c.model.init, Initialisation::kZeroResidual);
+  EXPECT_EQ(c.train.ema_decay, 0.995);
+  EXPECT_EQ(c.train.precision, Precision::kBFloat16);
+  EXPECT_EQ(c.train.fp32_epochs, 4);
+  const auto again = load_config(write("r.yaml", config_to_yaml(c)));
+  EXPECT_EQ(again.train.ema_decay, 0.995);
+  EXPECT_EQ(again.train.precision, Precision::kBFloat16);
+  EXPECT_EQ(again.train.fp32_epochs, 4);
+  EXPECT_EQ(again.model.init, Initialisation::kZeroResidual);
+  EXPECT_EQ(again.train.assignment, LabelAssignment::kCentral);
+  const auto nearest =
+      load_config(write("n.yaml", "base: base.yaml\nmodel:\n  name: X\ntrain:\n  assignment: nearest\n"));
+  EXPECT_EQ(nearest.train.assignment, LabelAssignment::kNearest);
+  EXPECT_EQ(load_config(write("nr.yaml", config_to_yaml(nearest))).train.assignment, LabelAssignment::kNearest);
+  EXPECT_NE(error_of("j.yaml", "model:\n  name: X\ntrain:\n  assignment: first\n")
+                .find("j.yaml: key 'train.assignment' is not allowed: last, central or nearest"),
+            std::string::npos);
+  EXPECT_NE(error_of("i.yaml", "model:\n  name: X\n  init: kaiming\n")
+                .find("i.yaml: key 'model.init' is not allowed: pytorch or zero_residual"),
+            std::string::npos);
+  EXPECT_NE(error_of("g.yaml", "model:\n  name: X\ntrain:\n  fp32_epochs: -1\n")
+                .find("g.yaml: key 'train.fp32_epochs' is not allowed: a number of epochs >= 0"),
+            std::string::npos);
+  EXPECT_NE(error_of("e.yaml", "model:\n  name: X\ntrain:\n  ema_decay: 1\n")
+                .find("e.yaml: key 'train.ema_decay' is not allowed: in [0, 1) (0: no average)"),
+            std::string::npos);
+  EXPECT_NE(error_of("f.yaml", "model:\n  name: X\ntrain:\n  precision: fp64\n")
+                .find("f.yaml: key 'train.precision' is not allowed: fp32, fp16 or bf16"),
+            std::string::npos);
+}
+
+TEST_F(ConfigFiles, ScheduleIsThePapersByDefaultAndChecked) {
+  const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
+  EXPECT_EQ(plain.train.schedule.decay, LrDecay::kConstant);
+  EXPECT_EQ(plain.train.schedule.warmup_steps, 0);
+  EXPECT_EQ(plain.train.optimizer.clip_grad_norm, 0);
+  const auto c = load_config(write("s.yaml",
+                                   "base: base.yaml\nmodel:\n  name: X\ntrain:\n  optimizer:\n    clip_grad_norm: 5\n"
+                                   "  schedule:\n    decay: cosine\n    warmup_steps: 40\n    final_ratio: 0.05\n"));
+  EXPECT_EQ(c.train.schedule.decay, LrDecay::kCosine);
+  EXPECT_EQ(c.train.schedule.warmup_steps, 40);
+  EXPECT_EQ(c.train.schedule.final_ratio, 0.05);
+  EXPECT_EQ(c.train.optimizer.clip_grad_norm, 5);
+  // The resolved config a run folder keeps reads back to the same schedule.
+  const auto again = load_config(write("r.yaml", config_to_yaml(c)));
+  EXPECT_EQ(again.train.schedule.decay, LrDecay::kCosine);
+  EXPECT_EQ(again.train.schedule.warmup_steps, 40);
+  EXPECT_EQ(again.train.schedule.final_ratio, 0.05);
+  EXPECT_EQ(again.train.optimizer.clip_grad_norm, 5);
+  EXPECT_NE(error_of("d.yaml", "model:\n  name: X\ntrain:\n  schedule:\n    decay: linear\n")
+                .find("key 'train.schedule.decay' is not allowed: constant or cosine"),
+            std::string::npos);
+  EXPECT_NE(error_of("w.yaml", "model:\n  name: X\ntrain:\n  schedule:\n    warmup: 10\n")
+                .find("key 'train.schedule.warmup' is not a known key"),
+            std::string::npos);
+}
+
+TEST_F(ConfigFiles, MissingFilesAreNamed) {
+  try {
+    load_config((dir_ / "absent.yaml").string());
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("absent.yaml: no such config file"), std::string::npos);
+  }
+  const auto e = error_of("b.yaml", "base: nowhere.yaml\nmodel:\n  name: X\n");
+  EXPECT_NE(e.find("nowhere.yaml: no such config file (named as base: by"), std::string::npos) << e;
+  EXPECT_NE(error_of("p.yaml", "model:\n  name: X\n  pretrained: /no/such.pt\n").find("does not exist"),
+            std::string::npos);
+}
+
+// The writer walks the same schema as the reader: every key of every paper config, written and read back,
+// gives the same YAML again, and the text names the config's own values.
+TEST_F(ConfigFiles, EveryKeyRoundTripsThroughYaml) {
+  for (const auto& entry : fs::directory_iterator(RAGRASP_TEST_DATA "/../../configs")) {
+    if (entry.path().extension() != ".yaml") continue;
+    const Config c = load_config(entry.path().string());
+    const std::string yaml = config_to_yaml(c, "written by the test");
+    const Config again = config_from_yaml(yaml, "again.yaml");
+    EXPECT_EQ(config_to_yaml(again, "written by the test"), yaml) << entry.path();
+    EXPECT_EQ(again.model.name, c.model.name);
+    EXPECT_EQ(again.model.head, c.model.head);
+    EXPECT_EQ(again.train.loss.neg, c.train.loss.neg);
+    EXPECT_EQ(again.train.optimizer.eps, c.train.optimizer.eps);
+    EXPECT_EQ(yaml.rfind("# written by the test\n", 0), 0u) << yaml;
+  }
+  Config odd = load_config(write("o.yaml",
+                                 "base: base.yaml\nmodel:\n  name: \"A: #1\"\n  anchor_w: 0.1\n"
+                                 "train:\n  lambda_neg: 3.0e-7\n  seed: 4000000000\n"));
+  const Config again = config_from_yaml(config_to_yaml(odd), "again.yaml");
+  EXPECT_EQ(again.model.name, "A: #1");
+  EXPECT_EQ(again.model.anchor_w, 0.1);
+  EXPECT_EQ(again.train.loss.neg, 3.0e-7);
+  EXPECT_EQ(again.train.seed, 4000000000u);
+  EXPECT_EQ(again.path, "again.yaml");
+}
+
+// docs/configuration.md is the reference of every key: each one the schema has is a row there.
+TEST(ConfigReference, EveryKeyIsDocumented) {
+  std::ifstream in(RAGRASP_TEST_DATA "/../../docs/configuration.md");
+  ASSERT_TRUE(in) << "docs/configuration.md";
+  const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<std::string> keys = config_keys();
+  EXPECT_GE(keys.size(), 40u);
+  for (const std::string& key : {"model.anchors", "model.head.width", "model.head.sppf_pooled", "train.optimizer.lr",
+                                 "train.label_weights.enabled"})
+    EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
+  for (const std::string& key : keys) EXPECT_NE(doc.find("| `" + key + "`"), std::string::npos) << key;
+}
+
+TEST_F(ConfigFiles, DuplicateKeysFoldersAndBadBasesAreErrors) {
+  EXPECT_NE(error_of("d.yaml", "model:\n  name: X\n  anchors: 3\n  anchors: 9\n")
+                .find("d.yaml: key 'model.anchors' appears twice"),
+            std::string::npos);
+  EXPECT_NE(error_of("t.yaml", "model:\n  name: X\ntrain:\n  epochs: 1\ntrain:\n  epochs: 2\n")
+                .find("t.yaml: key 'train' appears twice"),
+            std::string::npos);
+  fs::create_directories(dir_ / "folder.yaml");
+  EXPECT_NE(
+      error_of("l.yaml", "base: folder.yaml\nmodel:\n  name: X\n").find("folder.yaml: a folder, not a config file"),
+      std::string::npos);
+  EXPECT_NE(error_of("q.yaml", "base: [a.yaml]\nmodel:\n  name: X\n").find("key 'base' must name a config file"),
+            std::string::npos);
+  try {
+    config_from_yaml("base: base.yaml\nmodel:\n  name: X\n", "text");
+    FAIL() << "base in config text";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("text: key 'base' is only allowed in a config file"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace ragrasp

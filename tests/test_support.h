@@ -1,0 +1,44 @@
+#pragma once
+// What the test suites share: where the test data and the configs are, fresh temporary folders, and sweep
+// results built from counts.
+#include <unistd.h>
+
+#include <array>
+#include <filesystem>
+#include <string>
+
+#include "ragrasp/core/metric.h"
+
+namespace ragrasp::test {
+
+inline const std::string kTestData = RAGRASP_TEST_DATA;
+inline const std::string kConfigs = std::filesystem::absolute(kTestData + "/../../configs").lexically_normal().string();
+
+// <tmp>/ragrasp_<suite>_<pid>_<name>, not created: each test process gets paths of its own.
+inline std::string temp_path(const std::string& suite, const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("ragrasp_" + suite + "_" + std::to_string(::getpid()) + "_" + name))
+      .string();
+}
+
+// temp_path(suite, name), emptied and created.
+inline std::string fresh_temp_dir(const std::string& suite, const std::string& name) {
+  const std::string dir = temp_path(suite, name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// A sweep result of `images` images with these counts of correct ones at each threshold.
+inline SweepResult sweep_counts(int images, std::array<int, 5> angle, std::array<int, 5> iou) {
+  SweepResult r;
+  r.images = images;
+  r.angle_correct = angle;
+  r.iou_correct = iou;
+  for (int i = 0; i < 5; ++i) {
+    r.angle_accuracy[i] = static_cast<double>(angle[i]) / images;
+    r.iou_accuracy[i] = static_cast<double>(iou[i]) / images;
+  }
+  return r;
+}
+
+}  // namespace ragrasp::test

@@ -61,9 +61,8 @@ target_link_libraries(ragrasp_lib PUBLIC ragrasp_models)
 target_compile_options(ragrasp_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)
 target_precompile_headers(ragrasp_lib REUSE_FROM ragrasp_models)
 
-add_executable(ragrasp ragrasp/cli/main.cpp)
-file(GLOB RAGRASP_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ragrasp/cli/command_*.cpp)
-target_sources(ragrasp PRIVATE ${RAGRASP_CLI_SOURCES})
+file(GLOB RAGRASP_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ragrasp/cli/*.cpp)
+add_executable(ragrasp ${RAGRASP_CLI_SOURCES})
 target_link_libraries(ragrasp PRIVATE ragrasp_lib CLI11::CLI11)
 target_precompile_headers(ragrasp REUSE_FROM ragrasp_models)
 

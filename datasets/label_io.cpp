@@ -140,6 +140,25 @@ void write_xml_labels(const std::string& path, const XmlLabels& labels) {
   write_file_atomically(path, xml);
 }
 
+std::vector<std::string> grasp_problems(const std::vector<Grasp>& grasps, ImageSize image) {
+  std::vector<std::string> problems;
+  if (grasps.empty()) problems.push_back("no grasps in the label file");
+  for (std::size_t i = 0; i < grasps.size(); ++i) {
+    const Grasp& g = grasps[i];
+    if (!std::isfinite(g.cx) || !std::isfinite(g.cy) || !std::isfinite(g.w) || !std::isfinite(g.h) ||
+        !std::isfinite(g.theta)) {
+      problems.push_back(
+          fmt::format("object {}: non-finite value ({}, {}, {}, {}, {})", i, g.cx, g.cy, g.w, g.h, g.theta));
+    } else if (g.w <= 0 || g.h <= 0) {
+      problems.push_back(fmt::format("object {}: non-positive side (w {}, h {})", i, g.w, g.h));
+    } else if (g.cx < 0 || g.cx > image.width || g.cy < 0 || g.cy > image.height) {
+      problems.push_back(
+          fmt::format("object {}: centre ({}, {}) outside the {}x{} image", i, g.cx, g.cy, image.width, image.height));
+    }
+  }
+  return problems;
+}
+
 std::vector<Grasp> read_txt_labels(const std::string& path, std::vector<double>* centre_offsets) {
   std::istringstream in(read_text_file(path));
   std::vector<Grasp> grasps;

@@ -31,6 +31,12 @@ XmlLabels read_xml_labels(const std::string& path);
 // Writes a roLabelImg XML file atomically (temporary file, then rename).
 void write_xml_labels(const std::string& path, const XmlLabels& labels);
 
+// What is wrong with a set of grasps labelled on an image of `size`: no grasps at all, a non-finite value, a
+// side that is not positive, or a centre outside [0, width] x [0, height]; one sentence per problem ("object 3:
+// centre (1e+09, 2) outside the 416x416 image"), none when they are fine. The NBMOD reader and evaluate hold
+// XML and TXT labels to the same rules with it.
+std::vector<std::string> grasp_problems(const std::vector<Grasp>& grasps, ImageSize size);
+
 // Reads the authors' TXT format; lines of six values carry a centre offset, which goes to
 // `centre_offsets` when given (cleared first; left empty when the file has five values a line). Throws
 // std::runtime_error naming the file and line on bad input, or when lines of five and six values mix.

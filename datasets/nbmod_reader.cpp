@@ -61,24 +61,11 @@ std::map<std::string, std::string> list_files(const fs::path& dir, const std::st
 
 std::vector<DataIssue> check_grasps(const std::string& label_path, const XmlLabels& labels, ImageSize image) {
   std::vector<DataIssue> issues;
-  if (labels.grasps.empty()) issues.push_back({label_path, "no grasps in the label file"});
   if (labels.size.width > 0 && labels.size.height > 0 &&
       (labels.size.width != image.width || labels.size.height != image.height))
     issues.push_back({label_path, fmt::format("<size> {}x{} differs from the image's {}x{}", labels.size.width,
                                               labels.size.height, image.width, image.height)});
-  for (std::size_t i = 0; i < labels.grasps.size(); ++i) {
-    const Grasp& g = labels.grasps[i];
-    if (!std::isfinite(g.cx) || !std::isfinite(g.cy) || !std::isfinite(g.w) || !std::isfinite(g.h) ||
-        !std::isfinite(g.theta)) {
-      issues.push_back({label_path, fmt::format("object {}: non-finite value ({}, {}, {}, {}, {})", i, g.cx, g.cy, g.w,
-                                                g.h, g.theta)});
-    } else if (g.w <= 0 || g.h <= 0) {
-      issues.push_back({label_path, fmt::format("object {}: non-positive side (w {}, h {})", i, g.w, g.h)});
-    } else if (g.cx < 0 || g.cx > image.width || g.cy < 0 || g.cy > image.height) {
-      issues.push_back({label_path, fmt::format("object {}: centre ({}, {}) outside the {}x{} image", i, g.cx, g.cy,
-                                                image.width, image.height)});
-    }
-  }
+  for (std::string& problem : grasp_problems(labels.grasps, image)) issues.push_back({label_path, std::move(problem)});
   return issues;
 }
 

@@ -106,9 +106,12 @@ int main(int argc, char** argv) {
     torch::InferenceMode guard;
     boxes = model.forward({x}).toTensor().to(torch::kCPU);  // [1, Hg*Wg*k, 6]
   }
-  const torch::Tensor best = boxes[0][boxes[0].select(1, 0).argmax()];
-  const auto b = best.accessor<float, 1>();
   const float scale = static_cast<float>(side) / static_cast<float>(input_size);  // model pixels -> image pixels
+  // A grasp centred in the padding of the letterbox lies outside the image: it is no grasp of anything there.
+  const torch::Tensor inside =
+      boxes[0].select(1, 1).le(image.cols / scale).logical_and(boxes[0].select(1, 2).le(image.rows / scale));
+  const torch::Tensor best = boxes[0][boxes[0].select(1, 0).masked_fill(inside.logical_not(), -1).argmax()];
+  const auto b = best.accessor<float, 1>();
   const float cx = b[1] * scale, cy = b[2] * scale, w = b[3] * scale, h = b[4] * scale, theta = b[5];
   std::printf("%s: %s\n", archive.c_str(), json_value(meta, "model").c_str());
   std::printf("best grasp: confidence %.4f  cx %.2f  cy %.2f  w %.2f  h %.2f  theta %.2f deg (image pixels)\n", b[0],

@@ -7,6 +7,8 @@
 
 #include "datasets/augment.h"
 #include "ragrasp/cli/commands.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 
 namespace ragrasp::cli {
 
@@ -19,6 +21,7 @@ struct AugmentArgs {
 };
 
 void run(const AugmentArgs& args) {
+  check_output_folder({"out", args.out}, {{"prepared", args.prepared}});
   const auto start = std::chrono::steady_clock::now();
   const OfflineAugmentResult r = augment_offline(args.prepared, args.out, args.config, args.threads);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -37,8 +40,11 @@ void add_augment_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("augment", "Write the offline 8x augmented copy of a prepared set");
   cmd->add_option("prepared", args->prepared, "Prepared set (from ragrasp prepare)")->required();
   cmd->add_option("out", args->out, "Output folder of the augmented set")->required();
-  cmd->add_option("--seed", args->config.seed, "Seed of the PCA lighting and noise draws")->capture_default_str();
+  cmd->add_option("--seed", args->config.seed, "Seed of the PCA lighting and noise draws (>= 0)")
+      ->check(at_least(0))
+      ->capture_default_str();
   cmd->add_option("--threads", args->threads, "Threads; 0: OpenMP's default (the output does not depend on it)")
+      ->check(in_range(0, max_torch_threads()))
       ->capture_default_str();
   cmd->callback([args] { run(*args); });
 }

@@ -10,6 +10,7 @@
 #include "ragrasp/analysis/benchmark.h"
 #include "ragrasp/cli/commands.h"
 #include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/core/files.h"
 
@@ -27,6 +28,8 @@ struct BenchArgs {
 };
 
 void run(BenchArgs& args) {
+  check_output_files({{"--json", args.json}},
+                     {{"config", args.config}, {"--weights", args.weights}, {"--data", args.data}});
   const Config config = load_config(args.config);
   BenchOptions o = args.options;
   o.inference = args.flags.options();
@@ -36,7 +39,10 @@ void run(BenchArgs& args) {
   for (const std::string& p : o.paths)
     if (p != "eager-default") parse_choice<InferencePath>(p, "inference path");  // names a bad path before any work
   for (int b : o.batches)
-    if (b < 1) throw std::invalid_argument(fmt::format("--batches: {} is not a batch size", b));
+    if (b < 1 || b > 1024) throw std::invalid_argument(fmt::format("--batches: {} is not a batch size (1 to 1024)", b));
+  if (o.max_iterations < o.min_iterations)
+    throw std::invalid_argument(
+        fmt::format("--max-runs {} is below --min-runs {}", o.max_iterations, o.min_iterations));
   if (args.no_train) o.train_batch = 0;
   o.data = args.data;
   const BenchReport report = run_benchmark(config, args.weights, o, std::cout);
@@ -59,23 +65,34 @@ void add_bench_command(CLI::App& app) {
                   "Inference paths: eager-default (LibTorch's own thread count), eager, eager-optimized, torchscript")
       ->delimiter(',')
       ->capture_default_str();
-  cmd->add_option("--seconds", args->options.min_seconds, "Least time per row, after warm-up")->capture_default_str();
-  cmd->add_option("--min-runs", args->options.min_iterations, "Least timed runs per row")->capture_default_str();
-  cmd->add_option("--max-runs", args->options.max_iterations, "Most timed runs per row")->capture_default_str();
-  cmd->add_option("--train-batch", args->options.train_batch, "Batch size of the training measurement")
+  cmd->add_option("--seconds", args->options.min_seconds, "Least time per row, after warm-up (>= 0)")
+      ->check(at_least(0))
       ->capture_default_str();
-  cmd->add_option("--train-steps", args->options.train_steps, "Timed training steps (after two warm-up steps)")
+  cmd->add_option("--min-runs", args->options.min_iterations, "Least timed runs per row (>= 1)")
+      ->check(at_least(1))
+      ->capture_default_str();
+  cmd->add_option("--max-runs", args->options.max_iterations, "Most timed runs per row (>= 1)")
+      ->check(at_least(1))
+      ->capture_default_str();
+  cmd->add_option("--train-batch", args->options.train_batch, "Batch size of the training measurement (0: none)")
+      ->check(in_range(0, 1024))
+      ->capture_default_str();
+  cmd->add_option("--train-steps", args->options.train_steps, "Timed training steps after two warm-up steps (>= 1)")
+      ->check(at_least(1))
       ->capture_default_str();
   cmd->add_flag("--no-train", args->no_train, "Skip the training measurement");
   cmd->add_option("--data", args->data,
                   "Prepared set or raw NBMOD tree for the data pipeline (default: a few synthetic scenes)");
-  cmd->add_option("--data-images", args->options.data_images, "Images timed through the data pipeline")
+  cmd->add_option("--data-images", args->options.data_images, "Images timed through the data pipeline (>= 0)")
+      ->check(at_least(0))
       ->capture_default_str();
   cmd->add_option("--profile", args->options.profile_top,
-                  "Profile each path at batch 1 and list its N largest operators")
+                  "Profile each path at batch 1 and list its N largest operators (0: no profile)")
+      ->check(at_least(0))
       ->capture_default_str();
   cmd->add_option("--peak-size", args->options.peak_size,
-                  "Side of the float matrix product that measures this machine's peak GMAC/s (0: skip)")
+                  "Side of the float matrix product that measures this machine's peak GMAC/s, up to 8192 (0: skip)")
+      ->check(in_range(0, 8192))
       ->capture_default_str();
   cmd->add_option("--json", args->json, "Write the figures as JSON");
   args->flags.add_to(cmd, /*with_path=*/false);

@@ -9,6 +9,7 @@
 #include "datasets/grasp_drawing.h"
 #include "ragrasp/cli/commands.h"
 #include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/deploy/predictor.h"
 
@@ -25,6 +26,10 @@ struct DetectArgs {
 };
 
 void run(const DetectArgs& args) {
+  const std::string png =
+      args.out.empty() ? (std::filesystem::path(args.image).stem().string() + "_grasps.png") : args.out;
+  check_output_files({{"--out", png}, {"--json", args.json}},
+                     {{"--image", args.image}, {"--weights", args.weights}, {"--config", args.config}});
   Predictor predictor(load_config(args.config), args.weights, args.flags.options());
   std::cout << fmt::format("weights: {} ({} tensors loaded, {} ignored) from {}\n", predictor.weights().kind,
                            predictor.weights().loaded, predictor.weights().ignored.size(), args.weights);
@@ -46,19 +51,20 @@ void run(const DetectArgs& args) {
                           {"theta", g.theta * 180.0 / kPi}});
   }
   std::cout << fmt::format(
-      "{}: {} grasps ({})\n", args.image, result.detections.size(),
-      args.top_k > 0 ? fmt::format("top {}", args.top_k) : fmt::format("confidence >= {}", args.threshold));
+      "{}: {} grasps ({}){}\n", args.image, result.detections.size(),
+      args.top_k > 0 ? fmt::format("top {}", args.top_k) : fmt::format("confidence >= {}", args.threshold),
+      result.outside_image > 0 ? fmt::format("; {} more left out, centred outside the image", result.outside_image)
+                               : "");
   for (size_t i = 0; i < result.detections.size() && i < 5; ++i) {
     const auto& d = result.detections[i];
     std::cout << fmt::format("  {:.3f}  cx {:7.2f}  cy {:7.2f}  w {:6.2f}  h {:6.2f}  theta {:6.2f} deg\n",
                              d.confidence, d.grasp.cx, d.grasp.cy, d.grasp.w, d.grasp.h, d.grasp.theta * 180.0 / kPi);
   }
   if (!args.json.empty()) {
-    const nlohmann::ordered_json out = {{"image", args.image}, {"detections", detections}};
+    const nlohmann::ordered_json out = {
+        {"image", args.image}, {"detections", detections}, {"outside_image", result.outside_image}};
     write_file_atomically(args.json, out.dump(1) + "\n");
   }
-  const std::string png =
-      args.out.empty() ? (std::filesystem::path(args.image).stem().string() + "_grasps.png") : args.out;
   draw_grasps(image, on_image);
   write_image(png, image);
   std::cout << "drawn: " << png << "\n";
@@ -72,8 +78,11 @@ void add_detect_command(CLI::App& app) {
   cmd->add_option("--config", args->config, "Model config (YAML)")->required();
   cmd->add_option("--weights", args->weights, "ragrasp checkpoint or the authors' .pth")->required();
   cmd->add_option("--image", args->image, "Image of any size")->required();
-  cmd->add_option("--top-k", args->top_k, "The N most confident grasps (overrides --threshold)");
-  cmd->add_option("--threshold", args->threshold, "Every grasp at least this confident")->capture_default_str();
+  cmd->add_option("--top-k", args->top_k, "The N most confident grasps, N >= 1 (overrides --threshold)")
+      ->check(at_least(1));
+  cmd->add_option("--threshold", args->threshold, "Every grasp at least this confident, from 0 to 1")
+      ->check(in_range(0, 1))
+      ->capture_default_str();
   cmd->add_option("--out", args->out, "PNG with the grasps drawn (default: <image>_grasps.png)");
   cmd->add_option("--json", args->json, "Write the detections as JSON");
   cmd->add_flag("--original-coords", args->original_coords,

@@ -9,9 +9,11 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "ragrasp/cli/commands.h"
 #include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/core/metric.h"
 #include "ragrasp/eval/evaluator.h"
@@ -28,6 +30,7 @@ struct EvaluateArgs {
   // Stored-predictions mode.
   std::string predictions, labels;
   int input_size = kPaperInputSize;
+  std::string duplicates = name_of(DuplicateRows::kRefuse);
   // Checkpoint mode: a run folder or a ragrasp checkpoint, on a prepared set.
   std::string checkpoint, data;
   InferenceFlags flags;  // how the checkpoint runs
@@ -35,12 +38,12 @@ struct EvaluateArgs {
   std::string json, markdown;
 };
 
-MetricAccumulator run_predictions_mode(const EvaluateArgs& args) {
+PredictionScore run_predictions_mode(const EvaluateArgs& args) {
   if (!fs::is_regular_file(args.predictions))
     throw std::runtime_error(fmt::format("{}: no such predictions file", args.predictions));
   if (!fs::is_directory(args.labels)) throw std::runtime_error(fmt::format("{}: no such labels folder", args.labels));
-  if (args.input_size <= 0) throw std::runtime_error("evaluate: --input-size must be positive");
-  return score_predictions(args.predictions, args.labels, args.input_size);
+  return score_predictions(args.predictions, args.labels, args.input_size,
+                           parse_choice<DuplicateRows>(args.duplicates, "--duplicates"));
 }
 
 // One row per subset (images named <subset>/<stem>), their mean when there are several, then all images.
@@ -71,12 +74,31 @@ std::string sweeps_markdown(const MetricAccumulator& metric) {
       sweep_table(metric, ious, &SweepResult::iou_accuracy));
 }
 
-void report(const MetricAccumulator& metric, const EvaluateArgs& args, const std::string& source) {
+// The tables on screen and in --markdown; in --json the overall sweeps and `extra`.
+void report(const MetricAccumulator& metric, const EvaluateArgs& args, const std::string& source,
+            const std::string& notes = "", const nlohmann::ordered_json& extra = nlohmann::ordered_json::object()) {
   const std::string tables = sweeps_markdown(metric);
-  std::cout << fmt::format("evaluate: {} images, {}\n\n{}", metric.overall().images, source, tables);
-  write_file_atomically(args.json, sweep_json(metric.overall()).dump(1) + "\n");
+  std::cout << fmt::format("evaluate: {} images, {}\n{}\n{}", metric.overall().images, source, notes, tables);
+  nlohmann::ordered_json json = sweep_json(metric.overall());
+  json.update(extra);
+  write_file_atomically(args.json, json.dump(1) + "\n");
   if (!args.markdown.empty())
-    write_file_atomically(args.markdown, fmt::format("# Evaluation: {}\n\n{}", source, tables));
+    write_file_atomically(args.markdown, fmt::format("# Evaluation: {}\n\n{}{}", source, notes, tables));
+}
+
+void report_predictions(const PredictionScore& score, const EvaluateArgs& args) {
+  std::string notes;
+  if (!score.missing.empty())
+    notes += fmt::format("{} labelled images have no prediction and count as wrong (the first: {})\n",
+                         score.missing.size(), score.missing.front());
+  if (score.dropped > 0)
+    notes += fmt::format("{} rows dropped as less confident boxes of an image already scored\n", score.dropped);
+  const nlohmann::ordered_json extra = {{"rows", score.rows},
+                                        {"dropped_rows", score.dropped},
+                                        {"missing", score.missing.size()},
+                                        {"missing_images", score.missing}};
+  report(score.metric, args, fmt::format("predictions {} against labels {}", args.predictions, args.labels), notes,
+         extra);
 }
 
 }  // namespace
@@ -85,9 +107,17 @@ void add_evaluate_command(CLI::App& app) {
   auto args = std::make_shared<EvaluateArgs>();
   auto* cmd =
       app.add_subcommand("evaluate", "Grasp accuracy (angle and IoU sweeps) of stored predictions or a checkpoint");
-  cmd->add_option("--predictions", args->predictions, "CSV: image,cx,cy,w,h,theta_deg in model-input pixels");
-  cmd->add_option("--labels", args->labels, "Folder of label files <image>.xml (raw pixels) or <image>.txt");
+  cmd->add_option("--predictions", args->predictions,
+                  "CSV: image,cx,cy,w,h,theta_deg[,confidence] in model-input pixels");
+  cmd->add_option("--labels", args->labels,
+                  "Folder of label files <image>.xml (raw pixels) or <image>.txt; every one is scored");
   cmd->add_option("--input-size", args->input_size, "Model input side, to bring XML labels to it")
+      ->check(kInputSizeRange)
+      ->capture_default_str();
+  cmd->add_option("--duplicates", args->duplicates,
+                  "Several rows for one image: refuse, or keep the most-confident (the confidence column, else the "
+                  "first row)")
+      ->check(CLI::IsMember({name_of(DuplicateRows::kRefuse), name_of(DuplicateRows::kMostConfident)}))
       ->capture_default_str();
   cmd->add_option("--checkpoint", args->checkpoint, "Run folder (its best.ckpt) or ragrasp checkpoint to score");
   cmd->add_option("--data", args->data, "Prepared set for --checkpoint (default: the run's own test images)");
@@ -95,6 +125,10 @@ void add_evaluate_command(CLI::App& app) {
   cmd->add_option("--markdown", args->markdown, "Write the sweep tables as Markdown");
   args->flags.add_to(cmd);
   cmd->callback([args] {
+    check_output_files({{"--json", args->json}, {"--markdown", args->markdown}}, {{"--predictions", args->predictions},
+                                                                                  {"--labels", args->labels},
+                                                                                  {"--checkpoint", args->checkpoint},
+                                                                                  {"--data", args->data}});
     if (!args->checkpoint.empty()) {
       if (!args->predictions.empty()) throw CLI::ValidationError("give --predictions or --checkpoint, not both");
       EvalOptions options;
@@ -107,8 +141,7 @@ void add_evaluate_command(CLI::App& app) {
     }
     if (args->predictions.empty() || args->labels.empty())
       throw CLI::ValidationError("give --predictions and --labels");
-    report(run_predictions_mode(*args), *args,
-           fmt::format("predictions {} against labels {}", args->predictions, args->labels));
+    report_predictions(run_predictions_mode(*args), *args);
   });
 }
 

@@ -11,6 +11,7 @@
 #include "ragrasp/analysis/layer_probe.h"
 #include "ragrasp/cli/commands.h"
 #include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/io/image_folder.h"
 
@@ -43,6 +44,8 @@ void run(const ExplainArgs& args) {
     for (const auto& [name, shape] : probe.layers()) std::cout << fmt::format("  {:<28} {}\n", name, shape_text(shape));
     return;
   }
+  check_output_folder({"--out", args.out},
+                      {{"config", args.config}, {"--weights", args.weights}, {"--folder", args.folder}});
   LayerProbe probe(config, args.weights, device);
   std::cout << fmt::format("weights: {} ({} tensors loaded) from {}\n", probe.weights().kind, probe.weights().loaded,
                            args.weights);

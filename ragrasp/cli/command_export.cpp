@@ -8,6 +8,8 @@
 #include <fmt/format.h>
 
 #include "ragrasp/cli/commands.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/deploy/torchscript_export.h"
 #include "ragrasp/io/checkpoint.h"
@@ -58,6 +60,7 @@ double check_against_eager(const Config& config, const ArchiveInfo& info, const 
 }
 
 void run(const ExportArgs& args) {
+  check_output_files({{"--out", args.out}}, {{"--weights", args.weights}, {"config", args.config}});
   const Config config = load_config(args.config);
   configure_torch_threads();
   ExportOptions options;

@@ -8,6 +8,8 @@
 
 #include "ragrasp/analysis/model_info.h"
 #include "ragrasp/cli/commands.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/ram/registry.h"
@@ -53,6 +55,7 @@ void print_table(const std::vector<ModelInfo>& infos) {
 }
 
 void run(const InfoArgs& args) {
+  check_output_files({{"--json", args.json}}, {{"config", args.config}});
   std::vector<std::string> paths;
   if (args.all) {
     if (!fs::is_directory(args.config_dir))

@@ -7,6 +7,8 @@
 
 #include "datasets/prepare.h"
 #include "ragrasp/cli/commands.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 
 namespace ragrasp::cli {
 
@@ -36,6 +38,7 @@ void print_summary(const DatasetInfo& info) {
 }
 
 void run(PrepareArgs& args) {
+  check_output_folder({"out", args.out}, {{"raw", args.raw}});
   args.options.policy = parse_choice<BadDataPolicy>(args.on_bad_data, "bad-data policy");
   const auto start = std::chrono::steady_clock::now();
   // Under refuse, bad data makes prepare_dataset throw with the whole report in its message.
@@ -53,10 +56,13 @@ void add_prepare_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("prepare", "Letterbox a raw NBMOD tree to the model input, split it, compute anchors");
   cmd->add_option("raw", args->raw, "Raw NBMOD root (img/, label/, depth/)")->required();
   cmd->add_option("out", args->out, "Output folder of the prepared set")->required();
-  cmd->add_option("--input-size", args->options.input_size, "Model input side in pixels")->capture_default_str();
-  cmd->add_option("--test-per-subset", args->options.test_per_subset, "Test images per subset (MOS: train only)")
+  cmd->add_option("--input-size", args->options.input_size, std::string("Model input side, ") + kInputSizeRule)
+      ->check(kInputSizeRange)
       ->capture_default_str();
-  cmd->add_option("--seed", args->options.seed, "Split seed")->capture_default_str();
+  cmd->add_option("--test-per-subset", args->options.test_per_subset, "Test images per subset, >= 0 (MOS: train only)")
+      ->check(at_least(0))
+      ->capture_default_str();
+  cmd->add_option("--seed", args->options.seed, "Split seed (>= 0)")->check(at_least(0))->capture_default_str();
   cmd->add_option("--subsets", args->options.subsets, "Subset folders or codes SSS, NSS, MOS, comma separated")
       ->delimiter(',')
       ->capture_default_str();
@@ -67,6 +73,7 @@ void add_prepare_command(CLI::App& app) {
                   "Depth path under RAW; {subset}, {stem}, {stem_without_r}; empty: no depth")
       ->capture_default_str();
   cmd->add_option("--threads", args->options.threads, "Threads; 0: OpenMP's default (the output does not depend on it)")
+      ->check(in_range(0, max_torch_threads()))
       ->capture_default_str();
   cmd->callback([args] { run(*args); });
 }

@@ -9,6 +9,8 @@
 
 #include "ragrasp/analysis/model_info.h"
 #include "ragrasp/cli/commands.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/core/text.h"
@@ -46,6 +48,7 @@ void run_sweep(const ReportArgs& args) {
 }
 
 void run_models(const ReportArgs& args) {
+  check_output_files({{"--out", args.out}}, {{"--bench", args.bench}, {"--config-dir", args.config_dir}});
   if (!fs::is_directory(args.config_dir))
     throw std::runtime_error(fmt::format("{}: no such config folder (use --config-dir)", args.config_dir));
   if (!args.bench.empty() && !fs::is_directory(args.bench))

@@ -12,6 +12,7 @@
 #include "ragrasp/analysis/layer_probe.h"
 #include "ragrasp/cli/commands.h"
 #include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/io/image_folder.h"
 
@@ -40,7 +41,8 @@ SheetTile tile(const std::string& path, const std::string& note) {
 }
 
 void run(const SimilarityArgs& args) {
-  if (args.top < 1) throw std::runtime_error("similarity: --top must be at least 1");
+  check_output_folder({"--out", args.out},
+                      {{"config", args.config}, {"--weights", args.weights}, {"--images", args.images}});
   LayerProbe probe(load_config(args.config), args.weights, args.runtime.apply());
   const std::vector<std::string> candidates = image_files(args.images);
   std::vector<std::vector<float>> query_features;
@@ -96,7 +98,9 @@ void add_similarity_command(CLI::App& app) {
   cmd->add_option("--images", args->images, "Folder of the images to rank")->required();
   cmd->add_option("--query", args->queries, "Query images")->required();
   cmd->add_option("--layer", args->layer, "The layer (see ragrasp explain --list-layers)")->capture_default_str();
-  cmd->add_option("--top", args->top, "The N most and N least similar on each sheet")->capture_default_str();
+  cmd->add_option("--top", args->top, "The N most and N least similar on each sheet (>= 1)")
+      ->check(at_least(1))
+      ->capture_default_str();
   cmd->add_option("--out", args->out, "Folder for the sheets and similarity.csv")->required();
   args->runtime.add_to(cmd);
   cmd->callback([args] { run(*args); });

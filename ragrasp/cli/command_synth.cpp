@@ -8,6 +8,8 @@
 #include "datasets/letterbox.h"
 #include "datasets/synth_scenes.h"
 #include "ragrasp/cli/commands.h"
+#include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 #include "ragrasp/core/config.h"
 
 namespace ragrasp::cli {
@@ -20,6 +22,7 @@ struct SynthArgs {
 };
 
 void run(const SynthArgs& args) {
+  check_output_folder({"out", args.out}, {});
   const SynthOptions& o = args.options;
   if (o.sss < 0 || o.nss < 0 || o.mos < 0) throw std::runtime_error("synth: image counts must not be negative");
   if (o.sss + o.nss + o.mos == 0) throw std::runtime_error("synth: nothing to generate (all counts are 0)");
@@ -44,12 +47,16 @@ void add_synth_command(CLI::App& app) {
   args->options.mos = 5000;
   auto* cmd = app.add_subcommand("synth", "Generate a synthetic NBMOD-like data set (raw layout)");
   cmd->add_option("out", args->out, "Output folder")->required();
-  cmd->add_option("--sss", args->options.sss, "single-simple images")->capture_default_str();
-  cmd->add_option("--nss", args->options.nss, "single-complex images")->capture_default_str();
-  cmd->add_option("--mos", args->options.mos, "multi-object images")->capture_default_str();
-  cmd->add_option("--seed", args->options.seed, "Every image follows from the seed, subset and index")
+  cmd->add_option("--sss", args->options.sss, "single-simple images (>= 0)")->check(at_least(0))->capture_default_str();
+  cmd->add_option("--nss", args->options.nss, "single-complex images (>= 0)")
+      ->check(at_least(0))
+      ->capture_default_str();
+  cmd->add_option("--mos", args->options.mos, "multi-object images (>= 0)")->check(at_least(0))->capture_default_str();
+  cmd->add_option("--seed", args->options.seed, "Every image follows from the seed (>= 0), subset and index")
+      ->check(at_least(0))
       ->capture_default_str();
   cmd->add_option("--threads", args->options.threads, "Threads; 0: OpenMP's default (the files do not depend on it)")
+      ->check(in_range(0, max_torch_threads()))
       ->capture_default_str();
   cmd->callback([args] { run(*args); });
 }

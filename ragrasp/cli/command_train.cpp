@@ -10,6 +10,7 @@
 #include "datasets/prepare.h"
 #include "ragrasp/cli/commands.h"
 #include "ragrasp/cli/flags.h"
+#include "ragrasp/cli/paths.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/report/progress_bar.h"
 #include "ragrasp/train/trainer.h"
@@ -29,6 +30,7 @@ struct TrainArgs {
 };
 
 void run(TrainArgs& args, const CLI::App& cmd) {
+  check_output_folder({"--out", args.settings.out_root}, {{"config", args.config}, {"--data", args.data}});
   args.settings.device = args.runtime.apply();
   args.settings.threads = args.runtime.threads;
   args.settings.interactive = stdout_is_terminal();
@@ -77,26 +79,31 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--data", args->data,
                   "Prepared set, or raw NBMOD tree (prepared into DIR/prepared-<size>); default: synthetic scenes "
                   "in data/synthetic");
-  cmd->add_option("--epochs", args->epochs, "Epochs in all (default: the config's); with --resume, extends the run");
+  cmd->add_option("--epochs", args->epochs,
+                  "Epochs in all, at least 1 (default: the config's); with --resume, extends the run")
+      ->check(at_least(1));
   cmd->add_option("--resume", args->resume, "Run folder to continue from its last.ckpt");
   cmd->add_option("--out", args->settings.out_root, "Folder of run folders")->capture_default_str();
-  cmd->add_option("--input-size", args->input_size, "Model input side (a multiple of 32; default: the config's)");
-  cmd->add_option("--batch-size", args->batch_size, "Images per step (default: the config's)");
-  cmd->add_option("--workers", args->settings.workers, "Threads that load and augment images")
-      ->check(CLI::PositiveNumber)
+  cmd->add_option("--input-size", args->input_size,
+                  std::string("Model input side, ") + kInputSizeRule + " (default: the config's)")
+      ->check(kInputSizeRange);
+  cmd->add_option("--batch-size", args->batch_size, "Images per step, 1 to 4096 (default: the config's)")
+      ->check(in_range(1, kMaxBatchSize));
+  cmd->add_option("--workers", args->settings.workers, "Threads that load and augment images, 1 to 64")
+      ->check(in_range(1, 64))
       ->capture_default_str();
-  cmd->add_option("--train-limit", args->train_limit, "At most N training images per subset (0: all)");
-  cmd->add_option("--test-limit", args->test_limit, "At most N test images per subset (0: all)");
+  cmd->add_option("--train-limit", args->train_limit, "At most N training images per subset (0: all)")
+      ->check(at_least(0));
+  cmd->add_option("--test-limit", args->test_limit, "At most N test images per subset (0: all)")->check(at_least(0));
   args->runtime.add_to(cmd);
   cmd->add_option("--augment", args->augment, "Online augmentation; auto: unless the set was augmented offline")
       ->check(CLI::IsMember({"auto", "online", "none"}))
       ->capture_default_str();
-  cmd->add_option("--detections", args->settings.detection_images, "Test images drawn into detections/")
+  cmd->add_option("--detections", args->settings.detection_images, "Test images drawn into detections/ (0: none)")
+      ->check(at_least(0))
       ->capture_default_str();
   cmd->callback([cmd, args] {
     if (args->config.empty() && args->resume.empty()) throw CLI::ValidationError("give a CONFIG or --resume RUN");
-    if (args->input_size != 0 && (args->input_size < 64 || args->input_size % 32 != 0))
-      throw CLI::ValidationError("--input-size must be a multiple of 32, at least 64");
     run(*args, *cmd);
   });
 }

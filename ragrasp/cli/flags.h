@@ -3,15 +3,54 @@
 // verb that runs a model), and --path, --precision, --channels-last (detect, evaluate, bench). Their defaults
 // are the fast ones: the GPU when there is one, a torch thread per hardware thread, the optimised
 // TorchScript path, float32, channels-last where it pays.
+#include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include <cmath>
+#include <limits>
 #include <string>
 
 #include "ragrasp/core/choices.h"
+#include "ragrasp/core/config.h"
 #include "ragrasp/deploy/inference_engine.h"
 #include "ragrasp/runtime/device.h"
 
 namespace ragrasp::cli {
+
+// The ranges of numeric flags: a value outside is refused with the flag's name before any work starts.
+// (CLI::Range lets NaN through; these do not.)
+inline CLI::Validator in_range(double lo, double hi) {
+  const std::string description =
+      hi == std::numeric_limits<double>::max() ? fmt::format("at least {}", lo) : fmt::format("from {} to {}", lo, hi);
+  return CLI::Validator(
+      [lo, hi, description](std::string& text) -> std::string {
+        double value = 0;
+        try {
+          std::size_t used = 0;
+          value = std::stod(text, &used);
+          if (used != text.size()) return "'" + text + "' is not a number";
+        } catch (const std::exception&) {
+          return "'" + text + "' is not a number";
+        }
+        if (!std::isfinite(value) || value < lo || value > hi) return "'" + text + "' is not allowed: " + description;
+        return "";
+      },
+      description);
+}
+inline CLI::Validator at_least(double lo) { return in_range(lo, std::numeric_limits<double>::max()); }
+inline const CLI::Validator kInputSizeRange(
+    [](std::string& text) -> std::string {
+      try {
+        std::size_t used = 0;
+        const long size = std::stol(text, &used);
+        if (used == text.size() && size >= kMinInputSize && size <= kMaxInputSize &&
+            valid_input_size(static_cast<int>(size)))
+          return "";
+      } catch (const std::exception&) {
+      }
+      return "'" + text + "' is not allowed: " + kInputSizeRule;
+    },
+    kInputSizeRule);
 
 struct DeviceFlags {
   std::string device = "auto";
@@ -19,7 +58,9 @@ struct DeviceFlags {
 
   void add_to(CLI::App* cmd) {
     cmd->add_option("--device", device, kDeviceHelp)->capture_default_str();
-    cmd->add_option("--threads", threads, "torch threads; 0: one per hardware thread")->capture_default_str();
+    cmd->add_option("--threads", threads, "torch threads, up to 4 per hardware thread; 0: one per hardware thread")
+        ->check(in_range(0, max_torch_threads()))
+        ->capture_default_str();
   }
 
   // Parses --device and sets torch's thread count (std::invalid_argument names a bad value).

@@ -1,5 +1,9 @@
-// ragrasp: one verb per job (info, detect, train, evaluate, ...).
+// ragrasp: one verb per job (info, detect, train, evaluate, ...). Every error ends here: it is printed in one
+// line that names the file and the problem, and the exit code is 1 (2 for a command line CLI11 refuses).
+#include <c10/util/Exception.h>
+
 #include <iostream>
+#include <opencv2/core.hpp>
 
 #include "ragrasp/cli/commands.h"
 #include "ragrasp/runtime/process.h"
@@ -7,6 +11,7 @@
 int main(int argc, char** argv) {
   ragrasp::ensure_openmp_policy(argc, argv);
   ragrasp::keep_freed_memory();
+  ragrasp::report_write_limits();
   CLI::App app{"ragrasp: rotation-anchor grasp detection (RA-GraspNet) on LibTorch"};
   app.require_subcommand(1);
   ragrasp::cli::add_info_command(app);
@@ -25,6 +30,15 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const c10::Error& e) {  // a check inside LibTorch: its message without the C++ stack
+    std::cerr << "ragrasp: LibTorch: " << e.what_without_backtrace() << "\n";
+    return 1;
+  } catch (const cv::Exception& e) {
+    std::cerr << "ragrasp: OpenCV: " << e.err << " (" << e.func << ")\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "ragrasp: out of memory\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "ragrasp: " << e.what() << "\n";
     return 1;

@@ -48,8 +48,7 @@ void visit_model(V& v, ModelConfig& m) {
   v.value("anchors", m.anchors, positive<int>(), "an integer k >= 1");
   v.value("anchor_w", m.anchor_w, positive<double>(), "a positive width in input pixels");
   v.value("anchor_h", m.anchor_h, positive<double>(), "a positive height in input pixels");
-  v.value("input_size", m.input_size, Check<int>([](const int& s) { return s >= 64 && s % 32 == 0; }),
-          "a multiple of 32, at least 64");
+  v.value("input_size", m.input_size, Check<int>([](const int& s) { return valid_input_size(s); }), kInputSizeRule);
   v.value("dropout", m.dropout, in_unit_interval(), "in [0, 1)");
   v.value("pretrained", m.pretrained, Check<std::string>(), "");
   v.choice("init", m.init);
@@ -62,7 +61,8 @@ void visit_model(V& v, ModelConfig& m) {
 
 template <typename V>
 void visit_train(V& v, TrainConfig& t) {
-  v.value("batch_size", t.batch_size, positive<int>(), "a positive integer");
+  v.value("batch_size", t.batch_size, Check<int>([](const int& b) { return b >= 1 && b <= kMaxBatchSize; }),
+          "from 1 to 4096 images");
   v.value("epochs", t.epochs, positive<int>(), "a positive integer");
   v.value("lambda_pos", t.loss.pos, non_negative<double>(), "a number >= 0");
   v.value("lambda_neg", t.loss.neg, non_negative<double>(), "a number >= 0");

@@ -62,6 +62,13 @@ constexpr std::array<Choice<Precision>, 3> choice_names(Precision) {
 
 // The paper's model input: 416 x 416 (docs/method.md §2).
 inline constexpr int kPaperInputSize = 416;
+// The input sizes a model takes: multiples of its largest stride, 32, from 64 (a 2x2 grid) to 4096 (a
+// 128x128 grid, whose MobileViT attention alone would need tens of GB at batch 1).
+inline constexpr int kMinInputSize = 64, kMaxInputSize = 4096;
+inline bool valid_input_size(int size) { return size >= kMinInputSize && size <= kMaxInputSize && size % 32 == 0; }
+inline constexpr const char* kInputSizeRule = "a multiple of 32 from 64 to 4096";
+// The most images a training step takes: 4096 at the paper's 416 px already needs hundreds of GB.
+inline constexpr int kMaxBatchSize = 4096;
 // NBMOD's anchor size at 416 px: the mean w and h of the authors' training labels (docs/method.md §3). A
 // prepared set records its own, which a training run uses instead.
 inline constexpr double kNbmodAnchorW = 85.72, kNbmodAnchorH = 19.15;

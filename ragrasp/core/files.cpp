@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -35,10 +36,30 @@ void write_all(int fd, const std::string& content, const std::string& tmp) {
   if (::fsync(fd) != 0) throw os_error(tmp, "cannot flush to the disk", errno);
 }
 
+// Temporary files `<name>.tmp.<pid>` beside `target` that a process no longer running left behind (a crash, a
+// kill -9): removed, so that they do not pile up.
+void remove_stale_temps(const fs::path& target) {
+  const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  const std::string prefix = target.filename().string() + ".tmp.";
+  std::error_code ec;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string pid_text = name.substr(prefix.size());
+    if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long pid = std::stol(pid_text);
+    if (pid != ::getpid() && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
+      std::error_code ignored;
+      fs::remove(it->path(), ignored);
+    }
+  }
+}
+
 }  // namespace
 
 void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write) {
   const fs::path target(path);
+  remove_stale_temps(target);
   const std::string tmp =
       (target.parent_path() / (target.filename().string() + ".tmp." + std::to_string(::getpid()))).string();
   try {

@@ -1,7 +1,9 @@
 #pragma once
 // Reading and writing files. Every file ragrasp writes goes through write_atomically: the content goes to a
-// temporary file in the same folder, which is renamed over the target only when it is complete, so that a
-// crash or a full disk never leaves a half-written file where a whole one was.
+// temporary file `<name>.tmp.<pid>` in the same folder, which is renamed over the target only when it is
+// complete, so that a crash or a full disk never leaves a half-written file where a whole one was. The
+// temporary file is removed on any failure, and temporary files of the same target that a dead process left
+// behind are removed on the next write.
 #include <functional>
 #include <string>
 

@@ -77,6 +77,12 @@ void MetricAccumulator::add(const Grasp& prediction, const std::vector<Grasp>& l
   if (!subset.empty()) add_score(subsets_[subset], score);
 }
 
+void MetricAccumulator::add_miss(const std::string& subset) {
+  const ImageScore wrong;  // no label within any threshold
+  add_score(overall_, wrong);
+  if (!subset.empty()) add_score(subsets_[subset], wrong);
+}
+
 SweepResult MetricAccumulator::overall() const { return with_accuracies(overall_); }
 
 SweepResult MetricAccumulator::subset(const std::string& name) const {

@@ -41,6 +41,8 @@ class MetricAccumulator {
   // One image: its most confident prediction and all of its labels. An empty subset counts the image
   // only overall.
   void add(const Grasp& prediction, const std::vector<Grasp>& labels, const std::string& subset = {});
+  // One image without a prediction: wrong at every threshold.
+  void add_miss(const std::string& subset = {});
 
   SweepResult overall() const;
   // Throws std::out_of_range naming the subset when no image was added under it.

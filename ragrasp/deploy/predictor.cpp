@@ -1,5 +1,7 @@
 #include "ragrasp/deploy/predictor.h"
 
+#include <limits>
+
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/image_tensor.h"
 #include "ragrasp/ram/registry.h"
@@ -27,7 +29,17 @@ ImageDetections Predictor::detect(const cv::Mat& bgr, int top_k, double threshol
   const int size = config_.model.input_size;
   out.letterbox = letterbox_for(ImageSize{bgr.cols, bgr.rows}, size);
   const auto input = image_to_tensor(letterbox_image(bgr, size)).unsqueeze(0);
-  out.detections = select_detections(engine_->decoded(input)[0], top_k, threshold);
+  // Every candidate, most confident first; those centred in the padding are skipped, not counted in top_k.
+  const std::vector<Detection> ranked = select_detections(
+      engine_->decoded(input)[0], 0, top_k > 0 ? -std::numeric_limits<double>::infinity() : threshold);
+  for (const Detection& d : ranked) {
+    if (top_k > 0 && static_cast<int>(out.detections.size()) >= top_k) break;
+    const Grasp g = to_image_space(d.grasp, out.letterbox);
+    if (g.cx >= 0 && g.cx <= bgr.cols && g.cy >= 0 && g.cy <= bgr.rows)
+      out.detections.push_back(d);
+    else
+      ++out.outside_image;
+  }
   return out;
 }
 

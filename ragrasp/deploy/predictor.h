@@ -19,6 +19,9 @@ namespace ragrasp {
 struct ImageDetections {
   Letterbox letterbox;                // how the image was mapped into the model's input
   std::vector<Detection> detections;  // model-input pixels, most confident first
+  // Grasps left out because their centre falls outside the original image (in the letterbox's padding):
+  // those that would have been reported had they been inside.
+  int outside_image = 0;
 };
 
 class Predictor {
@@ -26,6 +29,8 @@ class Predictor {
   // Builds the config's model, loads `weights` (any kind load_weights accepts) and prepares the engine.
   Predictor(const Config& config, const std::string& weights, const InferenceOptions& options = default_options());
 
+  // The top_k most confident grasps (top_k > 0), or all with confidence >= threshold (top_k == 0), whose
+  // centre lies inside the image.
   ImageDetections detect(const cv::Mat& bgr, int top_k, double threshold);
   // The raw head output for a batch of model-ready images [N, 3, S, S].
   torch::Tensor raw(const torch::Tensor& images);

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
 
 #include <torch/csrc/jit/frontend/tracer.h>
@@ -141,13 +142,10 @@ void save_archive(const torch::jit::Module& module, const ArchiveInfo& info, con
   if (access(folder.c_str(), W_OK) != 0)
     throw std::runtime_error(fmt::format("{}: cannot write into {} ({})", path, folder.string(), std::strerror(errno)));
   if (fs::is_directory(target)) throw std::runtime_error(fmt::format("{}: is a folder", path));
-  write_atomically(path, [&](const std::string& tmp) {
-    try {
-      module.save(tmp, {{kArchiveInfoFile, archive_info_json(info)}});
-    } catch (const c10::Error& e) {
-      throw std::runtime_error(e.what_without_backtrace());
-    }
-  });
+  // Serialised in memory first: LibTorch's zip writer aborts the process when the disk fills under it.
+  std::ostringstream bytes;
+  module.save(bytes, {{kArchiveInfoFile, archive_info_json(info)}});
+  write_file_atomically(path, bytes.str());
 }
 
 torch::jit::Module load_archive(const std::string& path, ArchiveInfo* info, std::optional<torch::Device> device) {

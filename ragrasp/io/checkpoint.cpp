@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <cstring>
 #include <filesystem>
+#include <sstream>
 
 #include "ragrasp/core/files.h"
 
@@ -10,10 +12,43 @@ namespace ragrasp {
 
 namespace {
 
-constexpr int64_t kFormatVersion = 1;
+// Format 2 adds a checksum of each set of weights; format 1 files (without) still load.
+constexpr int64_t kFormatVersion = 2;
 const char* kFormatKey = "ragrasp_checkpoint_format";
 // The raw weights that training continues from, when "weights" holds their moving average.
 const char* kTrainingWeightsKey = "training_weights";
+
+std::string checksum_key(const char* weights_key) { return std::string(weights_key) + "_checksum"; }
+
+// FNV-1a over 64-bit words (and the odd tail bytes) of `bytes`, continuing from `h`.
+std::uint64_t mix(std::uint64_t h, const void* bytes, std::size_t n) {
+  constexpr std::uint64_t kPrime = 0x100000001b3ULL;
+  const auto* p = static_cast<const unsigned char*>(bytes);
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t word;
+    std::memcpy(&word, p + i, 8);
+    h = (h ^ word) * kPrime;
+  }
+  for (; i < n; ++i) h = (h ^ p[i]) * kPrime;
+  return h;
+}
+
+// A checksum of every parameter and buffer of `net`: names, types, shapes and values, in registration order.
+int64_t weights_checksum(models::GraspNet& net) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  const auto add = [&](const std::string& name, const torch::Tensor& t) {
+    const torch::Tensor values = t.detach().to(torch::kCPU).contiguous();
+    h = mix(h, name.data(), name.size());
+    const auto type = static_cast<int64_t>(values.scalar_type());
+    h = mix(h, &type, sizeof type);
+    h = mix(h, values.sizes().data(), values.sizes().size() * sizeof(int64_t));
+    h = mix(h, values.data_ptr(), values.numel() * values.element_size());
+  };
+  for (const auto& p : net->named_parameters()) add(p.key(), p.value());
+  for (const auto& b : net->named_buffers()) add(b.key(), b.value());
+  return static_cast<int64_t>(h);
+}
 
 torch::serialize::InputArchive open_archive(const std::string& path) {
   torch::serialize::InputArchive archive;
@@ -42,6 +77,7 @@ CheckpointMeta read_meta(torch::serialize::InputArchive& archive, const std::str
     throw std::runtime_error(
         fmt::format("{}: checkpoint format {} is newer than this ragrasp ({})", path, format.toInt(), kFormatVersion));
   CheckpointMeta m;
+  m.format = format.toInt();
   m.model = read_value<std::string>(archive, path, "model");
   m.architecture = read_value<std::string>(archive, path, "architecture");
   m.anchors = static_cast<int>(read_value<int64_t>(archive, path, "anchors"));
@@ -96,23 +132,22 @@ void save_checkpoint(const std::string& path, models::GraspNet& net, torch::opti
   torch::serialize::OutputArchive weights;
   net->save(weights);
   archive.write("weights", weights);
+  archive.write(checksum_key("weights"), c10::IValue(weights_checksum(net)));
   if (training) {
     torch::serialize::OutputArchive raw;
     (*training)->save(raw);
     archive.write(kTrainingWeightsKey, raw);
+    archive.write(checksum_key(kTrainingWeightsKey), c10::IValue(weights_checksum(*training)));
   }
   if (optimizer) {
     torch::serialize::OutputArchive state;
     optimizer->save(state);
     archive.write("optimizer", state);
   }
-  write_atomically(path, [&](const std::string& tmp) {
-    try {
-      archive.save_to(tmp);
-    } catch (const c10::Error& e) {
-      throw std::runtime_error(e.what_without_backtrace());
-    }
-  });
+  // Serialised in memory first: LibTorch's zip writer aborts the process when the disk fills under it.
+  std::ostringstream bytes;
+  archive.save_to(bytes);
+  write_file_atomically(path, bytes.str());
 }
 
 CheckpointMeta read_checkpoint_meta(const std::string& path) {
@@ -156,6 +191,12 @@ CheckpointMeta load_checkpoint(const std::string& path, models::GraspNet& net, t
       for (const auto& [name, shape] : shapes)
         if (after[name].sizes().vec() != shape)
           throw std::runtime_error(fmt::format("{}: '{}' has another shape than in {}", path, name, expected_model));
+      c10::IValue stored;
+      if (archive.try_read(checksum_key(key), stored) && stored.toInt() != weights_checksum(into))
+        throw std::runtime_error(fmt::format(
+            "{}: the '{}' do not match their checksum: the file is damaged (a disk or copy error)", path, key));
+      if (meta.format >= 2 && !stored.isInt())
+        throw std::runtime_error(fmt::format("{}: no checksum of its '{}'", path, key));
     };
     load_into(net, "weights");
     if (training) load_into(*training, kTrainingWeightsKey);

@@ -1,6 +1,7 @@
 #pragma once
 // ragrasp's own checkpoint of a run: weights, optimiser state, epoch, the resolved config and the anchor
-// size, in one LibTorch archive written atomically (a crash mid-write leaves the previous file intact).
+// size, in one LibTorch archive written atomically (a crash or a full disk mid-write leaves the previous file
+// intact), with a checksum of each set of weights that loading verifies.
 #include <optional>
 #include <string>
 
@@ -11,6 +12,7 @@
 namespace ragrasp {
 
 struct CheckpointMeta {
+  int64_t format = 0;        // of the file (read only; a file of format 2 or later carries checksums of its weights)
   std::string model;         // the config's model name, e.g. "RAGT-3/3"
   std::string architecture;  // ragt2, ragt3, rast, rara
   int anchors = 0;

@@ -1,6 +1,7 @@
 #include "ragrasp/runtime/process.h"
 
 #include <malloc.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -20,5 +21,7 @@ bool keep_freed_memory() {
   if (opt_out != nullptr && opt_out[0] != '\0' && opt_out[0] != '0') return false;
   return mallopt(M_MMAP_MAX, 0) == 1 && mallopt(M_TRIM_THRESHOLD, -1) == 1;  // -1: never trim
 }
+
+void report_write_limits() { ::signal(SIGXFSZ, SIG_IGN); }
 
 }  // namespace ragrasp

@@ -18,4 +18,9 @@ void ensure_openmp_policy(int argc, char** argv);
 // RAGRASP_DEFAULT_MALLOC=1 leaves glibc's defaults (for comparisons). Returns whether it applied.
 bool keep_freed_memory();
 
+// A write past the file-size limit (ulimit -f) would kill the process with SIGXFSZ and leave a half-written
+// temporary file; ignored, the write fails with EFBIG ("File too large") and the writer reports it as it
+// reports a full disk.
+void report_write_limits();
+
 }  // namespace ragrasp

@@ -115,8 +115,14 @@ class TrainingRun {
     dir_ = dir;
     make_step();
     const std::string last = path("last.ckpt");
-    if (!fs::is_regular_file(last))
-      throw std::runtime_error(fmt::format("{}: no such checkpoint: the run has not completed an epoch", last));
+    if (!fs::is_regular_file(last)) {
+      const bool has_rows = fs::is_regular_file(path("epochs.csv")) && !read_epochs_csv(path("epochs.csv")).empty();
+      throw std::runtime_error(
+          has_rows
+              ? fmt::format("{}: no such checkpoint, though {} records completed epochs (was it moved or deleted?)",
+                            last, path("epochs.csv"))
+              : fmt::format("{}: no such checkpoint: the run has not completed an epoch", last));
+    }
     // With an average, last.ckpt's weights are the average and the raw weights lie beside them.
     torch::optim::Optimizer* optimizer = &step_->optimizer();
     const CheckpointMeta meta = average_ ? load_checkpoint(last, average_, optimizer, config_.model.name, &net_)

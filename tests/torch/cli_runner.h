@@ -15,10 +15,11 @@ struct CliRun {
   std::string output;  // stdout and stderr together
 };
 
-// Runs `ragrasp <args>`; the arguments are passed to the shell as written.
-inline CliRun run_ragrasp(const std::string& args) {
+// Runs `ragrasp <args>`; the arguments are passed to the shell as written, after `shell` (e.g. "ulimit -f 64;").
+inline CliRun run_ragrasp(const std::string& args, const std::string& shell = "") {
   // The policy the executable would otherwise re-execute itself to set.
-  const std::string command = std::string("OMP_WAIT_POLICY=PASSIVE '") + RAGRASP_BINARY + "' " + args + " 2>&1";
+  const std::string command =
+      shell + " OMP_WAIT_POLICY=PASSIVE '" + std::string(RAGRASP_BINARY) + "' " + args + " 2>&1";
   CliRun run;
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return run;

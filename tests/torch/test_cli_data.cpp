@@ -94,9 +94,14 @@ TEST(CliData, PrepareRefusesOrSkipsACorruptImage) {
   EXPECT_EQ(info.at("skipped")[0].at("file"), corrupt);
 }
 
+// The sweeps of `expected`, and every labelled image scored from one row each.
 void expect_same_sweeps(const nlohmann::json& got, const nlohmann::json& expected) {
-  ASSERT_EQ(got.size(), 3u) << got.dump();
+  ASSERT_EQ(got.size(), 7u) << got.dump();
   EXPECT_EQ(got.at("images"), expected.at("images"));
+  EXPECT_EQ(got.at("rows"), expected.at("images"));
+  EXPECT_EQ(got.at("dropped_rows"), 0);
+  EXPECT_EQ(got.at("missing"), 0);
+  EXPECT_EQ(got.at("missing_images"), nlohmann::json::array());
   for (const char* sweep : {"angle_sweep", "iou_sweep"}) {
     ASSERT_EQ(got.at(sweep).size(), expected.at(sweep).size()) << sweep;
     for (const auto& [key, value] : expected.at(sweep).items())

@@ -63,13 +63,16 @@ void expect_matches_expected_json(const SweepResult& r) {
 }
 
 TEST_F(Predictions, EvalCaseWithXmlLabelsReproducesExpectedJson) {
-  const MetricAccumulator metric = score_predictions(kCase + "/predictions.csv", kCase + "/labels_xml");
-  expect_matches_expected_json(metric.overall());
-  EXPECT_TRUE(metric.subsets().empty());
+  const PredictionScore score = score_predictions(kCase + "/predictions.csv", kCase + "/labels_xml");
+  expect_matches_expected_json(score.metric.overall());
+  EXPECT_TRUE(score.metric.subsets().empty());
+  EXPECT_EQ(score.rows, 200u);
+  EXPECT_EQ(score.dropped, 0u);
+  EXPECT_TRUE(score.missing.empty());
 }
 
 TEST_F(Predictions, EvalCaseWithTxtLabelsReproducesExpectedJson) {
-  expect_matches_expected_json(score_predictions(kCase + "/predictions.csv", kCase + "/labels_txt").overall());
+  expect_matches_expected_json(score_predictions(kCase + "/predictions.csv", kCase + "/labels_txt").metric.overall());
 }
 
 TEST_F(Predictions, XmlLabelsConvertToTheAuthorsTxt) {
@@ -117,16 +120,63 @@ TEST_F(Predictions, CsvErrorsNameTheFileAndLine) {
   expect_error_containing(read(unnamed), {unnamed, "line 2: empty image name"});
 }
 
-TEST_F(Predictions, FirstRowOfAnImageIsTheOneScored) {
+// One box per image: a second row is refused unless asked for the most confident, which is the first row
+// without a confidence column and the most confident with one; the rows left out are counted.
+TEST_F(Predictions, DuplicateRowsAreRefusedOrTheMostConfidentIsKept) {
   write("labels/img.txt", "100 100 60 20 0.5\n");
-  const std::string good = "img,100,100,60,20,28.6478897565\n";  // 0.5 rad
-  const std::string bad = "img,300,300,60,20,28.6478897565\n";
-  const SweepResult first_good = score_predictions(write("a.csv", kHeader + good + bad), labels()).overall();
-  EXPECT_EQ(first_good.images, 1);
-  EXPECT_EQ(first_good.angle_correct[0], 1);
-  const SweepResult first_bad = score_predictions(write("b.csv", kHeader + bad + good), labels()).overall();
-  EXPECT_EQ(first_bad.images, 1);
-  EXPECT_EQ(first_bad.angle_correct[0], 0);
+  const std::string good = "img,100,100,60,20,28.6478897565";  // 0.5 rad
+  const std::string bad = "img,300,300,60,20,28.6478897565";
+  const std::string twice = write("twice.csv", kHeader + good + "\n" + bad + "\n");
+  expect_error_containing([&] { score_predictions(twice, labels()); },
+                          {twice, "line 3", "a second row for image 'img'", "line 2", "--duplicates most-confident"});
+  const auto most_confident = [&](const std::string& csv) {
+    return score_predictions(write("p.csv", csv), labels(), 416, DuplicateRows::kMostConfident);
+  };
+  const PredictionScore first_good = most_confident(kHeader + good + "\n" + bad + "\n");
+  EXPECT_EQ(first_good.metric.overall().images, 1);
+  EXPECT_EQ(first_good.metric.overall().angle_correct[0], 1);
+  EXPECT_EQ(first_good.rows, 2u);
+  EXPECT_EQ(first_good.dropped, 1u);
+  const PredictionScore first_bad = most_confident(kHeader + bad + "\n" + good + "\n");
+  EXPECT_EQ(first_bad.metric.overall().angle_correct[0], 0);
+  const std::string with_confidence = "image,cx,cy,w,h,theta_deg,confidence\n";
+  const PredictionScore confident_good =
+      most_confident(with_confidence + bad + ",0.4\n" + good + ",0.9\n" + bad + ",0.7\n");
+  EXPECT_EQ(confident_good.metric.overall().images, 1);
+  EXPECT_EQ(confident_good.metric.overall().angle_correct[0], 1);
+  EXPECT_EQ(confident_good.dropped, 2u);
+}
+
+// Every labelled image counts: one without a row is scored as wrong and named.
+TEST_F(Predictions, LabelledImagesWithoutARowAreMisses) {
+  write("labels/SSS/a.txt", "100 100 60 20 0\n");
+  write("labels/SSS/b.txt", "100 100 60 20 0\n");
+  write("labels/NSS/c.xml",
+        "<annotation><size><width>416</width><height>416</height></size><object><robndbox>"
+        "<cx>100</cx><cy>100</cy><w>60</w><h>20</h><angle>0</angle></robndbox></object></annotation>");
+  const PredictionScore score =
+      score_predictions(write("p.csv", std::string(kHeader) + "SSS/a,100,100,60,20,0\n"), labels());
+  EXPECT_EQ(score.missing, (std::vector<std::string>{"NSS/c", "SSS/b"}));
+  EXPECT_EQ(score.metric.overall().images, 3);
+  EXPECT_EQ(score.metric.overall().angle_correct[0], 1);
+  EXPECT_DOUBLE_EQ(score.metric.subset("SSS").accuracy(), 0.5);
+  EXPECT_DOUBLE_EQ(score.metric.subset("NSS").accuracy(), 0.0);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(score.metric.subset("NSS").iou_correct[i], 0);
+  EXPECT_EQ(labelled_images(labels()), (std::vector<std::string>{"NSS/c", "SSS/a", "SSS/b"}));
+}
+
+// TXT labels are held to the rules of XML labels: grasps there, positive sides, centres inside the input.
+TEST_F(Predictions, TxtLabelsAreCheckedAsXmlLabelsAre) {
+  const std::string csv = std::string(kHeader) + "x,100,100,60,20,0\n";
+  for (const auto& [content, problem] : std::vector<std::pair<std::string, std::string>>{
+           {"", "no grasps"},
+           {"100 100 -60 20 0\n", "object 0: non-positive side (w -60, h 20)"},
+           {"1e9 100 60 20 0\n", "object 0: centre (1000000000, 100) outside the 416x416 image"}}) {
+    const std::string label = write("labels/x.txt", content);
+    expect_error_containing([&] { score_predictions(write("p.csv", csv), labels()); }, {label, problem});
+  }
+  const std::string negative = write("n.csv", std::string(kHeader) + "x,100,100,-60,20,0\n");
+  expect_error_containing([&] { read_predictions_csv(negative); }, {negative, "line 2", "a negative side (w -60"});
 }
 
 TEST_F(Predictions, XmlLabelsAreConvertedToModelSpace) {
@@ -153,16 +203,18 @@ TEST_F(Predictions, XmlLabelsAreConvertedToModelSpace) {
   const double theta_deg = (0.3 + kPi / 2) * 180 / kPi;
   const std::string csv = write("p.csv", std::string(kHeader) + "sized,130,195,65,13," + std::to_string(theta_deg) +
                                              "\nbig,130,195,65,13," + std::to_string(theta_deg) + "\n");
-  const SweepResult r = score_predictions(csv, labels()).overall();
-  EXPECT_EQ(r.images, 2);
+  const PredictionScore score = score_predictions(csv, labels());
+  const SweepResult r = score.metric.overall();
+  EXPECT_EQ(r.images, 3);            // unsized has no row: a miss
   EXPECT_EQ(r.angle_correct[0], 1);  // the same numbers are another place at 1280x960
+  EXPECT_EQ(score.missing, std::vector<std::string>{"unsized"});
 }
 
 TEST_F(Predictions, SubsetsComeFromTheImageFolder) {
   write("labels/SSS/a.txt", "100 100 60 20 0\n");
   write("labels/NSS/b.txt", "100 100 60 20 0\n");
   const std::string csv = write("p.csv", std::string(kHeader) + "SSS/a,100,100,60,20,0\nNSS/b,300,300,60,20,0\n");
-  const MetricAccumulator metric = score_predictions(csv, labels());
+  const MetricAccumulator metric = score_predictions(csv, labels()).metric;
   EXPECT_EQ(metric.subsets(), (std::vector<std::string>{"NSS", "SSS"}));
   EXPECT_DOUBLE_EQ(metric.subset("SSS").accuracy(), 1.0);
   EXPECT_DOUBLE_EQ(metric.subset("NSS").accuracy(), 0.0);

@@ -27,20 +27,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// RAGT-3/3 with a slim head (the backbone is the real MobileViT-S), so that steps and checkpoints are quick.
-// `model_keys`: more lines of the model section, e.g. "  init: zero_residual\n".
-std::string tiny_config(const std::string& dir, int epochs, const std::string& model_keys = "") {
-  fs::create_directories(dir);
-  const std::string path = dir + "/tiny.yaml";
-  std::ofstream(path) << "base: " << fs::absolute(RAGRASP_TEST_DATA "/../../configs/ragt-3-3.yaml").string() << "\n"
-                      << "model:\n  name: TINY-RAGT/3\n  input_size: " << testing::kTinyInput << "\n"
-                      << model_keys
-                      << "  head:\n    downsample1_hidden: 32\n    downsample1_out: 32\n    convset1_out: 32\n"
-                      << "    downsample2_hidden: 32\n    downsample2_out: 32\n    width: 32\n    ffn_dim: 64\n"
-                      << "train:\n  batch_size: 4\n  epochs: " << epochs << "\n  seed: 5\n";
-  return path;
-}
-
 TrainSettings quiet_settings(const std::string& out_root, std::ostringstream& log) {
   TrainSettings s;
   s.out_root = out_root;
@@ -69,7 +55,7 @@ std::string read_text(const std::string& path) {
 TEST(Trainer, LossFallsOverAFewStepsOnATinyBatch) {
   torch::set_num_threads(2);
   torch::manual_seed(3);
-  const Config config = load_config(tiny_config(testing::TinyTrainingSet::get().root + "/steps", 1));
+  const Config config = load_config(testing::tiny_config(testing::TinyTrainingSet::get().root + "/steps", 1));
   auto net = build_model(config.model);
   net->train();
   torch::optim::AdamW optimizer(net->parameters(), torch::optim::AdamWOptions(1e-3).betas({0.9, 0.99}));
@@ -175,9 +161,11 @@ TEST(Trainer, ResumedRunEqualsUninterruptedOneAndTheRunFolderIsComplete) {
   const std::string root = testing::TinyTrainingSet::get().root + "/runs";
   std::ostringstream log1, log2, log3;
   const std::string straight =
-      train_new_run(load_config(tiny_config(root + "/cfg2", 2)), tiny_record(), quiet_settings(root, log1)).run_dir;
+      train_new_run(load_config(testing::tiny_config(root + "/cfg2", 2)), tiny_record(), quiet_settings(root, log1))
+          .run_dir;
   const std::string resumed =
-      train_new_run(load_config(tiny_config(root + "/cfg1", 1)), tiny_record(), quiet_settings(root, log2)).run_dir;
+      train_new_run(load_config(testing::tiny_config(root + "/cfg1", 1)), tiny_record(), quiet_settings(root, log2))
+          .run_dir;
   const TrainResult result = resume_run(resumed, 2, quiet_settings(root, log3));
   EXPECT_EQ(result.epochs, 2);
   EXPECT_NE(log3.str().find("resumed"), std::string::npos) << log3.str();
@@ -199,7 +187,7 @@ TEST(Trainer, ResumedRunEqualsUninterruptedOneAndTheRunFolderIsComplete) {
 TEST(Trainer, AveragedBf16RunResumesExactly) {
   const std::string root = testing::TinyTrainingSet::get().root + "/runs-averaged";
   auto config_for = [&](const std::string& dir, int epochs) {
-    const std::string path = tiny_config(root + "/" + dir, epochs);
+    const std::string path = testing::tiny_config(root + "/" + dir, epochs);
     std::ofstream(path, std::ios::app) << "  ema_decay: 0.9\n  precision: bf16\n";
     return load_config(path);
   };
@@ -249,7 +237,7 @@ TEST(Trainer, Fp32EpochsComeBeforeTheConfiguredPrecision) {
   const bool bf16 = cpu_has_fast_bf16();  // without bf16 instructions every epoch trains in fp32
   const std::string root = testing::TinyTrainingSet::get().root + "/runs-fp32-epochs";
   auto train = [&](const std::string& dir, const std::string& precision) {
-    const std::string path = tiny_config(root + "/" + dir, 2);
+    const std::string path = testing::tiny_config(root + "/" + dir, 2);
     std::ofstream(path, std::ios::app) << precision;
     std::ostringstream log;
     return train_new_run(load_config(path), tiny_record(), quiet_settings(root, log)).run_dir;
@@ -279,7 +267,7 @@ TEST(Trainer, Fp32EpochsComeBeforeTheConfiguredPrecision) {
 TEST(Trainer, InitAndAssignmentOptionsReachTheTraining) {
   const std::string root = testing::TinyTrainingSet::get().root + "/runs-options";
   auto train = [&](const std::string& dir, const std::string& model_keys, const std::string& train_keys) {
-    const std::string path = tiny_config(root + "/" + dir, 1, model_keys);
+    const std::string path = testing::tiny_config(root + "/" + dir, 1, model_keys);
     std::ofstream(path, std::ios::app) << train_keys;
     std::ostringstream log;
     return train_new_run(load_config(path), tiny_record(), quiet_settings(root, log)).run_dir;
@@ -303,7 +291,7 @@ TEST(Trainer, ResumeFromACorruptCheckpointNamesTheFile) {
   // A run folder as train_new_run leaves it, with a checkpoint cut short (a disk that filled up).
   const fs::path dir = fs::path(testing::TinyTrainingSet::get().root) / "corrupt-run";
   fs::remove_all(dir);
-  const Config config = load_config(tiny_config(dir.string(), 1));
+  const Config config = load_config(testing::tiny_config(dir.string(), 1));
   write_file_atomically((dir / "config.yaml").string(), config_to_yaml(config));
   write_run_record(dir.string(), tiny_record());
   write_file_atomically((dir / "epochs.csv").string(), epochs_csv({EpochRow{1}}));
@@ -330,7 +318,7 @@ TEST(Trainer, ResumeFromACorruptCheckpointNamesTheFile) {
 TEST(Trainer, WeightedLabelsNeedCentreOffsets) {
   const fs::path root = fs::path(testing::TinyTrainingSet::get().root) / "weighted";
   fs::remove_all(root);
-  const std::string path = tiny_config(root.string(), 1);
+  const std::string path = testing::tiny_config(root.string(), 1);
   std::ofstream(path, std::ios::app) << "  label_weights:\n    enabled: true\n    outer_weight: 0.6\n";
   std::ostringstream log;
   const TrainResult result = train_new_run(load_config(path), tiny_record(), quiet_settings(root.string(), log));

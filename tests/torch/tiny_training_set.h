@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "datasets/prepare.h"
@@ -40,5 +41,20 @@ class TinyTrainingSet {
     prepare_dataset(root + "/raw", prepared, options);
   }
 };
+
+// RAGT-3/3 with a slim head (the backbone is the real MobileViT-S), so that steps and checkpoints are quick.
+// `model_keys`: more lines of the model section, e.g. "  init: zero_residual\n".
+inline std::string tiny_config(const std::string& dir, int epochs, const std::string& model_keys = "") {
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/tiny.yaml";
+  std::ofstream(path) << "base: "
+                      << std::filesystem::absolute(RAGRASP_TEST_DATA "/../../configs/ragt-3-3.yaml").string() << "\n"
+                      << "model:\n  name: TINY-RAGT/3\n  input_size: " << kTinyInput << "\n"
+                      << model_keys
+                      << "  head:\n    downsample1_hidden: 32\n    downsample1_out: 32\n    convset1_out: 32\n"
+                      << "    downsample2_hidden: 32\n    downsample2_out: 32\n    width: 32\n    ffn_dim: 64\n"
+                      << "train:\n  batch_size: 4\n  epochs: " << epochs << "\n  seed: 5\n";
+  return path;
+}
 
 }  // namespace ragrasp::testing

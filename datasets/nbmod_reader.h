@@ -30,6 +30,7 @@ struct NbmodSample {
   ImageSize image_size;
   std::vector<Grasp> grasps;           // raw-image pixels, as written in the XML (no swap, no wrap)
   std::vector<double> centre_offsets;  // one per grasp when the XML has them, else empty
+  std::string object;                  // the object shown, where the data set says (not NBMOD); else empty
 };
 
 struct NbmodReaderOptions {

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "datasets/grasp_drawing.h"
 #include "datasets/label_io.h"
 #include "datasets/letterbox.h"
 #include "datasets/nbmod_reader.h"
@@ -82,23 +83,35 @@ std::string find_prepared_depth(const std::string& root, const std::string& subs
 PrepareResult prepare_dataset(const std::string& raw_root, const std::string& out_root, const PrepareOptions& options) {
   if (options.input_size <= 0) throw std::invalid_argument("prepare: input_size must be positive");
   if (options.subsets.empty()) throw std::invalid_argument("prepare: no subsets");
-  NbmodReaderOptions scan_options;
-  scan_options.subsets.clear();
-  for (const std::string& s : options.subsets) scan_options.subsets.push_back(nbmod_subset_folder(s));
-  scan_options.depth_pattern = options.depth_pattern;
-  scan_options.policy = options.policy;
-  scan_options.threads = options.threads;
-  NbmodScan scan = scan_nbmod(raw_root, scan_options);
+  if (!(options.test_share >= 0 && options.test_share < 1))
+    throw std::invalid_argument(fmt::format("prepare: a test share of {} (allowed: [0, 1))", options.test_share));
+  const GraspSetFormat format = options.format ? *options.format : detect_format(raw_root);
+  std::vector<std::string> subsets;
+  NbmodScan scan;
+  if (format == GraspSetFormat::kNbmod) {
+    NbmodReaderOptions scan_options;
+    scan_options.subsets.clear();
+    for (const std::string& s : options.subsets) scan_options.subsets.push_back(nbmod_subset_folder(s));
+    scan_options.depth_pattern = options.depth_pattern;
+    scan_options.policy = options.policy;
+    scan_options.threads = options.threads;
+    scan = scan_nbmod(raw_root, scan_options);
+    subsets = scan_options.subsets;
+  } else {
+    scan = scan_grasp_set(raw_root, format, options.policy);
+    subsets = {name_of(format)};
+  }
 
   std::map<std::string, std::vector<std::string>> stems;
-  for (const std::string& subset : scan_options.subsets) stems[subset];
+  for (const std::string& subset : subsets) stems[subset];
   for (const NbmodSample& s : scan.samples) stems[s.subset].push_back(s.stem);
   SplitOptions split_options;
   split_options.seed = options.seed;
   split_options.test_per_subset = options.test_per_subset;
+  split_options.test_share = options.test_share;
   const Split split = make_split(stems, split_options);
 
-  for (const std::string& subset : scan_options.subsets) {
+  for (const std::string& subset : subsets) {
     create_folder(fs::path(out_root) / "images" / subset);
     create_folder(fs::path(out_root) / "labels" / subset);
   }
@@ -124,6 +137,7 @@ PrepareResult prepare_dataset(const std::string& raw_root, const std::string& ou
   DatasetInfo info;
   info.input_size = options.input_size;
   info.source = raw_root;
+  info.format = name_of(format);
   info.skipped = scan.report.issues;
   double sum_w = 0, sum_h = 0;
   std::size_t n_train = 0;
@@ -150,6 +164,18 @@ PrepareResult prepare_dataset(const std::string& raw_root, const std::string& ou
   info.anchor_h = sum_h / static_cast<double>(n_train);
 
   write_split((fs::path(out_root) / "split.json").string(), split);
+  nlohmann::json objects = nlohmann::json::object();
+  for (const NbmodSample& s : scan.samples)
+    if (!s.object.empty()) objects[s.subset][s.stem] = s.object;
+  if (!objects.empty()) write_file_atomically((fs::path(out_root) / "objects.json").string(), objects.dump(1) + "\n");
+  for (long i = 0; options.draw > 0 && i < std::min<long>(n, options.draw); ++i) {
+    const NbmodSample& s = scan.samples[static_cast<std::size_t>(i * n / std::min<long>(n, options.draw))];
+    const long index = &s - scan.samples.data();
+    cv::Mat image = read_image(prepared_image_path(out_root, s.subset, s.stem));
+    draw_grasps(image, model_grasps[index], GraspStyle{{0, 0, 255}, {255, 128, 0}, 1});
+    create_folder(fs::path(out_root) / "labels-drawn");
+    write_image((fs::path(out_root) / "labels-drawn" / (s.subset + "_" + s.stem + ".png")).string(), image);
+  }
   write_dataset_info((fs::path(out_root) / "dataset.json").string(), info);
   return PrepareResult{std::move(info), split, std::move(scan.report)};
 }
@@ -164,6 +190,7 @@ void write_dataset_info(const std::string& path, const DatasetInfo& info) {
                       {"counts", counts},
                       {"grasps", info.grasps},
                       {"source", info.source},
+                      {"format", info.format},
                       {"augmentation", info.augmentation},
                       {"skipped", issues_json(info.skipped)}};
   write_file_atomically(path, j.dump(1) + "\n");
@@ -183,6 +210,7 @@ DatasetInfo read_dataset_info(const std::string& path) {
         info.counts[subset][name] = SplitCounts{c.at("images").get<std::size_t>(), c.at("grasps").get<std::size_t>()};
     info.grasps = j.at("grasps").get<std::size_t>();
     info.source = j.value("source", "");
+    info.format = j.value("format", "nbmod");
     info.augmentation = j.value("augmentation", "");
     for (const nlohmann::json& i : j.at("skipped"))
       info.skipped.push_back({i.at("file").get<std::string>(), i.at("problem").get<std::string>()});
@@ -199,12 +227,22 @@ PreparedDataset load_prepared(const std::string& root, const std::string& split_
   set.root = root;
   set.info = read_dataset_info((fs::path(root) / "dataset.json").string());
   set.split = read_split(split_path.empty() ? (fs::path(root) / "split.json").string() : split_path);
+  nlohmann::json objects = nlohmann::json::object();
+  const fs::path objects_path = fs::path(root) / "objects.json";
+  if (fs::is_regular_file(objects_path)) {
+    try {
+      objects = nlohmann::json::parse(read_text_file(objects_path.string()));
+    } catch (const nlohmann::json::exception& e) {
+      throw std::runtime_error(fmt::format("{}: not an objects file: {}", objects_path.string(), e.what()));
+    }
+  }
   for (const auto& [subset, s] : set.split.subsets) {
     for (const auto* list : {&s.train, &s.test}) {
       std::vector<PreparedSample>& out = list == &s.train ? set.train : set.test;
       for (const std::string& stem : *list) {
         PreparedSample sample{
-            subset, stem, prepared_image_path(root, subset, stem), find_prepared_depth(root, subset, stem), {}, {}};
+            subset, stem, "", prepared_image_path(root, subset, stem), find_prepared_depth(root, subset, stem), {}, {}};
+        if (objects.contains(subset) && objects[subset].contains(stem)) sample.object = objects[subset][stem];
         if (!fs::is_regular_file(sample.image_path))
           throw std::runtime_error(fmt::format("{}: image named by the split is missing", sample.image_path));
         sample.grasps = read_txt_labels(prepared_label_path(root, subset, stem), &sample.centre_offsets);
@@ -213,6 +251,12 @@ PreparedDataset load_prepared(const std::string& root, const std::string& split_
     }
   }
   return set;
+}
+
+std::vector<PreparedSample> PreparedDataset::all() const {
+  std::vector<PreparedSample> out = train;
+  out.insert(out.end(), test.begin(), test.end());
+  return out;
 }
 
 std::vector<PreparedSample> of_subset(const std::vector<PreparedSample>& samples, const std::string& subset) {

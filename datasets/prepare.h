@@ -1,5 +1,6 @@
 #pragma once
-// Raw NBMOD tree -> model-ready set (docs/method.md §2), and the reader of such a set.
+// A raw grasp data set (NBMOD, Cornell or Jacquard) -> model-ready set (docs/method.md §2), and the reader of
+// such a set.
 //
 // Layout of a prepared set:
 //   images/<subset>/<stem>.png    letterboxed to input_size x input_size (area interpolation)
@@ -8,15 +9,19 @@
 //   labels/<subset>/<stem>.txt    the authors' TXT format, model-input pixels, w >= h, theta in [0, pi),
 //                                 and each grasp's centre offset when the raw labels have them
 //   split.json                    the seeded split (datasets/split.h)
+//   objects.json                  {subset: {stem: object}}, when the data set says which object each image shows
+//   labels-drawn/<subset>_<stem>.png  a few prepared images with their labels drawn (PrepareOptions::draw)
 //   dataset.json                  input size, anchors, counts, skipped files; written last, so its
 //                                 presence means the set is complete
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "datasets/data_issues.h"
+#include "datasets/realdata_reader.h"
 #include "datasets/split.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/core/grasp.h"
@@ -24,8 +29,12 @@
 namespace ragrasp {
 
 struct PrepareOptions {
+  // The raw tree's format (datasets/realdata_reader.h); none: detected from the tree.
+  std::optional<GraspSetFormat> format;
   int input_size = kPaperInputSize;
   std::size_t test_per_subset = 500;
+  // > 0: the test images are this share of each subset instead (Cornell and Jacquard have no fixed split).
+  double test_share = 0;
   std::uint64_t seed = 42;
   // The paper's accuracy tables use SSS and NSS only. Folder names or codes (SSS, NSS, MOS); MOS, when
   // listed, goes to training only.
@@ -33,6 +42,9 @@ struct PrepareOptions {
   BadDataPolicy policy = BadDataPolicy::skip;
   int threads = 0;  // OpenMP threads over images; 0: OpenMP's default. The output does not depend on it.
   std::string depth_pattern = "depth/{subset}/{stem_without_r}d.png";  // see NbmodReaderOptions
+  // > 0: so many prepared images, spread over the set, are drawn with their labels into labels-drawn/, to
+  // see that a conversion put the grasps on the objects.
+  int draw = 0;
 };
 
 struct SplitCounts {
@@ -46,6 +58,7 @@ struct DatasetInfo {
   std::map<std::string, std::map<std::string, SplitCounts>> counts;  // subset -> "train"/"test" -> counts
   std::size_t grasps = 0;                                            // over every split and subset
   std::string source;              // the raw root (or the prepared set an augmented one came from)
+  std::string format;              // of the raw tree: nbmod, cornell or jacquard
   std::string augmentation;        // empty, or what augment_offline did
   std::vector<DataIssue> skipped;  // files left out, with the reason
 };
@@ -66,6 +79,7 @@ DatasetInfo read_dataset_info(const std::string& path);
 
 struct PreparedSample {
   std::string subset, stem;
+  std::string object;  // the object the image shows (objects.json); empty when the set does not say
   std::string image_path;
   std::string depth_path;              // empty when the set has no depth for it
   std::vector<Grasp> grasps;           // model-input pixels
@@ -77,6 +91,7 @@ struct PreparedDataset {
   DatasetInfo info;
   Split split;
   std::vector<PreparedSample> train, test;  // subsets in name order, stems sorted
+  std::vector<PreparedSample> all() const;  // train and test, in that order
 };
 
 // Reads dataset.json, the split (split_path, or <root>/split.json when empty) and every label file it names.

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <stdexcept>
 #include <string_view>
 
@@ -75,67 +76,187 @@ std::vector<Grasp> read_cornell_preprocessed(const std::string& path) {
   return grasps;
 }
 
-std::vector<RealSample> scan_jacquard(const std::string& root) {
-  if (!fs::is_directory(root)) throw std::runtime_error(fmt::format("Jacquard root {}: not a folder", root));
-  std::vector<RealSample> samples;
+std::vector<Grasp> read_cornell_cpos(const std::string& path) {
+  std::vector<Grasp> grasps;
+  std::vector<Point2> corners;
+  int first_line = 0;
+  for_each_line(path, ' ', [&](const std::vector<std::string>& f, int line) {
+    if (f.size() != 2)
+      throw std::runtime_error(
+          fmt::format("{}: line {}: expected a corner 'x y', got {} fields", path, line, f.size()));
+    if (corners.empty()) first_line = line;
+    corners.push_back({number(f[0], path, line), number(f[1], path, line)});
+    if (corners.size() < 4) return;
+    const Point2 &a = corners[0], &b = corners[1], &c = corners[2], &d = corners[3];
+    const double w = std::hypot(b.x - a.x, b.y - a.y), h = std::hypot(c.x - b.x, c.y - b.y);
+    if (!(w > 0) || !(h > 0))
+      throw std::runtime_error(fmt::format("{}: lines {}-{}: a rectangle without area", path, first_line, line));
+    grasps.push_back(Grasp{0.25 * (a.x + b.x + c.x + d.x), 0.25 * (a.y + b.y + c.y + d.y), w, h,
+                           wrap_pi(std::atan2(b.y - a.y, b.x - a.x)) + 0.0});
+    corners.clear();
+  });
+  if (!corners.empty())
+    throw std::runtime_error(fmt::format("{}: line {}: a rectangle of {} corners at the end (4 a rectangle)", path,
+                                         first_line, corners.size()));
+  return grasps;
+}
+
+std::map<int, std::string> read_cornell_objects(const std::string& path) {
+  std::map<int, std::string> objects;
+  for_each_line(path, ' ', [&](const std::vector<std::string>& f, int line) {
+    int image = 0;
+    if (f.size() < 2 || !parse_integer(f[0], image))
+      throw std::runtime_error(
+          fmt::format("{}: line {}: expected '<image number> <object id> [name]', got '{}'", path, line, f[0]));
+    objects[image] = f[1];
+  });
+  return objects;
+}
+
+GraspSetFormat detect_format(const std::string& root) {
+  if (!fs::is_directory(root)) throw std::runtime_error(fmt::format("{}: no such folder", root));
+  if (fs::is_directory(fs::path(root) / "img") && fs::is_directory(fs::path(root) / "label"))
+    return GraspSetFormat::kNbmod;
+  if (fs::is_directory(fs::path(root) / "Images") && fs::is_directory(fs::path(root) / "Annotations"))
+    return GraspSetFormat::kCornell;
+  for (const auto& entry : fs::recursive_directory_iterator(root)) {
+    const std::string name = entry.path().filename().string();
+    if (ends_with(name, "cpos.txt") && starts_with(name, "pcd")) return GraspSetFormat::kCornell;
+    if (ends_with(name, "_grasps.txt")) return GraspSetFormat::kJacquard;
+  }
+  throw std::runtime_error(fmt::format(
+      "{}: neither NBMOD (img/, label/), Cornell (pcdXXXXcpos.txt, or Images/ and Annotations/) nor Jacquard "
+      "(<k>_<id>_grasps.txt): give --format",
+      root));
+}
+
+namespace {
+
+// A sample's files, as a tree names them.
+struct RealSample {
+  std::string stem, object;  // object: empty when the tree does not say
+  std::string image_path, label_path, depth_path;
+};
+
+// One sample found in a tree, before its files are checked.
+struct Candidate {
+  RealSample sample;
+  std::function<std::vector<Grasp>(const std::string&)> read_labels;
+};
+
+std::vector<Candidate> jacquard_candidates(const std::string& root) {
+  std::vector<Candidate> out;
   for (const fs::directory_entry& object : fs::directory_iterator(root)) {
     if (!object.is_directory()) continue;
     for (const fs::directory_entry& file : fs::directory_iterator(object.path())) {
       const std::string name = file.path().filename().string();
-      const std::string suffix = "_RGB.png";
-      if (name.size() <= suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
-        continue;
+      if (!ends_with(name, "_RGB.png")) continue;
       RealSample s;
-      s.stem = name.substr(0, name.size() - suffix.size());
+      s.stem = name.substr(0, name.size() - std::string("_RGB.png").size());
+      s.object = object.path().filename().string();
       s.image_path = file.path().string();
       const std::string base = (object.path() / s.stem).string();
-      const std::string grasps = base + "_grasps.txt";
-      if (!fs::is_regular_file(grasps))
-        throw std::runtime_error(fmt::format("{}: no grasp file (expected {})", s.image_path, grasps));
-      s.grasps = read_jacquard_grasps(grasps);
-      const std::string depth = base + "_perfect_depth.tiff";
-      if (fs::is_regular_file(depth)) s.depth_path = depth;
-      samples.push_back(std::move(s));
+      s.label_path = base + "_grasps.txt";
+      if (fs::is_regular_file(base + "_perfect_depth.tiff")) s.depth_path = base + "_perfect_depth.tiff";
+      out.push_back({std::move(s), read_jacquard_grasps});
     }
   }
-  std::sort(samples.begin(), samples.end(), [](const RealSample& a, const RealSample& b) { return a.stem < b.stem; });
-  return samples;
+  return out;
 }
 
-std::vector<RealSample> scan_cornell_preprocessed(const std::string& root) {
+// The Cornell image number of "pcd0100r..." (100), or -1.
+int cornell_number(const std::string& stem) {
+  int number = -1;
+  if (stem.size() >= 7 && starts_with(stem, "pcd") && parse_integer(stem.substr(3, 4), number)) return number;
+  return -1;
+}
+
+std::vector<Candidate> cornell_candidates(const std::string& root) {
+  std::vector<Candidate> out;
   const fs::path images = fs::path(root) / "Images", annotations = fs::path(root) / "Annotations";
-  if (!fs::is_directory(images)) throw std::runtime_error(fmt::format("{}: not a folder", images.string()));
-  std::vector<RealSample> samples;
-  for (const fs::directory_entry& file : fs::directory_iterator(images)) {
-    if (file.path().extension() != ".png") continue;
-    RealSample s;
-    s.stem = file.path().stem().string();
-    s.image_path = file.path().string();
-    const std::string labels = (annotations / (s.stem + ".txt")).string();
-    if (!fs::is_regular_file(labels))
-      throw std::runtime_error(fmt::format("{}: no annotation file (expected {})", s.image_path, labels));
-    s.grasps = read_cornell_preprocessed(labels);
-    samples.push_back(std::move(s));
+  if (fs::is_directory(images) && fs::is_directory(annotations)) {
+    for (const fs::directory_entry& file : fs::directory_iterator(images)) {
+      if (file.path().extension() != ".png") continue;
+      RealSample s;
+      s.stem = file.path().stem().string();
+      s.image_path = file.path().string();
+      s.label_path = (annotations / (s.stem + ".txt")).string();
+      out.push_back({std::move(s), read_cornell_preprocessed});
+    }
+    return out;
   }
-  std::sort(samples.begin(), samples.end(), [](const RealSample& a, const RealSample& b) { return a.stem < b.stem; });
-  return samples;
+  std::map<int, std::string> objects;
+  for (const auto& entry : fs::recursive_directory_iterator(root)) {
+    const std::string name = entry.path().filename().string();
+    if (name == "z.txt") {
+      const std::map<int, std::string> more = read_cornell_objects(entry.path().string());
+      objects.insert(more.begin(), more.end());
+    }
+    if (!(starts_with(name, "pcd") && ends_with(name, "r.png"))) continue;
+    RealSample s;
+    s.stem = entry.path().stem().string();
+    s.image_path = entry.path().string();
+    const std::string base = (entry.path().parent_path() / s.stem.substr(0, s.stem.size() - 1)).string();
+    s.label_path = base + "cpos.txt";
+    if (fs::is_regular_file(base + "d.tiff")) s.depth_path = base + "d.tiff";
+    out.push_back({std::move(s), read_cornell_cpos});
+  }
+  for (Candidate& c : out) {
+    const int number = cornell_number(c.sample.stem);
+    if (const auto it = objects.find(number); it != objects.end()) c.sample.object = it->second;
+  }
+  return out;
 }
 
-void export_as_nbmod(const std::vector<RealSample>& samples, const std::string& raw_root, const std::string& subset) {
-  const fs::path img = fs::path(raw_root) / "img" / subset, label = fs::path(raw_root) / "label" / subset;
-  const fs::path depth = fs::path(raw_root) / "depth" / subset;
-  fs::create_directories(img);
-  fs::create_directories(label);
-  for (const RealSample& s : samples) {
-    const cv::Mat image = read_image(s.image_path);
-    copy_file(s.image_path, (img / (s.stem + "r.png")).string());
-    write_xml_labels((label / (s.stem + "r.xml")).string(),
-                     XmlLabels{s.stem + "r.png", ImageSize{image.cols, image.rows}, s.grasps, {}});
-    if (!s.depth_path.empty()) {
-      fs::create_directories(depth);
-      copy_file(s.depth_path, (depth / (s.stem + "d" + fs::path(s.depth_path).extension().string())).string());
+}  // namespace
+
+NbmodScan scan_grasp_set(const std::string& root, GraspSetFormat format, BadDataPolicy policy) {
+  if (!fs::is_directory(root)) throw std::runtime_error(fmt::format("{}: no such folder", root));
+  if (format == GraspSetFormat::kNbmod)
+    throw std::invalid_argument("scan_grasp_set: NBMOD trees are read by scan_nbmod");
+  std::vector<Candidate> candidates =
+      format == GraspSetFormat::kJacquard ? jacquard_candidates(root) : cornell_candidates(root);
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.sample.stem < b.sample.stem; });
+  NbmodScan scan;
+  for (Candidate& c : candidates) {
+    RealSample& s = c.sample;
+    if (s.object.empty()) {
+      const int number = cornell_number(s.stem);
+      s.object = number >= 0 ? s.stem.substr(0, 7) : s.stem;  // the source image
+    }
+    std::vector<DataIssue> issues;
+    NbmodSample out{name_of(format), s.stem, s.image_path, s.label_path, s.depth_path, {}, {}, {}, s.object};
+    if (!fs::is_regular_file(s.label_path)) {
+      issues.push_back({s.image_path, fmt::format("no label file (expected {})", s.label_path)});
+    } else {
+      try {
+        out.grasps = c.read_labels(s.label_path);
+      } catch (const std::exception& e) {
+        issues.push_back({s.label_path, e.what()});
+      }
+    }
+    try {
+      const cv::Mat image = read_image(s.image_path);
+      out.image_size = ImageSize{image.cols, image.rows};
+      if (issues.empty())
+        for (std::string& problem : grasp_problems(out.grasps, out.image_size))
+          issues.push_back({s.label_path, std::move(problem)});
+    } catch (const std::exception& e) {
+      issues.push_back({s.image_path, e.what()});
+    }
+    if (issues.empty()) {
+      scan.samples.push_back(std::move(out));
+      ++scan.report.kept;
+    } else {
+      scan.report.issues.insert(scan.report.issues.end(), issues.begin(), issues.end());
+      ++scan.report.skipped;
     }
   }
+  std::sort(scan.report.issues.begin(), scan.report.issues.end(),
+            [](const DataIssue& a, const DataIssue& b) { return a.file < b.file; });
+  enforce_policy(scan.report, policy, fmt::format("{} tree {}", name_of(format), root));
+  return scan;
 }
 
 }  // namespace ragrasp

@@ -1,6 +1,7 @@
 #include "datasets/split.h"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <stdexcept>
 #include <utility>
@@ -46,9 +47,13 @@ Split make_split(const std::map<std::string, std::vector<std::string>>& stems_by
     }
     std::mt19937_64 rng(options.seed);
     seeded_shuffle(stems, rng);
-    const std::size_t n_test = std::min(options.test_per_subset, stems.size());
-    out.test.assign(stems.begin(), stems.begin() + n_test);
-    out.train.assign(stems.begin() + n_test, stems.end());
+    const std::size_t n_test =
+        options.test_share > 0
+            ? std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(options.test_share * stems.size())))
+            : options.test_per_subset;
+    const std::size_t n_test_kept = std::min(n_test, stems.size());
+    out.test.assign(stems.begin(), stems.begin() + n_test_kept);
+    out.train.assign(stems.begin() + n_test_kept, stems.end());
     std::sort(out.test.begin(), out.test.end());
     std::sort(out.train.begin(), out.train.end());
   }

@@ -24,6 +24,7 @@ struct Split {
 struct SplitOptions {
   std::uint64_t seed = 42;
   std::size_t test_per_subset = 500;
+  double test_share = 0;  // > 0: round(test_share * n) test images per subset instead (at least one)
   // Subsets whose images all go to training: MOS is not part of the paper's test sets.
   std::vector<std::string> train_only = {"multi-object"};
 };
@@ -35,7 +36,7 @@ void seeded_shuffle(std::vector<std::string>& items, std::mt19937_64& rng);
 
 // For each subset: sort its stems, shuffle them with a fresh std::mt19937_64(seed) (so one subset's split
 // does not depend on which others are present), take the first min(test_per_subset, n) as test, the rest as
-// train. Throws std::invalid_argument on a duplicate stem within a subset.
+// train (or with test_share, that share). Throws std::invalid_argument on a duplicate stem within a subset.
 Split make_split(const std::map<std::string, std::vector<std::string>>& stems_by_subset,
                  const SplitOptions& options = {});
 

@@ -33,6 +33,7 @@ struct EvaluateArgs {
   std::string duplicates = name_of(DuplicateRows::kRefuse);
   // Checkpoint mode: a run folder or a ragrasp checkpoint, on a prepared set.
   std::string checkpoint, data;
+  std::string images = "test";
   InferenceFlags flags;  // how the checkpoint runs
   // The report.
   std::string json, markdown;
@@ -121,6 +122,10 @@ void add_evaluate_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--checkpoint", args->checkpoint, "Run folder (its best.ckpt) or ragrasp checkpoint to score");
   cmd->add_option("--data", args->data, "Prepared set for --checkpoint (default: the run's own test images)");
+  cmd->add_option("--images", args->images,
+                  "With --checkpoint --data: test (the set's test split) or all (every image: a cross-dataset score)")
+      ->check(CLI::IsMember({"test", "all"}))
+      ->capture_default_str();
   cmd->add_option("--json", args->json, "Write the sweeps as JSON")->required();
   cmd->add_option("--markdown", args->markdown, "Write the sweep tables as Markdown");
   args->flags.add_to(cmd);
@@ -134,9 +139,13 @@ void add_evaluate_command(CLI::App& app) {
       EvalOptions options;
       options.inference = args->flags.options();
       options.device = options.inference.device;
-      const CheckpointEvaluation e = evaluate_checkpoint(args->checkpoint, args->data, options);
+      if (args->images == "all" && args->data.empty())
+        throw CLI::ValidationError(
+            "--images all needs --data (every image of a run's own set includes its training images)");
+      const CheckpointEvaluation e = evaluate_checkpoint(args->checkpoint, args->data, options, args->images == "all");
       std::cout << "inference: " << e.engine << "\n";
-      report(e.metric, *args, fmt::format("{} ({}, epoch {}) on {}", e.checkpoint, e.model, e.epoch, e.data));
+      report(e.metric, *args,
+             fmt::format("{} ({}, epoch {}) on {} of {}", e.checkpoint, e.model, e.epoch, e.images, e.data));
       return;
     }
     if (args->predictions.empty() || args->labels.empty())

@@ -13,6 +13,7 @@
 #include "ragrasp/cli/paths.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/report/progress_bar.h"
+#include "ragrasp/train/cross_validation.h"
 #include "ragrasp/train/trainer.h"
 #include "ragrasp/train/training_data.h"
 
@@ -25,9 +26,26 @@ struct TrainArgs {
   int epochs = 0, input_size = 0, batch_size = 0;
   std::size_t train_limit = 0, test_limit = 0;
   std::string augment = "auto";
+  int folds = 0;
+  std::string split = name_of(FoldSplit::kImage);
+  std::uint64_t split_seed = 42;
+  double validation_share = 0;
   DeviceFlags runtime;
   TrainSettings settings;
 };
+
+// Without --validation-share, a cross-validation holds out a tenth of each fold's training part.
+constexpr double kFoldValidationShare = 0.1;
+
+void print_cross_validation(const CrossValidationResult& r) {
+  for (std::size_t i = 0; i < r.folds.size(); ++i)
+    std::cout << fmt::format("fold {}: {} test images, best.ckpt (epoch {}) {:.1f}%, last.ckpt {:.1f}% -> {}\n", i + 1,
+                             r.folds[i].test_images, r.folds[i].best_epoch, 100 * r.folds[i].best,
+                             100 * r.folds[i].last, r.folds[i].run_dir);
+  std::cout << fmt::format("train: {} folds, mean accuracy {:.1f}% +- {:.1f} (last.ckpt {:.1f}% +- {:.1f}) -> {}\n",
+                           r.folds.size(), 100 * r.mean, 100 * r.std_dev, 100 * r.last_mean, 100 * r.last_std_dev,
+                           r.dir + "/folds.md");
+}
 
 void run(TrainArgs& args, const CLI::App& cmd) {
   check_output_folder({"--out", args.settings.out_root}, {{"config", args.config}, {"--data", args.data}});
@@ -37,7 +55,8 @@ void run(TrainArgs& args, const CLI::App& cmd) {
   TrainResult result;
   if (!args.resume.empty()) {
     // A run's data, limits, sizes and augmentation are fixed when it starts; only its length may change.
-    for (const char* fixed : {"--data", "--input-size", "--batch-size", "--train-limit", "--test-limit", "--augment"})
+    for (const char* fixed : {"--data", "--input-size", "--batch-size", "--train-limit", "--test-limit", "--augment",
+                              "--folds", "--split", "--split-seed", "--validation-share"})
       if (cmd.count(fixed) > 0)
         throw std::runtime_error(fmt::format("train: {} cannot change on --resume (the run folder fixes it)", fixed));
     if (!args.config.empty()) {
@@ -46,6 +65,12 @@ void run(TrainArgs& args, const CLI::App& cmd) {
       if (given.model.name != recorded.model.name)
         throw std::runtime_error(fmt::format("train: {} is a run of {}, not of {} ({})", args.resume,
                                              recorded.model.name, given.model.name, args.config));
+    }
+    if (is_cross_validation(args.resume)) {
+      if (cmd.count("--epochs") > 0)
+        throw std::runtime_error("train: --epochs cannot change on --resume of a cross-validation");
+      print_cross_validation(resume_cross_validation(args.resume, args.settings));
+      return;
     }
     result = resume_run(args.resume, args.epochs, args.settings);
   } else {
@@ -62,6 +87,21 @@ void run(TrainArgs& args, const CLI::App& cmd) {
         args.augment == "online" ||
         (args.augment == "auto" &&
          read_dataset_info((std::filesystem::path(record.data) / "dataset.json").string()).augmentation.empty());
+    record.validation_share = args.validation_share;
+    record.split_seed = args.split_seed;
+    if (args.folds > 0) {
+      FoldPlan plan;
+      plan.folds = args.folds;
+      plan.split = parse_choice<FoldSplit>(args.split, "--split");
+      plan.seed = args.split_seed;
+      plan.validation_share = cmd.count("--validation-share") > 0 ? args.validation_share : kFoldValidationShare;
+      if (!(plan.validation_share > 0))
+        throw std::runtime_error(
+            "train: a cross-validation chooses each fold's checkpoint on validation: give a "
+            "--validation-share above 0");
+      print_cross_validation(cross_validate(config, record, plan, args.settings));
+      return;
+    }
     result = train_new_run(config, record, args.settings);
   }
   std::cout << fmt::format("train: {} epochs, best mean accuracy {:.1f}% at epoch {}, {:.2f} training images/s -> {}\n",
@@ -92,6 +132,20 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--workers", args->settings.workers, "Threads that load and augment images, 1 to 64")
       ->check(in_range(1, 64))
       ->capture_default_str();
+  cmd->add_option("--folds", args->folds,
+                  "K-fold cross-validation over the whole prepared set: K runs, each tested on one fold (K >= 2)")
+      ->check(in_range(2, 100));
+  cmd->add_option("--split", args->split,
+                  "How --folds splits: image (shuffled images) or object (an object's images stay together)")
+      ->check(CLI::IsMember({name_of(FoldSplit::kImage), name_of(FoldSplit::kObject)}))
+      ->capture_default_str();
+  cmd->add_option("--split-seed", args->split_seed, "Seed of the folds and of the validation share (>= 0)")
+      ->check(at_least(0))
+      ->capture_default_str();
+  cmd->add_option("--validation-share", args->validation_share,
+                  "Hold out this share of the training images to choose best.ckpt on (0: the test images choose it; "
+                  "--folds: 0.1 by default)")
+      ->check(in_range(0, 0.5));
   cmd->add_option("--train-limit", args->train_limit, "At most N training images per subset (0: all)")
       ->check(at_least(0));
   cmd->add_option("--test-limit", args->test_limit, "At most N test images per subset (0: all)")->check(at_least(0));

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "datasets/grasp_drawing.h"
 #include "datasets/nbmod_reader.h"
@@ -14,6 +15,7 @@
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/grasp_batches.h"
 #include "ragrasp/io/run_record.h"
+#include "ragrasp/io/run_split.h"
 #include "ragrasp/ram/registry.h"
 
 namespace ragrasp {
@@ -114,7 +116,7 @@ std::vector<std::string> write_detection_images(models::GraspNet& net, const std
 }
 
 CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const std::string& data,
-                                         const EvalOptions& options) {
+                                         const EvalOptions& options, bool whole_set) {
   const bool is_run = fs::is_directory(run_or_file);
   CheckpointEvaluation out;
   out.checkpoint = is_run ? (fs::path(run_or_file) / "best.ckpt").string() : run_or_file;
@@ -123,12 +125,11 @@ CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const s
   const CheckpointMeta meta = read_checkpoint_meta(out.checkpoint);
   const Config config = checkpoint_config(out.checkpoint);
   out.data = data;
-  std::size_t test_limit = 0;
+  std::optional<RunRecord> record;  // the run's own data: its own test images
   if (out.data.empty()) {
     const fs::path run = is_run ? fs::path(run_or_file) : fs::path(out.checkpoint).parent_path();
-    const RunRecord record = read_run_record(run.string());
-    out.data = record.data;
-    test_limit = record.test_limit;
+    record = read_run_record(run.string());
+    out.data = record->data;
   }
   const PreparedDataset set = load_prepared(out.data);
   if (set.info.input_size != config.model.input_size)
@@ -144,7 +145,11 @@ CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const s
   inference.device = options.device;
   InferenceEngine engine(config.model, net, anchors, inference);
   out.engine = engine.description();
-  out.metric = evaluate_model(engine, first_per_subset(set.test, test_limit), anchors, options);
+  const std::vector<PreparedSample> images = whole_set ? set.all()
+                                             : record  ? split_for_run(set, *record).test
+                                                       : set.test;
+  out.images = whole_set ? "every image" : record ? "the run's test images" : "the test images";
+  out.metric = evaluate_model(engine, images, anchors, options);
   return out;
 }
 

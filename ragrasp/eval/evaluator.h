@@ -52,10 +52,13 @@ std::vector<std::string> write_detection_images(models::GraspNet& net, const std
 struct CheckpointEvaluation {
   std::string checkpoint, model, data;
   std::string engine;  // how the model ran (InferenceEngine::description)
+  std::string images;  // which images of `data` were scored
   int epoch = 0;
   MetricAccumulator metric;
 };
+// With `whole_set`, every image of `data` is scored (train and test: a cross-dataset evaluation); else its
+// test images, or for a run's own data the run's test images (ragrasp/io/run_split.h: a fold's, for a fold).
 CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const std::string& data,
-                                         const EvalOptions& options);
+                                         const EvalOptions& options, bool whole_set = false);
 
 }  // namespace ragrasp

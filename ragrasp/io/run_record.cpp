@@ -17,6 +17,9 @@ void write_run_record(const std::string& run_dir, const RunRecord& r) {
                                  {"test_limit", r.test_limit},
                                  {"augment", r.augment}};
   if (!r.precision_fallback.empty()) json["precision_fallback"] = r.precision_fallback;
+  json["validation_share"] = r.validation_share;
+  json["split_seed"] = r.split_seed;
+  if (r.folds > 0) json.update({{"folds", r.folds}, {"fold", r.fold}, {"fold_split", r.fold_split}});
   write_file_atomically((fs::path(run_dir) / "run.json").string(), json.dump(1) + "\n");
 }
 
@@ -25,9 +28,18 @@ RunRecord read_run_record(const std::string& run_dir) {
   if (!fs::is_regular_file(path)) throw std::runtime_error(fmt::format("{}: cannot open (not a run folder?)", path));
   try {
     const auto json = nlohmann::json::parse(read_text_file(path));
-    return RunRecord{json.at("data").get<std::string>(), json.at("train_limit").get<std::size_t>(),
-                     json.at("test_limit").get<std::size_t>(), json.at("augment").get<bool>(),
-                     json.value("precision_fallback", "")};
+    RunRecord r;
+    r.data = json.at("data").get<std::string>();
+    r.train_limit = json.at("train_limit").get<std::size_t>();
+    r.test_limit = json.at("test_limit").get<std::size_t>();
+    r.augment = json.at("augment").get<bool>();
+    r.precision_fallback = json.value("precision_fallback", "");
+    r.folds = json.value("folds", 0);
+    r.fold = json.value("fold", 0);
+    r.fold_split = json.value("fold_split", "image");
+    r.validation_share = json.value("validation_share", 0.0);
+    r.split_seed = json.value("split_seed", std::uint64_t{42});
+    return r;
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(fmt::format("{}: not a complete run record: {}", path, e.what()));
   }

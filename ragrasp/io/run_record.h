@@ -3,6 +3,7 @@
 // its config. The trainer writes it and reads it back on --resume; evaluate --checkpoint RUN reads it to find
 // the run's own test images.
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 namespace ragrasp {
@@ -11,6 +12,14 @@ struct RunRecord {
   std::string data;                             // the prepared set, an absolute path
   std::size_t train_limit = 0, test_limit = 0;  // images per subset; 0: all
   bool augment = true;                          // online augmentation of the training images
+  // Cross-validation (datasets/folds.h): with folds > 0 the run tests on fold `fold` (1-based) of `folds` of
+  // the whole set, split by `fold_split` (image or object), and trains on the others.
+  int folds = 0, fold = 0;
+  std::string fold_split = "image";
+  // > 0: this share of the training images (seeded by split_seed) is held out as validation, which picks
+  // best.ckpt; 0: the test images pick it (the paper's practice; the run's results say so).
+  double validation_share = 0;
+  std::uint64_t split_seed = 42;  // of the folds and of the validation share
   // Why the run trains in another precision than its config asked for (ragrasp/runtime/mixed_precision.h:
   // precision_for); empty when it does not.
   std::string precision_fallback;

@@ -11,28 +11,49 @@ namespace ragrasp {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+nlohmann::ordered_json score_json(const SweepResult& sss, const SweepResult& nss, const SweepResult& mean,
+                                  const SweepResult& overall) {
+  return {
+      {"sss", sweep_json(sss)}, {"nss", sweep_json(nss)}, {"mean", sweep_json(mean)}, {"overall", sweep_json(overall)}};
+}
+
+std::string percent(double fraction) { return fmt::format("{:.1f}", 100 * fraction); }
+
+}  // namespace
+
 void write_results(const std::string& run_dir, const RunResults& r) {
+  const bool nbmod = r.sss.images + r.nss.images > 0;  // else a data set without SSS and NSS: all images
   std::string md = fmt::format("# Results: {}\n\n", r.model);
-  md += fmt::format("Run `{}`, {} epochs; evaluated `{}` (epoch {}), the most confident grasp of each test image.\n\n",
-                    r.run_dir, r.epochs, r.checkpoint, r.epoch);
-  md += fmt::format("Test images: SSS {}, NSS {}.\n\n", r.sss.images, r.nss.images);
+  md += fmt::format("Run `{}`, {} epochs. `{}` (epoch {}) was chosen on {}.\n\n", r.run_dir, r.epochs, r.checkpoint,
+                    r.epoch, r.selection.empty() ? "the test images" : r.selection);
+  md += nbmod ? fmt::format("Test images: SSS {}, NSS {}; the most confident grasp of each.\n\n", r.sss.images,
+                            r.nss.images)
+              : fmt::format("Test images: {}; the most confident grasp of each.\n\n", r.overall.images);
   for (const std::string& note : r.notes) md += "Note: " + note + "\n\n";
-  md += "## Accuracy (angle <= 30 deg, IoU >= 0.25)\n\n" + accuracy_table_markdown({{r.model, r.sss, r.nss}}) + "\n";
-  md += "## Angle sweep (IoU >= 0.25)\n\n" + angle_sweep_markdown(r.sss, r.nss) + "\n";
-  md += "## IoU sweep (angle <= 30 deg)\n\n" + iou_sweep_markdown(r.sss, r.nss);
+  md += "## Accuracy (angle <= 30 deg, IoU >= 0.25)\n\n";
+  if (nbmod) {
+    std::vector<ModelResults> rows = {{r.model, r.sss, r.nss}};  // best.ckpt: the run's result
+    if (r.last) rows.push_back({fmt::format("{}, last.ckpt (epoch {})", r.model, r.epochs), r.last->sss, r.last->nss});
+    md += accuracy_table_markdown(rows) + "\n";
+    md += "## Angle sweep (IoU >= 0.25), best.ckpt\n\n" + angle_sweep_markdown(r.sss, r.nss) + "\n";
+    md += "## IoU sweep (angle <= 30 deg), best.ckpt\n\n" + iou_sweep_markdown(r.sss, r.nss);
+  } else {
+    md += "| Checkpoint | Images | Accuracy (%) |\n|---|---|---|\n";
+    md += fmt::format("| best.ckpt (epoch {}) | {} | {} |\n", r.epoch, r.overall.images, percent(r.overall.accuracy()));
+    if (r.last)
+      md += fmt::format("| last.ckpt (epoch {}) | {} | {} |\n", r.epochs, r.last->overall.images,
+                        percent(r.last->overall.accuracy()));
+  }
   write_file_atomically((fs::path(run_dir) / "results.md").string(), md);
 
-  nlohmann::ordered_json json = {{"model", r.model},
-                                 {"run", r.run_dir},
-                                 {"checkpoint", r.checkpoint},
-                                 {"epoch", r.epoch},
-                                 {"epochs", r.epochs},
-                                 {"sss", sweep_json(r.sss)},
-                                 {"nss", sweep_json(r.nss)},
-                                 {"mean", sweep_json(r.mean)},
-                                 {"overall", sweep_json(r.overall)},
-                                 {"training", r.training},
-                                 {"notes", r.notes}};
+  nlohmann::ordered_json json = {{"model", r.model}, {"run", r.run_dir},   {"checkpoint", r.checkpoint},
+                                 {"epoch", r.epoch}, {"epochs", r.epochs}, {"selection", r.selection}};
+  json.update(score_json(r.sss, r.nss, r.mean, r.overall));
+  if (r.last) json["last"] = score_json(r.last->sss, r.last->nss, r.last->mean, r.last->overall);
+  json["training"] = r.training;
+  json["notes"] = r.notes;
   write_file_atomically((fs::path(run_dir) / "results.json").string(), json.dump(1) + "\n");
 }
 
@@ -47,10 +68,16 @@ RunResults read_results(const std::string& run_dir) {
     r.checkpoint = json.value("checkpoint", "");
     r.epoch = json.value("epoch", 0);
     r.epochs = json.value("epochs", 0);
+    r.selection = json.value("selection", "");
     r.sss = sweep_from_json(json.at("sss"));
     r.nss = sweep_from_json(json.at("nss"));
     if (json.contains("mean")) r.mean = sweep_from_json(json.at("mean"));
     if (json.contains("overall")) r.overall = sweep_from_json(json.at("overall"));
+    if (json.contains("last")) {
+      const auto& l = json.at("last");
+      r.last = TestScore{sweep_from_json(l.at("sss")), sweep_from_json(l.at("nss")), sweep_from_json(l.at("mean")),
+                         sweep_from_json(l.at("overall"))};
+    }
     if (json.contains("training")) r.training = json.at("training");
     if (json.contains("notes")) r.notes = json.at("notes").get<std::vector<std::string>>();
     return r;

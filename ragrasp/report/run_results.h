@@ -1,7 +1,9 @@
 #pragma once
 // What a training run reports about its result: results.md (the paper's accuracy table and both sensitivity
-// sweeps) and results.json, both in the run folder. The sweep report reads results.json back.
+// sweeps) and results.json, both in the run folder. The sweep report and the fold report read results.json
+// back.
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,13 +11,21 @@
 
 namespace ragrasp {
 
+// A checkpoint's accuracy on the test images: per subset (SSS, NSS; empty for data sets without them), their
+// mean (the paper's), and over all images.
+struct TestScore {
+  SweepResult sss, nss, mean, overall;
+};
+
 struct RunResults {
-  std::string model, run_dir, checkpoint;  // the checkpoint evaluated (best.ckpt)
+  std::string model, run_dir, checkpoint;  // the checkpoint the run's result is (best.ckpt)
   int epoch = 0;                           // its epoch
   int epochs = 0;                          // epochs trained in all
-  SweepResult sss, nss, mean, overall;
-  nlohmann::ordered_json training;  // anything else worth recording (anchors, speed, data)
-  std::vector<std::string> notes;   // sentences results.md shows under its heading (e.g. a precision fallback)
+  SweepResult sss, nss, mean, overall;     // best.ckpt on the test images
+  std::optional<TestScore> last;           // last.ckpt on the same images, when scored
+  std::string selection;                   // what chose best.ckpt (validation images, or the test images)
+  nlohmann::ordered_json training;         // anything else worth recording (anchors, speed, data)
+  std::vector<std::string> notes;          // sentences results.md shows under its heading (e.g. a precision fallback)
 };
 
 // <run_dir>/results.md and <run_dir>/results.json, each atomically.

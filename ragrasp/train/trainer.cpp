@@ -16,6 +16,7 @@
 #include "ragrasp/eval/evaluator.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/grasp_batches.h"
+#include "ragrasp/io/run_split.h"
 #include "ragrasp/io/weights.h"
 #include "ragrasp/ram/registry.h"
 #include "ragrasp/report/progress_bar.h"
@@ -43,15 +44,29 @@ SweepResult subset_or_empty(const MetricAccumulator& metric, const std::string& 
   return std::find(names.begin(), names.end(), code) == names.end() ? SweepResult{} : metric.subset(code);
 }
 
+// "SSS 50.0% NSS 40.0% mean 45.0%": each subset the split has, then the paper's mean row.
+std::string subset_accuracies(const MetricAccumulator& metric) {
+  std::string text;
+  for (const std::string& name : metric.subsets())
+    text += fmt::format("{} {:.1f}% ", name, 100 * metric.subset(name).accuracy());
+  const double mean = metric.subsets().empty() ? metric.overall().accuracy() : metric.subset_mean().accuracy();
+  return text + fmt::format("mean {:.1f}%", 100 * mean);
+}
+
 double mean_accuracy(const MetricAccumulator& metric) {
   return metric.subsets().empty() ? metric.overall().accuracy() : metric.subset_mean().accuracy();
+}
+
+TestScore test_score(const MetricAccumulator& metric) {
+  return {subset_or_empty(metric, "SSS"), subset_or_empty(metric, "NSS"),
+          metric.subsets().empty() ? metric.overall() : metric.subset_mean(), metric.overall()};
 }
 
 // One run in memory: what it trains on, its model and optimiser, and its history.
 class TrainingRun {
  public:
   // Checks the data and builds the model; nothing is written until start() or restore().
-  TrainingRun(Config config, RunRecord record, const TrainSettings& settings)
+  TrainingRun(Config config, RunRecord record, const TrainSettings& settings, bool new_run)
       : config_(std::move(config)),
         record_(std::move(record)),
         settings_(settings),
@@ -61,10 +76,21 @@ class TrainingRun {
     if (data_.info.input_size != config_.model.input_size)
       throw std::runtime_error(fmt::format("{}: prepared at {} px, but the model takes {} px", record_.data,
                                            data_.info.input_size, config_.model.input_size));
-    train_ = first_per_subset(data_.train, record_.train_limit);
-    test_ = first_per_subset(data_.test, record_.test_limit);
-    if (train_.empty()) throw std::runtime_error(fmt::format("{}: no training images", record_.data));
-    if (test_.empty()) throw std::runtime_error(fmt::format("{}: no test images", record_.data));
+    RunSplit split = split_for_run(data_, record_);
+    train_ = std::move(split.train);
+    validation_ = std::move(split.validation);
+    test_ = std::move(split.test);
+    selection_ = split.selection;
+    validation_is_test_ = split.validation_is_test;
+    // A new fold trains on another part of the set than its prepared split: the anchors are its own part's
+    // mean (a resumed run has them in its config.yaml).
+    if (new_run && record_.folds > 0) {
+      double w = 0, h = 0;
+      std::size_t n = 0;
+      for (const PreparedSample& s : train_)
+        for (const Grasp& g : s.grasps) w += g.w, h += g.h, ++n;
+      if (n > 0) config_.model.anchor_w = w / n, config_.model.anchor_h = h / n;
+    }
     // A run's precision is fixed when it starts: its config.yaml records the one it trains in.
     PrecisionChoice precision;
     try {
@@ -146,12 +172,14 @@ class TrainingRun {
 
   TrainResult run() {
     log_ << fmt::format(
-        "{}: {} training, {} test images at {} px, batch {}, anchors w {:.2f} h {:.2f}, {}, {}{}, "
-        "{} threads, {} workers -> {}\n",
-        config_.model.name, train_.size(), test_.size(), config_.model.input_size, config_.train.batch_size,
-        anchors_.anchor_w, anchors_.anchor_h, settings_.device.str(), name_of(config_.train.precision),
+        "{}: {} training, {} validation, {} test images at {} px, batch {}, anchors w {:.2f} h {:.2f}, {}, {}{}, "
+        "{} threads, {} workers -> {}\n"
+        "  best.ckpt is chosen on {}\n",
+        config_.model.name, train_.size(), validation_is_test_ ? 0 : validation_.size(), test_.size(),
+        config_.model.input_size, config_.train.batch_size, anchors_.anchor_w, anchors_.anchor_h,
+        settings_.device.str(), name_of(config_.train.precision),
         record_.precision_fallback.empty() ? "" : " (" + record_.precision_fallback + ")", torch::get_num_threads(),
-        settings_.workers, dir_);
+        settings_.workers, dir_, selection_);
     double images = 0, seconds = 0;
     for (int epoch = done_ + 1; epoch <= config_.train.epochs; ++epoch) {
       const EpochRow row = run_epoch(epoch);
@@ -219,7 +247,7 @@ class TrainingRun {
     bar.finish();
     const double train_seconds = seconds_since(epoch_start);
 
-    const MetricAccumulator metric = evaluate_model(scored(), test_, anchors_, eval_options());
+    const MetricAccumulator metric = evaluate_model(scored(), validation_, anchors_, eval_options());
     EpochRow row;
     row.epoch = epoch;
     row.loss = sum_total / seen, row.loss_pos = sum_pos / seen, row.loss_neg = sum_neg / seen;
@@ -243,34 +271,36 @@ class TrainingRun {
     save_checkpoint(path("last.ckpt"), scored(), &step_->optimizer(), meta(epoch), average_ ? &net_ : nullptr);
     done_ = epoch;
     log_ << fmt::format(
-        "epoch {}/{}: loss {:.4f} (L1 {:.4f}, L2 {:.4f}, L3 {:.4f}) | test SSS {:.1f}% NSS {:.1f}% "
-        "mean {:.1f}%{} | {:.2f} images/s, {:.1f} s waiting for data | {}\n",
-        epoch, config_.train.epochs, row.loss, row.loss_pos, row.loss_neg, row.loss_reg, 100 * row.sss_acc,
-        100 * row.nss_acc, 100 * row.mean_acc, best ? " (best)" : "", row.images_per_s, data_wait,
-        format_duration(row.seconds));
+        "epoch {}/{}: loss {:.4f} (L1 {:.4f}, L2 {:.4f}, L3 {:.4f}) | {} {}{} | {:.2f} images/s, "
+        "{:.1f} s waiting for data | {}\n",
+        epoch, config_.train.epochs, row.loss, row.loss_pos, row.loss_neg, row.loss_reg,
+        validation_is_test_ ? "test" : "validation", subset_accuracies(metric), best ? " (best)" : "", row.images_per_s,
+        data_wait, format_duration(row.seconds));
     return row;
   }
 
-  // Scores best.ckpt for results.md / results.json and draws a few of its detections.
+  // The test images, scored once at the end: best.ckpt (the run's result) and last.ckpt, for results.md /
+  // results.json; then a few of best.ckpt's detections drawn.
   TrainResult finish() {
+    const TestScore last = test_score(evaluate_model(scored(), test_, anchors_, eval_options()));
     const std::string best = path("best.ckpt");
     const CheckpointMeta meta = load_checkpoint(best, net_, nullptr, config_.model.name);
     net_->to(settings_.device);
-    const MetricAccumulator metric = evaluate_model(net_, test_, anchors_, eval_options());
+    const TestScore score = test_score(evaluate_model(net_, test_, anchors_, eval_options()));
     RunResults r;
     r.model = config_.model.name;
     r.run_dir = dir_;
     r.checkpoint = best;
     r.epoch = meta.epoch;
     r.epochs = done_;
-    r.sss = subset_or_empty(metric, "SSS");
-    r.nss = subset_or_empty(metric, "NSS");
-    r.mean = metric.subsets().empty() ? metric.overall() : metric.subset_mean();
-    r.overall = metric.overall();
+    r.sss = score.sss, r.nss = score.nss, r.mean = score.mean, r.overall = score.overall;
+    r.last = last;
+    r.selection = selection_;
     double speed = 0;
     for (const EpochRow& row : rows_) speed += row.images_per_s / rows_.size();
     r.training = {{"data", record_.data},
                   {"train_images", train_.size()},
+                  {"validation_images", validation_is_test_ ? 0 : validation_.size()},
                   {"test_images", test_.size()},
                   {"input_size", config_.model.input_size},
                   {"batch_size", config_.train.batch_size},
@@ -283,8 +313,11 @@ class TrainingRun {
     if (!record_.precision_fallback.empty()) r.notes.push_back("train.precision: " + record_.precision_fallback);
     write_results(dir_, r);
     write_detection_images(net_, test_, anchors_, path("detections"), settings_.detection_images, eval_options());
-    log_ << fmt::format("results ({} at epoch {}): SSS {:.1f}% NSS {:.1f}% mean {:.1f}% -> {}\n", best, meta.epoch,
-                        100 * r.sss.accuracy(), 100 * r.nss.accuracy(), 100 * r.mean.accuracy(), path("results.md"));
+    log_ << fmt::format(
+        "test ({} images): best.ckpt (epoch {}, chosen on {}) mean {:.1f}% (SSS {:.1f}% NSS {:.1f}%); last.ckpt mean "
+        "{:.1f}% -> {}\n",
+        test_.size(), meta.epoch, validation_is_test_ ? "the test images" : "validation", 100 * r.mean.accuracy(),
+        100 * r.sss.accuracy(), 100 * r.nss.accuracy(), 100 * last.mean.accuracy(), path("results.md"));
     TrainResult result;
     result.run_dir = dir_;
     result.epochs = done_;
@@ -300,7 +333,9 @@ class TrainingRun {
   TrainSettings settings_;
   std::ostream& log_;
   PreparedDataset data_;
-  std::vector<PreparedSample> train_, test_;
+  std::vector<PreparedSample> train_, validation_, test_;
+  std::string selection_;            // what chooses best.ckpt, as results.md says it
+  bool validation_is_test_ = false;  // no validation share: the test images choose it
   AnchorConfig anchors_;
   models::GraspNet net_{nullptr};
   models::GraspNet average_{nullptr};  // the moving average of net_'s weights (train.ema_decay > 0)
@@ -318,8 +353,14 @@ TrainResult train_new_run(Config config, const RunRecord& record, const TrainSet
   // The anchors are the mean label size of the data set's training split (docs/method.md §3), not the config's.
   config.model.anchor_w = info.anchor_w;
   config.model.anchor_h = info.anchor_h;
-  TrainingRun run(config, record, settings);
-  run.start(create_run_folder(settings.out_root, config.model.name));
+  TrainingRun run(config, record, settings, /*new_run=*/true);
+  std::string dir = settings.run_folder;
+  if (dir.empty()) {
+    dir = create_run_folder(settings.out_root, config.model.name);
+  } else if (!fs::create_directories(dir)) {
+    throw std::runtime_error(fmt::format("{}: the run folder exists already", dir));
+  }
+  run.start(dir);
   return run.run();
 }
 
@@ -332,7 +373,7 @@ TrainResult resume_run(const std::string& run_dir, int epochs, const TrainSettin
     config.train.epochs = epochs;
     write_file_atomically(config_path, config_to_yaml(config, kConfigComment));
   }
-  TrainingRun run(config, read_run_record(run_dir), settings);
+  TrainingRun run(config, read_run_record(run_dir), settings, /*new_run=*/false);
   run.restore(run_dir);
   return run.run();
 }

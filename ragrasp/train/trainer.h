@@ -20,8 +20,9 @@ namespace ragrasp {
 // How to run; nothing here changes the result (threads may, in the last bits of reductions).
 struct TrainSettings {
   std::string out_root = "runs";
-  int threads = 0;  // torch's intra-op threads; 0: the hardware's
-  int workers = 1;  // data threads
+  std::string run_folder;  // a new run goes exactly here (created; must not exist yet); empty: under out_root
+  int threads = 0;         // torch's intra-op threads; 0: the hardware's
+  int workers = 1;         // data threads
   torch::Device device = torch::kCPU;
   int detection_images = 8;     // test images drawn into detections/ at the end
   std::ostream* log = nullptr;  // progress and summaries; null: std::cout

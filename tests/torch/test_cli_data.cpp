@@ -80,7 +80,11 @@ TEST(CliData, PrepareRefusesOrSkipsACorruptImage) {
   const CliRun refuse =
       test::run_ragrasp(fmt::format("prepare {} {} {} --on-bad-data refuse", raw, dir / "refused", options));
   EXPECT_EQ(refuse.code, 1) << refuse.output;
-  EXPECT_EQ(refuse.output.rfind("ragrasp: ", 0), 0u) << refuse.output;
+  // The detected format first, then the refusal.
+  EXPECT_EQ(
+      refuse.output.rfind(fmt::format("prepare: {} (nbmod) at 416 px\nragrasp: NBMOD tree {}: refusing", raw, raw), 0),
+      0u)
+      << refuse.output;
   EXPECT_NE(refuse.output.find(corrupt), std::string::npos) << refuse.output;
   EXPECT_FALSE(fs::exists(dir / "refused/dataset.json"));
 

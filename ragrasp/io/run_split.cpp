@@ -1,0 +1,62 @@
+#include "ragrasp/io/run_split.h"
+
+#include <fmt/format.h>
+
+#include <stdexcept>
+
+#include "datasets/folds.h"
+#include "ragrasp/io/grasp_batches.h"
+
+namespace ragrasp {
+
+namespace {
+
+std::string sample_name(const PreparedSample& s) { return s.subset + "/" + s.stem; }
+
+}  // namespace
+
+RunSplit split_for_run(const PreparedDataset& set, const RunRecord& record) {
+  RunSplit out;
+  std::vector<PreparedSample> train, test;
+  if (record.folds > 0) {
+    const std::vector<PreparedSample> all = set.all();
+    std::vector<std::string> names, objects;
+    for (const PreparedSample& s : all) names.push_back(sample_name(s)), objects.push_back(s.object);
+    const std::vector<int> fold = assign_folds(
+        names, objects, record.folds, parse_choice<FoldSplit>(record.fold_split, "fold split"), record.split_seed);
+    for (std::size_t i = 0; i < all.size(); ++i) (fold[i] == record.fold - 1 ? test : train).push_back(all[i]);
+  } else {
+    train = set.train;
+    test = set.test;
+  }
+  train = first_per_subset(train, record.train_limit);
+  test = first_per_subset(test, record.test_limit);
+  if (record.validation_share > 0) {
+    std::vector<std::string> names;
+    for (const PreparedSample& s : train) names.push_back(sample_name(s));
+    const std::vector<std::size_t> held = pick_share(names, record.validation_share, record.split_seed);
+    std::size_t next = 0;
+    for (std::size_t i = 0; i < train.size(); ++i) {
+      const bool validation = next < held.size() && held[next] == i;
+      (validation ? out.validation : out.train).push_back(train[i]);
+      next += validation;
+    }
+    out.selection =
+        fmt::format("the validation images ({} of the training part, a {:g} % share seeded {}), never the test images",
+                    out.validation.size(), 100 * record.validation_share, record.split_seed);
+  } else {
+    out.train = std::move(train);
+    out.validation = test;
+    out.validation_is_test = true;
+    out.selection = "the test images themselves (no validation share): an optimistic choice";
+  }
+  out.test = std::move(test);
+  const std::string where =
+      record.folds > 0 ? fmt::format("{} (fold {} of {})", set.root, record.fold, record.folds) : set.root;
+  if (out.train.empty()) throw std::runtime_error(fmt::format("{}: no training images", where));
+  if (out.test.empty()) throw std::runtime_error(fmt::format("{}: no test images", where));
+  if (out.validation.empty()) throw std::runtime_error(fmt::format("{}: no validation images", where));
+  return out;
+}
+
+}  // namespace ragrasp

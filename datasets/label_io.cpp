@@ -33,13 +33,14 @@ double xml_number(const std::string& path, const tinyxml2::XMLElement& parent, c
   return value;
 }
 
-int xml_size_field(const std::string& path, const tinyxml2::XMLElement& size, const char* name) {
-  const tinyxml2::XMLElement* child = size.FirstChildElement(name);
-  if (!child) throw error(path, fmt::format("<size>: missing <{}>", name));
+// The text of a child element as an int >= 0; `where` says which element it belongs to.
+int xml_count(const std::string& path, const tinyxml2::XMLElement& parent, const char* name, const std::string& where) {
+  const tinyxml2::XMLElement* child = parent.FirstChildElement(name);
+  if (!child) throw error(path, fmt::format("{}: missing <{}>", where, name));
   const std::string_view text = trim(child->GetText() ? child->GetText() : "");
   int value = 0;
   if (!parse_integer(text, value) || value < 0)
-    throw error(path, fmt::format("<size>: <{}> is not a non-negative integer: '{}' (line {})", name, text,
+    throw error(path, fmt::format("{}: <{}> is not a non-negative integer: '{}' (line {})", where, name, text,
                                   child->GetLineNum()));
   return value;
 }
@@ -82,6 +83,14 @@ void check_writable(const std::string& path, const std::vector<Grasp>& grasps, c
   for (size_t i = 0; i < offsets.size(); ++i) check_centre_offset(path, offsets[i], fmt::format("grasp {}", i));
 }
 
+void check_object_ids(const std::string& path, size_t grasps, const std::vector<int>& ids) {
+  if (ids.empty()) return;
+  if (ids.size() != grasps)
+    throw error(path, fmt::format("cannot write {} object ids for {} grasps", ids.size(), grasps));
+  for (size_t i = 0; i < ids.size(); ++i)
+    if (ids[i] < 0) throw error(path, fmt::format("cannot write grasp {}: negative object id {}", i, ids[i]));
+}
+
 }  // namespace
 
 XmlLabels read_xml_labels(const std::string& path) {
@@ -96,26 +105,39 @@ XmlLabels read_xml_labels(const std::string& path) {
   if (const tinyxml2::XMLElement* name = root->FirstChildElement("filename"); name && name->GetText())
     labels.filename = std::string(trim(name->GetText()));
   if (const tinyxml2::XMLElement* size = root->FirstChildElement("size"))
-    labels.size = ImageSize{xml_size_field(path, *size, "width"), xml_size_field(path, *size, "height")};
-  int index = 0, with_offset = 0;
+    labels.size = ImageSize{xml_count(path, *size, "width", "<size>"), xml_count(path, *size, "height", "<size>")};
+  int index = 0, with_offset = 0, with_id = 0;
+  std::string without_id;  // the first object that has no <object_id>
   for (const tinyxml2::XMLElement* object = root->FirstChildElement("object"); object;
        object = object->NextSiblingElement("object"), ++index) {
     labels.grasps.push_back(xml_grasp(path, *object, index));
-    if (!object->FirstChildElement("centre_offset")) continue;
     const std::string where = fmt::format("object {} (line {})", index, object->GetLineNum());
-    const double offset = xml_number(path, *object, "centre_offset", where);
-    check_centre_offset(path, offset, where);
-    labels.centre_offsets.resize(labels.grasps.size());
-    labels.centre_offsets.back() = offset;
-    ++with_offset;
+    if (object->FirstChildElement("centre_offset")) {
+      const double offset = xml_number(path, *object, "centre_offset", where);
+      check_centre_offset(path, offset, where);
+      labels.centre_offsets.resize(labels.grasps.size());
+      labels.centre_offsets.back() = offset;
+      ++with_offset;
+    }
+    if (object->FirstChildElement("object_id")) {
+      labels.object_ids.resize(labels.grasps.size());
+      labels.object_ids.back() = xml_count(path, *object, "object_id", where);
+      ++with_id;
+    } else if (without_id.empty()) {
+      without_id = where;
+    }
   }
   if (with_offset > 0 && with_offset != index)
     throw error(path, fmt::format("{} of {} objects have a <centre_offset>: all or none must", with_offset, index));
+  if (with_id > 0 && with_id != index)
+    throw error(path, fmt::format("{} of {} objects have an <object_id>, but not {}: all or none must", with_id, index,
+                                  without_id));
   return labels;
 }
 
 void write_xml_labels(const std::string& path, const XmlLabels& labels) {
   check_writable(path, labels.grasps, labels.centre_offsets);
+  check_object_ids(path, labels.grasps.size(), labels.object_ids);
   // "{}" prints the shortest text that reads back to the same double, so a round trip is exact.
   std::string xml = "<annotation>\n";
   if (!labels.filename.empty()) {
@@ -134,6 +156,7 @@ void write_xml_labels(const std::string& path, const XmlLabels& labels) {
         g.cx, g.cy, g.w, g.h, g.theta);
     if (!labels.centre_offsets.empty())
       xml += fmt::format("    <centre_offset>{}</centre_offset>\n", labels.centre_offsets[i]);
+    if (!labels.object_ids.empty()) xml += fmt::format("    <object_id>{}</object_id>\n", labels.object_ids[i]);
     xml += "  </object>\n";
   }
   xml += "</annotation>\n";

@@ -6,6 +6,10 @@
 // its object along the object's long axis, 0 at the middle and 1 at a tip (round fruit: 0). Weighted
 // grasp labels (ragrasp/core/label_weighting.h) are computed from it. The synthetic scenes write it as
 // <centre_offset> inside each <object> and as a sixth TXT column; NBMOD's own files have none.
+//
+// XML may also say which object of the scene each grasp belongs to, as a non-negative integer <object_id>
+// inside each <object> (the multi-object metric, ragrasp/core/multi_object_metric.h, counts objects by it).
+// The synthetic scenes write each label's fruit index; NBMOD's own files have none, and TXT has no column for it.
 #include <string>
 #include <vector>
 
@@ -22,13 +26,17 @@ struct XmlLabels {
   ImageSize size;        // <size>, zero when absent
   std::vector<Grasp> grasps;
   std::vector<double> centre_offsets;  // one per grasp, or empty when the file has none
+  std::vector<int> object_ids;         // one per grasp, or empty when the file has none
 };
 
 // Reads a roLabelImg XML file. Throws std::runtime_error naming the file and the problem
 // (unreadable, malformed XML, a missing or non-numeric field, NaN or infinite values, a centre offset
-// outside [0, 1], or centre offsets on some objects only).
+// outside [0, 1], an object id that is not a non-negative integer, or centre offsets or object ids on some
+// objects only).
 XmlLabels read_xml_labels(const std::string& path);
-// Writes a roLabelImg XML file atomically (temporary file, then rename).
+// Writes a roLabelImg XML file atomically (temporary file, then rename). Throws std::runtime_error naming the
+// file, and writes nothing, when a value would not read back: a non-finite one, a centre offset outside [0, 1],
+// a negative object id, or centre offsets or object ids that are not one per grasp.
 void write_xml_labels(const std::string& path, const XmlLabels& labels);
 
 // What is wrong with a set of grasps labelled on an image of `size`: no grasps at all, a non-finite value, a

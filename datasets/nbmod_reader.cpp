@@ -72,7 +72,7 @@ std::vector<DataIssue> check_grasps(const std::string& label_path, const XmlLabe
 // Opens every file of a candidate that has an image and a label file. Never throws.
 Checked check(const Candidate& c) {
   Checked out;
-  out.sample = NbmodSample{c.subset, c.stem, c.image_path, c.label_path, c.depth_path, {}, {}, {}};
+  out.sample = NbmodSample{c.subset, c.stem, c.image_path, c.label_path, c.depth_path, {}, {}, {}, {}, {}};
   try {
     const cv::Mat image = cv::imread(c.image_path, cv::IMREAD_COLOR);
     if (image.empty()) {
@@ -96,6 +96,7 @@ Checked check(const Candidate& c) {
     out.issues.insert(out.issues.end(), grasp_issues.begin(), grasp_issues.end());
     out.sample.grasps = std::move(labels.grasps);
     out.sample.centre_offsets = std::move(labels.centre_offsets);
+    out.sample.object_ids = std::move(labels.object_ids);
   }
   if (!c.depth_path.empty() && out.sample.image_size.width > 0) {
     try {

@@ -31,6 +31,7 @@ struct NbmodSample {
   std::vector<Grasp> grasps;           // raw-image pixels, as written in the XML (no swap, no wrap)
   std::vector<double> centre_offsets;  // one per grasp when the XML has them, else empty
   std::string object;                  // the object shown, where the data set says (not NBMOD); else empty
+  std::vector<int> object_ids;         // which object of the scene each grasp is, when the XML says; else empty
 };
 
 struct NbmodReaderOptions {

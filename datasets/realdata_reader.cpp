@@ -226,7 +226,7 @@ NbmodScan scan_grasp_set(const std::string& root, GraspSetFormat format, BadData
       s.object = number >= 0 ? s.stem.substr(0, 7) : s.stem;  // the source image
     }
     std::vector<DataIssue> issues;
-    NbmodSample out{name_of(format), s.stem, s.image_path, s.label_path, s.depth_path, {}, {}, {}, s.object};
+    NbmodSample out{name_of(format), s.stem, s.image_path, s.label_path, s.depth_path, {}, {}, {}, s.object, {}};
     if (!fs::is_regular_file(s.label_path)) {
       issues.push_back({s.image_path, fmt::format("no label file (expected {})", s.label_path)});
     } else {

@@ -28,6 +28,15 @@ constexpr int kMinGrasps = 2;
 // Depth camera: focal length in pixels (RealSense D455 at 640x480).
 constexpr double kFocal = 390.0;
 
+// The camera of every scene: its optical axis through the middle of the image, depth in millimetres.
+Camera synth_camera() {
+  Camera camera;
+  camera.fx = camera.fy = kFocal;
+  camera.cx = kSynthWidth / 2.0, camera.cy = kSynthHeight / 2.0;
+  camera.depth_scale = 0.001;
+  return camera;
+}
+
 // One annotator pass: every grasp of the image shares its margin and finger width, up to hand jitter.
 struct GraspStyle {
   double margin = 0, finger = 0;
@@ -374,7 +383,8 @@ class SceneBuilder {
     }
     scene.obstacle_mask = obstacle_mask_;
     scene.rgb = expose(canvas);
-    scene.depth = depth_image(height, canvas);
+    scene.depth = depth_image(height, canvas, scene.surface);
+    scene.camera = synth_camera();
     for (size_t i = 0; i < fruits_.size(); ++i) {
       const FruitBody& b = fruits_[i].body;
       SynthFruit f;
@@ -473,16 +483,20 @@ class SceneBuilder {
 
   // Millimetres from the camera: a slightly tilted table plane minus the heights, with sensor noise,
   // the invalid band left of near edges that a stereo camera leaves, and dropouts on very dark surfaces.
-  cv::Mat depth_image(const cv::Mat& height, const cv::Mat& canvas) {
+  // `surface` gets the plane minus the heights alone (CV_32F).
+  cv::Mat depth_image(const cv::Mat& height, const cv::Mat& canvas, cv::Mat& surface) {
     const double table = rng_.uniform(680, 820), mm_per_px = table / kFocal;
     const double ax = rng_.uniform(-0.04, 0.04), ay = rng_.uniform(-0.04, 0.04);
     cv::Mat out(size_, CV_16U);
+    surface.create(size_, CV_32F);
     for (int y = 0; y < size_.height; ++y) {
       const float* h = height.ptr<float>(y);
       const V3* c = canvas.ptr<V3>(y);
       uint16_t* o = out.ptr<uint16_t>(y);
+      float* sf = surface.ptr<float>(y);
       for (int x = 0; x < size_.width; ++x) {
         const double z = table + ax * (x - size_.width / 2.0) + ay * (y - size_.height / 2.0) - h[x] * mm_per_px;
+        sf[x] = static_cast<float>(z);
         const double noisy = z + (0.8 + 0.002 * z) * fast_normal(rng_);
         const bool dark = c[x][0] + c[x][1] + c[x][2] < 0.25f && rng_.chance(0.5);
         o[x] = dark ? 0 : cv::saturate_cast<uint16_t>(noisy);
@@ -574,6 +588,8 @@ SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOption
     int fruits = 0, grasps = 0;
     double w = 0, h = 0;
   };
+  fs::create_directories(root);
+  save_camera(synth_camera(), (fs::path(root) / "camera.yaml").string());
   std::vector<Stats> stats(jobs.size());
   std::string error;
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
@@ -593,6 +609,8 @@ SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOption
       labels.size = {kSynthWidth, kSynthHeight};
       labels.grasps = scene.grasps();
       labels.centre_offsets = scene.centre_offsets();
+      for (size_t f = 0; f < scene.fruits.size(); ++f)  // each label's fruit, in the order of scene.grasps()
+        labels.object_ids.insert(labels.object_ids.end(), scene.fruits[f].grasps.size(), static_cast<int>(f));
       write_xml_labels((fs::path(root) / "label" / sub / (job.stem + ".xml")).string(), labels);
       Stats& s = stats[j];
       s.fruits = static_cast<int>(scene.fruits.size());

@@ -11,6 +11,7 @@
 
 #include "datasets/fruit_shapes.h"
 #include "ragrasp/core/grasp.h"
+#include "ragrasp/core/grasp_pose.h"
 
 namespace ragrasp {
 
@@ -35,6 +36,8 @@ struct SynthFruit {
 struct SynthScene {
   cv::Mat rgb;              // CV_8UC3 640x480 in RGB order (cv::imwrite wants BGR)
   cv::Mat depth;            // CV_16U millimetres from the camera; 0 where the sensor gives no reading
+  cv::Mat surface;          // CV_32F millimetres: the depth before sensor noise, dropouts and invalid bands
+  Camera camera;            // the camera that `depth` and `surface` are seen through (the same for every scene)
   cv::Mat fruit_ids;        // CV_8U: i + 1 where fruit i is visible, 0 elsewhere
   cv::Mat distractor_mask;  // CV_8U: 255 where an unlabelled object (book, box, tool...) is visible
   cv::Mat obstacle_mask;    // CV_8U: 255 under objects that block fingers; no label rectangle touches it
@@ -67,10 +70,11 @@ struct SynthSummary {
 };
 
 // Writes the NBMOD layout under root: img/<subset>/<stem>.png (8-bit RGB), the depth images (16-bit
-// millimetres) and label/<subset>/<stem>.xml (roLabelImg, radians, raw pixels, each grasp's centre offset). Stems
-// number the images across subsets, six digits and 'r': single-simple 000000r.., then single-complex, then
-// multi-object. The files do not depend on the number of threads. Throws std::runtime_error when a file cannot be
-// written.
+// millimetres) and label/<subset>/<stem>.xml (roLabelImg, radians, raw pixels, each grasp's centre offset
+// and, as its object id, the index of its fruit in SynthScene::fruits). Stems number the images across subsets,
+// six digits and 'r': single-simple 000000r.., then single-complex, then multi-object. The files do not depend on
+// the number of threads. Throws std::runtime_error when a file cannot be written.
+// <root>/camera.yaml, written once with save_camera, is the camera of every depth image (SynthScene::camera).
 SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOptions& options);
 
 }  // namespace ragrasp

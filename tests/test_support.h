@@ -1,6 +1,6 @@
 #pragma once
-// What the test suites share: where the test data and the configs are, fresh temporary folders, and sweep
-// results built from counts.
+// What the test suites share: where the test data and the configs are, fresh temporary folders, sweep
+// results built from counts, and grasps moved and turned.
 #include <unistd.h>
 
 #include <array>
@@ -39,6 +39,20 @@ inline SweepResult sweep_counts(int images, std::array<int, 5> angle, std::array
     r.iou_accuracy[i] = static_cast<double>(iou[i]) / images;
   }
   return r;
+}
+
+inline double rad(double degrees) { return degrees * kPi / 180.0; }
+
+// `g` shifted by (dx, dy) pixels.
+inline Grasp moved(Grasp g, double dx, double dy) {
+  g.cx += dx, g.cy += dy;
+  return g;
+}
+
+// `g` turned by `degrees` about its centre.
+inline Grasp turned(Grasp g, double degrees) {
+  g.theta = wrap_pi(g.theta + rad(degrees));
+  return g;
 }
 
 }  // namespace ragrasp::test

@@ -6,29 +6,16 @@
 #include <algorithm>
 #include <filesystem>
 #include <functional>
-#include <set>
-#include <sstream>
 #include <type_traits>
 #include <vector>
+
+#include "ragrasp/core/yaml_section.h"
 
 namespace ragrasp {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-template <typename T>
-using Check = std::function<bool(const T&)>;
-
-template <typename T>
-Check<T> positive() {
-  return [](const T& v) { return v > 0; };
-}
-
-template <typename T>
-Check<T> non_negative() {
-  return [](const T& v) { return v >= 0; };
-}
 
 Check<double> in_unit_interval() {
   return [](const double& v) { return v >= 0 && v < 1; };
@@ -101,91 +88,6 @@ void visit_config(V& v, Config& c) {
   v.section("train", [&](V& t) { visit_train(t, c.train); });
 }
 
-template <typename T>
-std::string type_name() {
-  if constexpr (std::is_same_v<T, std::string>)
-    return "a string";
-  else if constexpr (std::is_floating_point_v<T>)
-    return "a number";
-  else if constexpr (std::is_same_v<T, bool>)
-    return "true or false";
-  else
-    return "an integer";
-}
-
-// Reads the keys of one mapping, remembering which were read so that the rest can be reported.
-class Section {
- public:
-  static constexpr bool kReads = true;
-
-  Section(const YAML::Node& node, std::string file, std::string prefix)
-      : node_(node),
-        present_(node.IsDefined() && !node.IsNull()),  // `key:` with nothing under it = absent
-        file_(std::move(file)),
-        prefix_(std::move(prefix)) {
-    if (present_ && !node_.IsMap()) fail(prefix_.empty() ? "top level" : prefix_, "must be a mapping");
-  }
-
-  template <typename T>
-  void value(const std::string& key, T& value, const Check<T>& valid, const std::string& allowed) {
-    known_.insert(key);
-    const YAML::Node item = get(key);
-    if (!item.IsDefined()) return;
-    try {
-      value = item.as<T>();
-    } catch (const YAML::Exception&) {
-      fail(path(key), fmt::format("has the wrong type: expected {}", type_name<T>()));
-    }
-    if (valid && !valid(value)) fail(path(key), "is not allowed: " + allowed);
-  }
-
-  template <typename E>
-  void choice(const std::string& key, E& value) {
-    std::string name = name_of(value);
-    this->value<std::string>(
-        key, name, [](const std::string& n) { return is_choice<E>(n); }, choice_list<E>());
-    value = parse_choice<E>(name, key);
-  }
-
-  void section(const std::string& key, const std::function<void(Section&)>& visit) {
-    known_.insert(key);
-    Section child(present_ ? get(key) : YAML::Node(YAML::NodeType::Undefined), file_, path(key));
-    visit(child);
-    child.finish();
-  }
-
-  // Every key that was not read is unknown.
-  void finish() const {
-    if (!present_) return;
-    for (const auto& kv : node_) {
-      const auto key = kv.first.as<std::string>();
-      if (!known_.count(key)) {
-        std::ostringstream allowed;
-        for (const auto& k : known_) allowed << (allowed.tellp() ? ", " : "") << k;
-        fail(path(key), fmt::format("is not a known key (allowed here: {})", allowed.str()));
-      }
-    }
-  }
-
-  [[noreturn]] void fail(const std::string& key, const std::string& problem) const {
-    throw ConfigError(fmt::format("{}: key '{}' {}", file_, key, problem));
-  }
-
-  std::string path(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
-
- private:
-  YAML::Node get(const std::string& key) const {
-    if (!present_) return YAML::Node(YAML::NodeType::Undefined);
-    const YAML::Node& self = node_;  // const lookup: a missing key must not be created
-    return self[key];
-  }
-
-  YAML::Node node_;
-  bool present_;
-  std::string file_, prefix_;
-  std::set<std::string> known_;
-};
-
 // Writes every key, in the schema's order. Numbers are written in the shortest form that reads back as the
 // same value.
 class Writer {
@@ -243,18 +145,6 @@ class KeyLister {
   std::string prefix_;
 };
 
-// A key that a mapping holds twice is an error: YAML leaves it undefined which one counts.
-void check_unique_keys(const YAML::Node& node, const std::string& file, const std::string& prefix) {
-  if (!node.IsMap()) return;
-  std::set<std::string> seen;
-  for (const auto& kv : node) {
-    const auto key = kv.first.as<std::string>();
-    const std::string path = prefix.empty() ? key : prefix + "." + key;
-    if (!seen.insert(key).second) throw ConfigError(fmt::format("{}: key '{}' appears twice", file, path));
-    check_unique_keys(kv.second, file, path);
-  }
-}
-
 // Deep-merges `over` onto `base` (maps merge key by key; anything else replaces).
 YAML::Node merge(const YAML::Node& base, const YAML::Node& over) {
   if (!base.IsMap() || !over.IsMap()) return YAML::Clone(over);
@@ -264,20 +154,6 @@ YAML::Node merge(const YAML::Node& base, const YAML::Node& over) {
     out[key] = out[key] ? merge(out[key], kv.second) : YAML::Clone(kv.second);
   }
   return out;
-}
-
-// The top-level mapping of a config text.
-YAML::Node parse_mapping(const std::function<YAML::Node()>& parse, const std::string& origin) {
-  YAML::Node node;
-  try {
-    node = parse();
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(fmt::format("{}: not valid YAML: {}", origin, e.what()));
-  }
-  if (node.IsNull()) node = YAML::Node(YAML::NodeType::Map);
-  if (!node.IsMap()) throw ConfigError(fmt::format("{}: the top level must be a mapping", origin));
-  check_unique_keys(node, origin, "");
-  return node;
 }
 
 YAML::Node load_with_bases(const fs::path& path, std::vector<fs::path>& chain) {

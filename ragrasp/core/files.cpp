@@ -6,12 +6,16 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
+#include <utility>
 
 namespace ragrasp {
 
@@ -102,17 +106,76 @@ void write_image(const std::string& path, const cv::Mat& image) {
   write_file_atomically(path, std::string(bytes.begin(), bytes.end()));
 }
 
-cv::Mat read_image(const std::string& path, int flags) {
-  if (!fs::is_regular_file(path)) throw std::runtime_error(fmt::format("{}: no such image", path));
+namespace {
+
+// A PNG's or JPEG's width and height from the first bytes of the file (64 KiB hold any JPEG's frame header in
+// practice), without decoding it; nullopt for other formats or a header that does not parse (the decoder then
+// says what is wrong).
+std::optional<std::pair<std::uint64_t, std::uint64_t>> header_size(std::string_view head) {
+  const auto byte = [&](std::size_t i) -> std::uint64_t { return static_cast<unsigned char>(head[i]); };
+  const auto be = [&](std::size_t i, int n) {
+    std::uint64_t v = 0;
+    for (int k = 0; k < n; ++k) v = v << 8 | byte(i + k);
+    return v;
+  };
+  if (head.size() >= 24 && head.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0 && head.compare(12, 4, "IHDR") == 0)
+    return std::make_pair(be(16, 4), be(20, 4));
+  if (head.size() < 4 || byte(0) != 0xFF || byte(1) != 0xD8) return std::nullopt;
+  // JPEG: walk the segments to the frame header (SOF0..SOF15 but DHT C4, JPG C8, DAC CC).
+  for (std::size_t i = 2; i + 9 < head.size() && byte(i) == 0xFF;) {
+    const std::uint64_t marker = byte(i + 1);
+    if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC)
+      return std::make_pair(be(i + 7, 2), be(i + 5, 2));
+    i += 2 + be(i + 2, 2);
+  }
+  return std::nullopt;
+}
+
+constexpr std::size_t kHeaderBytes = 64 * 1024;
+
+// OpenCV's decoders refuse more than 2^30 pixels (CV_IO_MAX_IMAGE_PIXELS) with a bare libpng/assertion
+// message; say what the image is and what it would need instead.
+void check_pixel_limit(std::string_view head, const std::string& name) {
+  constexpr std::uint64_t kMaxPixels = std::uint64_t{1} << 30;
+  if (const auto size = header_size(head); size && size->first * size->second > kMaxPixels)
+    throw std::runtime_error(fmt::format(
+        "{}: {} x {} pixels, over the decoder's limit of 2^30; decoded as 8-bit BGR it would need {:.1f} GiB", name,
+        size->first, size->second, 3.0 * size->first * size->second / (1 << 30)));
+}
+
+// Runs an OpenCV decoder, turning its exceptions and empty results into errors that name the image.
+template <typename Decode>
+cv::Mat decoded_or_error(const std::string& name, Decode decode) {
   cv::Mat image;
   try {
-    image = cv::imread(path, flags);
+    image = decode();
   } catch (const cv::Exception& e) {
-    throw std::runtime_error(fmt::format("{}: not a readable image ({})", path, e.what()));
+    throw std::runtime_error(fmt::format("{}: not a readable image ({})", name, e.what()));
   }
   if (image.empty())
-    throw std::runtime_error(fmt::format("{}: not a readable image (corrupt or unsupported format)", path));
+    throw std::runtime_error(fmt::format("{}: not a readable image (corrupt or unsupported format)", name));
   return image;
+}
+
+}  // namespace
+
+cv::Mat read_image(const std::string& path, int flags) {
+  if (!fs::is_regular_file(path)) throw std::runtime_error(fmt::format("{}: no such image", path));
+  std::ifstream in(path, std::ios::binary);
+  std::string head(kHeaderBytes, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  check_pixel_limit(head, path);
+  return decoded_or_error(path, [&] { return cv::imread(path, flags); });
+}
+
+cv::Mat decode_image(const std::string& bytes, const std::string& name, int flags) {
+  if (bytes.empty()) throw std::runtime_error(fmt::format("{}: empty, not an image", name));
+  check_pixel_limit(std::string_view(bytes).substr(0, kHeaderBytes), name);
+  return decoded_or_error(name, [&] {
+    const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+    return cv::imdecode(buffer, flags);
+  });
 }
 
 void copy_file(const std::string& from, const std::string& to) {

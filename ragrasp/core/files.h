@@ -25,8 +25,11 @@ void write_file_atomically(const std::string& path, const std::string& content);
 void write_image(const std::string& path, const cv::Mat& image);
 
 // Decodes an image file (`flags` as cv::imread's: colour BGR by default, cv::IMREAD_UNCHANGED for depth).
-// Throws std::runtime_error naming the file when it is missing or does not decode.
+// Throws std::runtime_error naming the file when it is missing, does not decode, or (PNG, JPEG) is larger than
+// the decoder's 2^30 pixels, naming its size and the memory it would need.
 cv::Mat read_image(const std::string& path, int flags = cv::IMREAD_COLOR);
+// The same for an image held in memory (an upload); `name` stands for the file in errors.
+cv::Mat decode_image(const std::string& bytes, const std::string& name, int flags = cv::IMREAD_COLOR);
 
 // Copies a file over `to` (replacing it). Throws std::runtime_error naming both and the reason.
 void copy_file(const std::string& from, const std::string& to);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace ragrasp {
 namespace {
@@ -145,6 +146,67 @@ TEST_F(LabelIo, XmlErrorsNameTheFileAndProblem) {
                "<size>: <height> is not a non-negative integer: 'big'");
   expect_error(read, write("nowidth.xml", "<annotation><size><height>480</height></size></annotation>"),
                "<size>: missing <width>");
+}
+
+TEST_F(LabelIo, XmlObjectIdsRoundTrip) {
+  XmlLabels labels{
+      "a.png", {640, 480}, {{1, 2, 3, 4, 0.5}, {5, 6, 7, 8, 1.5}, {9, 10, 11, 12, 2.5}}, {0, 0.5, 1}, {0, 7, 0}};
+  const std::string path = (dir_ / "ids.xml").string();
+  write_xml_labels(path, labels);
+  const XmlLabels back = read_xml_labels(path);
+  EXPECT_EQ(back.object_ids, (std::vector<int>{0, 7, 0}));
+  EXPECT_EQ(back.centre_offsets, (std::vector<double>{0, 0.5, 1}));
+  ASSERT_EQ(back.grasps.size(), 3u);
+  for (size_t i = 0; i < 3; ++i) expect_same(back.grasps[i], labels.grasps[i]);
+
+  labels.object_ids.clear();  // none written, none read
+  write_xml_labels(path, labels);
+  EXPECT_TRUE(read_xml_labels(path).object_ids.empty());
+  EXPECT_TRUE(read_xml_labels(RAGRASP_TEST_DATA "/eval_case/labels_xml/000001r.xml").object_ids.empty());
+}
+
+TEST_F(LabelIo, XmlObjectIdErrorsNameTheFileAndObject) {
+  const auto read = [](const std::string& p) { read_xml_labels(p); };
+  const auto two_objects = [](const std::string& first_id, const std::string& second_id) {
+    const std::string box = "<robndbox><cx>1</cx><cy>2</cy><w>3</w><h>4</h><angle>0.5</angle></robndbox>";
+    return "<annotation>\n<object>" + box + first_id + "</object>\n<object>" + box + second_id +
+           "</object>\n</annotation>";
+  };
+  expect_error(read, write("some.xml", two_objects("", "<object_id>1</object_id>")),
+               "1 of 2 objects have an <object_id>, but not object 0 (line 2): all or none must");
+  expect_error(read, write("some2.xml", two_objects("<object_id>1</object_id>", "")),
+               "1 of 2 objects have an <object_id>, but not object 1 (line 3): all or none must");
+  expect_error(read, write("negative.xml", two_objects("<object_id>0</object_id>", "<object_id>-1</object_id>")),
+               "object 1 (line 3): <object_id> is not a non-negative integer: '-1' (line 3)");
+  expect_error(read, write("fraction.xml", two_objects("<object_id>1.5</object_id>", "<object_id>1</object_id>")),
+               "object 0 (line 2): <object_id> is not a non-negative integer: '1.5'");
+  expect_error(read, write("text.xml", two_objects("<object_id>two</object_id>", "<object_id>1</object_id>")),
+               "<object_id> is not a non-negative integer: 'two'");
+  expect_error(read, write("empty.xml", two_objects("<object_id/>", "<object_id>1</object_id>")),
+               "object 0 (line 2): <object_id> is not a non-negative integer: ''");
+  expect_error(read, write("huge.xml", two_objects("<object_id>99999999999</object_id>", "<object_id>1</object_id>")),
+               "<object_id> is not a non-negative integer: '99999999999'");
+  // Spaces around the number are fine.
+  EXPECT_EQ(read_xml_labels(write("spaced.xml", two_objects("<object_id> 4 </object_id>", "<object_id>+2</object_id>")))
+                .object_ids,
+            (std::vector<int>{4, 2}));
+
+  const std::string path = (dir_ / "bad_ids.xml").string();
+  const auto write_ids = [&](std::vector<int> ids) {
+    write_xml_labels(path, XmlLabels{"", {}, {{1, 2, 3, 4, 0}, {5, 6, 7, 8, 0}}, {}, std::move(ids)});
+  };
+  const auto expect_write_error = [&](std::vector<int> ids, const std::string& problem) {
+    try {
+      write_ids(std::move(ids));
+      ADD_FAILURE() << "no error";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ": " + problem), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(path));
+    EXPECT_FALSE(fs::exists(path + ".tmp"));
+  };
+  expect_write_error({0}, "cannot write 1 object ids for 2 grasps");
+  expect_write_error({0, -3}, "cannot write grasp 1: negative object id -3");
 }
 
 TEST_F(LabelIo, TxtRoundTripIsExact) {

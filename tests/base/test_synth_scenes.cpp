@@ -371,6 +371,7 @@ TEST(SynthScenes, WritesTheNbmodLayout) {
     EXPECT_EQ(labels.size.height, 480);
     EXPECT_TRUE(same_grasps(labels.grasps, scene.grasps()));
   }
+  files += 1;  // camera.yaml
   int on_disk = 0;
   for (const auto& entry : fs::recursive_directory_iterator(dir.path())) on_disk += entry.is_regular_file();
   EXPECT_EQ(on_disk, files);
@@ -398,7 +399,7 @@ TEST(SynthScenes, FilesDoNotDependOnThreadsAndDepthNamingIsAnOption) {
     EXPECT_EQ(file_bytes(entry.path()), file_bytes(two.path() / rel)) << rel;
     ++compared;
   }
-  EXPECT_EQ(compared, 21);
+  EXPECT_EQ(compared, 22);  // 7 images, their depth images and label files, and camera.yaml
 }
 
 }  // namespace

@@ -24,6 +24,8 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tinyxml2 REQUIRED)
 find_package(OpenMP REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # Debian's libcpp-httplib-dev, for `serve`
 
 # The library in layers (docs/architecture.md): each folder includes only itself and the folders before it in
 # this list, which scripts/check_layers.sh enforces. The torch-free layers build in seconds and have tests
@@ -57,7 +59,7 @@ target_precompile_headers(ragrasp_models PUBLIC <torch/torch.h>)
 
 ragrasp_sources(RAGRASP_LIB_SOURCES ${RAGRASP_TORCH_FOLDERS})
 add_library(ragrasp_lib STATIC ${RAGRASP_LIB_SOURCES})
-target_link_libraries(ragrasp_lib PUBLIC ragrasp_models)
+target_link_libraries(ragrasp_lib PUBLIC ragrasp_models PkgConfig::HTTPLIB)
 target_compile_options(ragrasp_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)
 target_precompile_headers(ragrasp_lib REUSE_FROM ragrasp_models)
 

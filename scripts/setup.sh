@@ -10,6 +10,7 @@ packages=(
   libopenblas0-openmp    # without it libtorch falls back to the reference BLAS: linear layers 3-5x slower
   libopencv-dev libeigen3-dev libyaml-cpp-dev libfmt-dev libgtest-dev
   libtinyxml2-dev nlohmann-json3-dev libcli11-dev
+  libcpp-httplib-dev curl  # ragrasp serve, and its load script
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,4 +1,5 @@
-// ragrasp detect: the most confident grasps of an image, drawn onto a PNG and written as JSON.
+// ragrasp detect: the grasps of an image after rotated NMS, in its own pixels, drawn onto a PNG and written as
+// JSON; with a depth image and a camera, each grasp's pose in metres.
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -11,6 +12,8 @@
 #include "ragrasp/cli/flags.h"
 #include "ragrasp/cli/paths.h"
 #include "ragrasp/core/files.h"
+#include "ragrasp/core/grasp_pose.h"
+#include "ragrasp/deploy/grasp_json.h"
 #include "ragrasp/deploy/predictor.h"
 
 namespace ragrasp::cli {
@@ -18,54 +21,68 @@ namespace ragrasp::cli {
 namespace {
 
 struct DetectArgs {
-  std::string config, weights, image, out, json;
-  int top_k = 0;
-  double threshold = 0.5;
-  bool original_coords = false;
+  std::string config, weights, image, depth, camera, out, json;
+  GraspFlags grasps;
   InferenceFlags flags;
 };
+
+void print_grasps(const nlohmann::ordered_json& detections) {
+  for (size_t i = 0; i < detections.size() && i < 10; ++i) {
+    const auto& d = detections[i];
+    std::string line = fmt::format("  {:.3f}  cx {:7.2f}  cy {:7.2f}  w {:6.2f}  h {:6.2f}  theta {:6.2f} deg",
+                                   d["confidence"].get<double>(), d["cx"].get<double>(), d["cy"].get<double>(),
+                                   d["w"].get<double>(), d["h"].get<double>(), d["theta"].get<double>());
+    if (d.contains("pose")) {
+      const auto& p = d["pose"];
+      if (!p["depth_valid"].get<bool>()) {
+        line += "  | no valid depth";
+      } else {
+        const auto& c = p.contains("centre_robot_m") ? p["centre_robot_m"] : p["centre_camera_m"];
+        line += fmt::format("  | {} ({:.3f}, {:.3f}, {:.3f}) m, opening {:.1f} mm{}",
+                            p.contains("centre_robot_m") ? "robot" : "camera", c[0].get<double>(), c[1].get<double>(),
+                            c[2].get<double>(), 1000 * p["opening_m"].get<double>(),
+                            p["too_wide"].get<bool>() ? " TOO WIDE for the gripper" : "");
+      }
+    }
+    std::cout << line << "\n";
+  }
+}
 
 void run(const DetectArgs& args) {
   const std::string png =
       args.out.empty() ? (std::filesystem::path(args.image).stem().string() + "_grasps.png") : args.out;
-  check_output_files({{"--out", png}, {"--json", args.json}},
-                     {{"--image", args.image}, {"--weights", args.weights}, {"--config", args.config}});
+  check_output_files({{"--out", png}, {"--json", args.json}}, {{"--image", args.image},
+                                                               {"--weights", args.weights},
+                                                               {"--config", args.config},
+                                                               {"--depth", args.depth},
+                                                               {"--camera", args.camera}});
+  if (args.depth.empty() != args.camera.empty())
+    throw std::invalid_argument("--depth and --camera go together: a pose needs both");
+  const Camera camera = args.camera.empty() ? Camera{} : load_camera(args.camera);
+  cv::Mat image = read_image(args.image);
+  const cv::Mat depth = args.depth.empty() ? cv::Mat() : read_image(args.depth, cv::IMREAD_UNCHANGED);
+  if (!depth.empty()) check_depth_matches(depth, image.size(), args.depth);
+
   Predictor predictor(load_config(args.config), args.weights, args.flags.options());
   std::cout << fmt::format("weights: {} ({} tensors loaded, {} ignored) from {}\n", predictor.weights().kind,
                            predictor.weights().loaded, predictor.weights().ignored.size(), args.weights);
   std::cout << "inference: " << predictor.engine().description() << "\n";
-  cv::Mat image = read_image(args.image);
-  const auto result = predictor.detect(image, args.top_k, args.threshold);
+  const DetectOptions options = args.grasps.options();
+  const ImageDetections result = predictor.detect(image, options);
+  nlohmann::ordered_json json = {{"image", args.image}, {"model", predictor.model_config().name}};
+  json.update(grasps_json(result, image.size(), options, depth, depth.empty() ? nullptr : &camera));
 
-  nlohmann::ordered_json detections = nlohmann::ordered_json::array();
-  std::vector<Grasp> on_image;
-  for (const auto& d : result.detections) {
-    const Grasp in_image = to_image_space(d.grasp, result.letterbox);
-    on_image.push_back(in_image);
-    const Grasp& g = args.original_coords ? in_image : d.grasp;
-    detections.push_back({{"confidence", d.confidence},
-                          {"cx", g.cx},
-                          {"cy", g.cy},
-                          {"w", g.w},
-                          {"h", g.h},
-                          {"theta", g.theta * 180.0 / kPi}});
-  }
   std::cout << fmt::format(
-      "{}: {} grasps ({}){}\n", args.image, result.detections.size(),
-      args.top_k > 0 ? fmt::format("top {}", args.top_k) : fmt::format("confidence >= {}", args.threshold),
-      result.outside_image > 0 ? fmt::format("; {} more left out, centred outside the image", result.outside_image)
+      "{}: {} grasps (at least {} confident, {}){}\n", args.image, result.detections.size(), options.nms.min_confidence,
+      options.suppress ? fmt::format("rotated NMS at IoU {} and {} deg", options.nms.iou, options.nms.angle_deg)
+                       : std::string("no NMS"),
+      result.outside_image > 0 ? fmt::format("; {} candidates centred outside the image left out", result.outside_image)
                                : "");
-  for (size_t i = 0; i < result.detections.size() && i < 5; ++i) {
-    const auto& d = result.detections[i];
-    std::cout << fmt::format("  {:.3f}  cx {:7.2f}  cy {:7.2f}  w {:6.2f}  h {:6.2f}  theta {:6.2f} deg\n",
-                             d.confidence, d.grasp.cx, d.grasp.cy, d.grasp.w, d.grasp.h, d.grasp.theta * 180.0 / kPi);
-  }
-  if (!args.json.empty()) {
-    const nlohmann::ordered_json out = {
-        {"image", args.image}, {"detections", detections}, {"outside_image", result.outside_image}};
-    write_file_atomically(args.json, out.dump(1) + "\n");
-  }
-  draw_grasps(image, on_image);
+  print_grasps(json["detections"]);
+  if (!args.json.empty()) write_file_atomically(args.json, json.dump(1) + "\n");
+  std::vector<Grasp> drawn;
+  for (const Detection& d : result.detections) drawn.push_back(d.grasp);
+  draw_grasps(image, drawn);
   write_image(png, image);
   std::cout << "drawn: " << png << "\n";
 }
@@ -78,15 +95,11 @@ void add_detect_command(CLI::App& app) {
   cmd->add_option("--config", args->config, "Model config (YAML)")->required();
   cmd->add_option("--weights", args->weights, "ragrasp checkpoint or the authors' .pth")->required();
   cmd->add_option("--image", args->image, "Image of any size")->required();
-  cmd->add_option("--top-k", args->top_k, "The N most confident grasps, N >= 1 (overrides --threshold)")
-      ->check(at_least(1));
-  cmd->add_option("--threshold", args->threshold, "Every grasp at least this confident, from 0 to 1")
-      ->check(in_range(0, 1))
-      ->capture_default_str();
+  cmd->add_option("--depth", args->depth, "Depth image of the same size (16-bit PNG; units in --camera)");
+  cmd->add_option("--camera", args->camera, "camera.yaml: fx, fy, cx, cy, depth_scale[, camera_to_robot, max_opening]");
   cmd->add_option("--out", args->out, "PNG with the grasps drawn (default: <image>_grasps.png)");
-  cmd->add_option("--json", args->json, "Write the detections as JSON");
-  cmd->add_flag("--original-coords", args->original_coords,
-                "JSON coordinates in the image's own pixels instead of model-input pixels");
+  cmd->add_option("--json", args->json, "Write the grasps (and poses) as JSON, in the image's pixels");
+  args->grasps.add_to(cmd);
   args->flags.add_to(cmd);
   cmd->callback([args] { run(*args); });
 }

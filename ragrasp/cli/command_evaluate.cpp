@@ -17,6 +17,7 @@
 #include "ragrasp/core/files.h"
 #include "ragrasp/core/metric.h"
 #include "ragrasp/eval/evaluator.h"
+#include "ragrasp/eval/multi_object_evaluation.h"
 #include "ragrasp/eval/predictions_io.h"
 #include "ragrasp/report/accuracy_tables.h"
 
@@ -34,6 +35,9 @@ struct EvaluateArgs {
   // Checkpoint mode: a run folder or a ragrasp checkpoint, on a prepared set.
   std::string checkpoint, data;
   std::string images = "test";
+  // Multi-object mode: a checkpoint on the scenes of an NBMOD-layout root.
+  std::string multi_object;
+  NmsOptions nms;
   InferenceFlags flags;  // how the checkpoint runs
   // The report.
   std::string json, markdown;
@@ -102,6 +106,60 @@ void report_predictions(const PredictionScore& score, const EvaluateArgs& args) 
          extra);
 }
 
+// The top-N table of a multi-object evaluation, N = 1 .. kMaxTopN.
+std::string multi_object_markdown(const MultiObjectResult& r) {
+  std::string table =
+      "| Top N | Objects found | Object recall % | Grasps correct | Grasp precision % | Scenes complete % |\n"
+      "|---|---|---|---|---|---|\n";
+  for (int n = 1; n <= kMaxTopN; ++n)
+    table += fmt::format("| {} | {} / {} | {:.1f} | {} / {} | {:.1f} | {:.1f} |\n", n, r.objects_found[n - 1],
+                         r.objects, 100 * r.object_recall(n), r.grasps_correct[n - 1], r.grasps_returned[n - 1],
+                         100 * r.grasp_precision(n), 100 * r.scene_complete(n));
+  return table;
+}
+
+void run_multi_object_mode(const EvaluateArgs& args) {
+  const MultiObjectEvaluation e =
+      evaluate_multi_object(args.checkpoint, args.multi_object, args.nms, args.flags.options());
+  const MultiObjectResult& r = e.result;
+  std::cout << "inference: " << e.engine << "\n";
+  const std::string source =
+      fmt::format("{} ({}, epoch {}) on the multi-object scenes of {}", e.checkpoint, e.model, e.epoch, e.root);
+  const std::string notes = fmt::format(
+      "{} scenes, {} objects ({} scenes say which object each label belongs to, {} grouped by overlapping labels); "
+      "grasps after rotated NMS at IoU {} and {}°; a grasp is correct when it matches a label (angle <= {:g}°, IoU "
+      ">= {:.2f}), an object is found when one of the top N matches one of its labels\n\n",
+      r.scenes, r.objects, e.scenes_with_ids, e.scenes_grouped, args.nms.iou, args.nms.angle_deg, kAngleThresholdDeg,
+      kIouThreshold);
+  const std::string table = multi_object_markdown(r);
+  std::cout << fmt::format("evaluate: {}\n{}{}", source, notes, table);
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  for (int n = 1; n <= kMaxTopN; ++n)
+    rows.push_back({{"top_n", n},
+                    {"objects_found", r.objects_found[n - 1]},
+                    {"object_recall", r.object_recall(n)},
+                    {"grasps_returned", r.grasps_returned[n - 1]},
+                    {"grasps_correct", r.grasps_correct[n - 1]},
+                    {"grasp_precision", r.grasp_precision(n)},
+                    {"scenes_complete", r.scenes_complete[n - 1]},
+                    {"scene_complete_share", r.scene_complete(n)}});
+  const nlohmann::ordered_json json = {{"checkpoint", e.checkpoint},
+                                       {"model", e.model},
+                                       {"epoch", e.epoch},
+                                       {"root", e.root},
+                                       {"scenes", r.scenes},
+                                       {"objects", r.objects},
+                                       {"scenes_with_object_ids", e.scenes_with_ids},
+                                       {"scenes_grouped_by_overlap", e.scenes_grouped},
+                                       {"skipped_samples", e.skipped},
+                                       {"nms_iou", args.nms.iou},
+                                       {"nms_angle_deg", args.nms.angle_deg},
+                                       {"top_n", rows}};
+  write_file_atomically(args.json, json.dump(1) + "\n");
+  if (!args.markdown.empty())
+    write_file_atomically(args.markdown, fmt::format("# Multi-object evaluation: {}\n\n{}{}", source, notes, table));
+}
+
 }  // namespace
 
 void add_evaluate_command(CLI::App& app) {
@@ -126,14 +184,27 @@ void add_evaluate_command(CLI::App& app) {
                   "With --checkpoint --data: test (the set's test split) or all (every image: a cross-dataset score)")
       ->check(CLI::IsMember({"test", "all"}))
       ->capture_default_str();
+  cmd->add_option("--multi-object", args->multi_object,
+                  "With --checkpoint: score its top 1-5 grasps after NMS per object on the multi-object scenes of "
+                  "this NBMOD-layout root (img/multi-object, label/multi-object)");
+  add_nms_flags(cmd, args->nms);
   cmd->add_option("--json", args->json, "Write the sweeps as JSON")->required();
   cmd->add_option("--markdown", args->markdown, "Write the sweep tables as Markdown");
   args->flags.add_to(cmd);
   cmd->callback([args] {
-    check_output_files({{"--json", args->json}, {"--markdown", args->markdown}}, {{"--predictions", args->predictions},
-                                                                                  {"--labels", args->labels},
-                                                                                  {"--checkpoint", args->checkpoint},
-                                                                                  {"--data", args->data}});
+    check_output_files({{"--json", args->json}, {"--markdown", args->markdown}},
+                       {{"--predictions", args->predictions},
+                        {"--labels", args->labels},
+                        {"--checkpoint", args->checkpoint},
+                        {"--data", args->data},
+                        {"--multi-object", args->multi_object}});
+    if (!args->multi_object.empty()) {
+      if (args->checkpoint.empty()) throw CLI::ValidationError("--multi-object needs --checkpoint");
+      if (!args->predictions.empty() || !args->data.empty())
+        throw CLI::ValidationError("--multi-object reads its own scenes: give neither --predictions nor --data");
+      run_multi_object_mode(*args);
+      return;
+    }
     if (!args->checkpoint.empty()) {
       if (!args->predictions.empty()) throw CLI::ValidationError("give --predictions or --checkpoint, not both");
       EvalOptions options;

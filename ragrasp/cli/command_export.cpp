@@ -1,6 +1,6 @@
-// ragrasp export CONFIG --weights W --out FILE.pt [--decode]: a TorchScript archive of the model in eval
-// mode, frozen (BatchNorm folded), loadable by torch::jit::load and torch.jit.load without ragrasp, checked
-// against the eager model before it is reported done.
+// ragrasp export CONFIG --weights W --out FILE.pt [--decode | --nms]: a TorchScript archive of the model in
+// eval mode, frozen (BatchNorm folded), loadable by torch::jit::load and torch.jit.load without ragrasp, checked
+// against the eager model (and with --nms against the library's NMS) before it is reported done.
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -12,6 +12,7 @@
 #include "ragrasp/cli/paths.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/deploy/torchscript_export.h"
+#include "ragrasp/deploy/torchscript_nms.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/weights.h"
 #include "ragrasp/ram/registry.h"
@@ -26,11 +27,20 @@ constexpr double kTolerance = 1e-4;
 struct ExportArgs {
   std::string config, weights, out;
   bool decode = false;
+  bool nms = false;
+  GraspFlags grasps;
   bool no_freeze = false;
   bool no_check = false;
 };
 
-// The archive, loaded back as a user would, against the eager model on two random images.
+// Decoded boxes hold pixels (up to the input size) and degrees: compared relative to their scale.
+double relative_difference(const torch::Tensor& got, const torch::Tensor& want) {
+  return ((got - want).abs() / want.abs().clamp_min(1.0)).max().item<double>();
+}
+
+// The archive, loaded back as a user would, against the eager model on two random images. An archive with NMS
+// is checked in two steps: its network against the eager decoded boxes, then its selection against the
+// library's on the archive's own boxes (on the eager boxes, confidences a rounding apart could swap ranks).
 double check_against_eager(const Config& config, const ArchiveInfo& info, const std::string& weights,
                            const std::string& archive) {
   models::GraspNet net = build_model(config.model);
@@ -39,24 +49,20 @@ double check_against_eager(const Config& config, const ArchiveInfo& info, const 
   const AnchorConfig anchors = anchors_of_weights(config.model, weights);
   torch::manual_seed(7);
   const auto images = torch::rand({2, 3, info.input_size, info.input_size});
-  torch::Tensor want, got;
-  {
-    torch::InferenceMode guard;
-    want = net->forward(images);
-    if (info.decoded) want = decode(want, anchors);
-  }
   torch::jit::Module loaded = load_archive(archive);
   loaded.eval();
-  {
-    torch::InferenceMode guard;
-    got = loaded.forward({images}).toTensor();
-  }
+  torch::InferenceMode guard;
+  torch::Tensor want = net->forward(images);
+  if (info.decoded) want = decode(want, anchors);
+  const torch::Tensor got = (info.selection ? loaded.attr("net").toModule() : loaded).forward({images}).toTensor();
   if (!got.sizes().equals(want.sizes()))
     throw std::runtime_error(fmt::format("{}: the archive returns {}, the eager model {}", archive,
                                          c10::str(got.sizes()), c10::str(want.sizes())));
-  // Decoded boxes hold pixels (up to the input size) and degrees: compare them relative to their scale.
-  if (info.decoded) return ((got - want).abs() / want.abs().clamp_min(1.0)).max().item<double>();
-  return (got - want).abs().max().item<double>();
+  if (!info.decoded) return (got - want).abs().max().item<double>();
+  const double boxes = relative_difference(got, want);
+  if (!info.selection) return boxes;
+  const torch::Tensor selected = loaded.run_method("select", got).toTensor();
+  return std::max(boxes, relative_difference(selected, select_grasps(got, *info.selection)));
 }
 
 void run(const ExportArgs& args) {
@@ -66,13 +72,17 @@ void run(const ExportArgs& args) {
   ExportOptions options;
   options.decode = args.decode;
   options.freeze = !args.no_freeze;
+  if (args.nms) options.selection = args.grasps.options().nms;
   const ArchiveInfo info = export_archive(config, args.weights, args.out, options);
   std::cout << fmt::format("export: {} ({}) -> {} ({:.1f} MB): forward(images [N, 3, {}, {}]) returns {}\n", info.model,
                            info.frozen ? "frozen, BatchNorm folded" : "weights as attributes", args.out,
                            static_cast<double>(std::filesystem::file_size(args.out)) / 1e6, info.input_size,
                            info.input_size,
-                           info.decoded ? "[N, Hg*Wg*k, 6] boxes (confidence, cx, cy, w, h, theta_deg)"
-                                        : "the raw head output [N, 6k, Hg, Wg]");
+                           info.selection ? fmt::format("[N, {}, 6] grasps after NMS (confidence, cx, cy, w, h, "
+                                                        "theta_deg), rows of zeros after the last",
+                                                        info.selection->max_grasps)
+                           : info.decoded ? "[N, Hg*Wg*k, 6] boxes (confidence, cx, cy, w, h, theta_deg)"
+                                          : "the raw head output [N, 6k, Hg, Wg]");
   if (args.no_check) return;
   const double diff = check_against_eager(config, info, args.weights, args.out);
   std::cout << fmt::format(
@@ -94,6 +104,10 @@ void add_export_command(CLI::App& app) {
   cmd->add_option("--out", args->out, "The archive to write (.pt)")->required();
   cmd->add_flag("--decode", args->decode,
                 "forward returns decoded boxes [N, Hg*Wg*k, 6] (confidence, cx, cy, w, h, theta_deg)");
+  cmd->add_flag("--nms", args->nms,
+                "forward returns each image's grasps after --min-confidence and rotated NMS, [N, --max-grasps, 6]")
+      ->excludes("--decode");
+  args->grasps.add_to(cmd, /*with_no_nms=*/false);
   cmd->add_flag("--no-freeze", args->no_freeze,
                 "Keep the weights as attributes under the eager names (BatchNorm unfolded)");
   cmd->add_flag("--no-check", args->no_check, "Skip loading the archive back and comparing it with the eager model");

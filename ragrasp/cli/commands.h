@@ -16,5 +16,6 @@ void add_bench_command(CLI::App& app);
 void add_report_command(CLI::App& app);
 void add_explain_command(CLI::App& app);
 void add_similarity_command(CLI::App& app);
+void add_serve_command(CLI::App& app);
 
 }  // namespace ragrasp::cli

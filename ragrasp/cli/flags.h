@@ -1,8 +1,9 @@
 #pragma once
 // The flags that several verbs share, spelt and checked the same way in each: --device and --threads (every
-// verb that runs a model), and --path, --precision, --channels-last (detect, evaluate, bench). Their defaults
-// are the fast ones: the GPU when there is one, a torch thread per hardware thread, the optimised
-// TorchScript path, float32, channels-last where it pays.
+// verb that runs a model), --path, --precision, --channels-last (detect, evaluate, bench, serve), and the
+// grasp selection (detect, serve, export --nms). Their defaults are the fast ones: the GPU when there is one,
+// a torch thread per hardware thread, the optimised TorchScript path, float32, channels-last where it pays;
+// and for the grasps what a robot wants: up to 10 distinct grasps at least 0.5 confident.
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
@@ -13,6 +14,7 @@
 #include "ragrasp/core/choices.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/deploy/inference_engine.h"
+#include "ragrasp/deploy/predictor.h"
 #include "ragrasp/runtime/device.h"
 
 namespace ragrasp::cli {
@@ -100,6 +102,46 @@ struct InferenceFlags {
     o.precision = parse_choice<Precision>(precision, "precision");
     o.channels_last = channels_last == "auto" ? -1 : channels_last == "on" ? 1 : 0;
     return o;
+  }
+};
+
+// --nms-iou and --nms-angle: when a grasp counts as a copy of a more confident one.
+inline void add_nms_flags(CLI::App* cmd, NmsOptions& nms) {
+  cmd->add_option("--nms-iou", nms.iou, "NMS: a grasp overlapping a more confident one by this rotated IoU or more ...")
+      ->check(in_range(0.001, 1))
+      ->capture_default_str();
+  cmd->add_option("--nms-angle", nms.angle_deg, "... and within this many degrees of its angle is dropped")
+      ->check(in_range(0, 90))
+      ->capture_default_str();
+}
+
+// --max-grasps, --min-confidence, the NMS flags and --no-nms: which grasps an image yields.
+struct GraspFlags {
+  DetectOptions detect = [] {
+    DetectOptions d;
+    d.nms.max_grasps = 10;
+    d.nms.min_confidence = 0.5;
+    return d;
+  }();
+  bool no_nms = false;
+
+  // with_no_nms false leaves out --no-nms (an archive with NMS built in always suppresses).
+  void add_to(CLI::App* cmd, bool with_no_nms = true) {
+    cmd->add_option("--max-grasps", detect.nms.max_grasps, "At most this many grasps an image, N >= 1")
+        ->check(at_least(1))
+        ->capture_default_str();
+    cmd->add_option("--min-confidence", detect.nms.min_confidence, "Only grasps at least this confident, 0 to 1")
+        ->check(in_range(0, 1))
+        ->capture_default_str();
+    add_nms_flags(cmd, detect.nms);
+    if (with_no_nms)
+      cmd->add_flag("--no-nms", no_nms, "No suppression: the --max-grasps most confident boxes (the authors' top-k)");
+  }
+
+  DetectOptions options() const {
+    DetectOptions d = detect;
+    d.suppress = !no_nms;
+    return d;
   }
 };
 

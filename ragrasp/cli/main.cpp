@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   ragrasp::cli::add_report_command(app);
   ragrasp::cli::add_explain_command(app);
   ragrasp::cli::add_similarity_command(app);
+  ragrasp::cli::add_serve_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

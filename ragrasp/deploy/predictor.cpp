@@ -24,21 +24,35 @@ Predictor::Predictor(const Config& config, const std::string& weights, const Inf
 
 torch::Tensor Predictor::raw(const torch::Tensor& images) { return engine_->raw(images); }
 
-ImageDetections Predictor::detect(const cv::Mat& bgr, int top_k, double threshold) {
-  ImageDetections out;
+ImageDetections Predictor::detect(const cv::Mat& bgr, const DetectOptions& options) {
+  return detect(std::vector<cv::Mat>{bgr}, options).front();
+}
+
+std::vector<ImageDetections> Predictor::detect(const std::vector<cv::Mat>& bgr, const DetectOptions& options) {
   const int size = config_.model.input_size;
-  out.letterbox = letterbox_for(ImageSize{bgr.cols, bgr.rows}, size);
-  const auto input = image_to_tensor(letterbox_image(bgr, size)).unsqueeze(0);
-  // Every candidate, most confident first; those centred in the padding are skipped, not counted in top_k.
-  const std::vector<Detection> ranked = select_detections(
-      engine_->decoded(input)[0], 0, top_k > 0 ? -std::numeric_limits<double>::infinity() : threshold);
-  for (const Detection& d : ranked) {
-    if (top_k > 0 && static_cast<int>(out.detections.size()) >= top_k) break;
-    const Grasp g = to_image_space(d.grasp, out.letterbox);
-    if (g.cx >= 0 && g.cx <= bgr.cols && g.cy >= 0 && g.cy <= bgr.rows)
-      out.detections.push_back(d);
-    else
-      ++out.outside_image;
+  std::vector<ImageDetections> out(bgr.size());
+  std::vector<torch::Tensor> inputs;
+  for (size_t i = 0; i < bgr.size(); ++i) {
+    out[i].letterbox = letterbox_for(ImageSize{bgr[i].cols, bgr[i].rows}, size);
+    inputs.push_back(image_to_tensor(letterbox_image(bgr[i], size)));
+  }
+  if (inputs.empty()) return out;
+  const torch::Tensor decoded = engine_->decoded(torch::stack(inputs));
+  NmsOptions nms = options.nms;
+  if (!options.suppress) nms.iou = std::numeric_limits<double>::infinity();  // no IoU reaches it
+  for (size_t i = 0; i < bgr.size(); ++i) {
+    ImageDetections& image = out[i];
+    // Candidates centred in the padding are dropped before NMS: they must neither suppress nor be counted.
+    std::vector<ScoredGrasp> candidates;
+    for (const Detection& d : select_detections(decoded[static_cast<int64_t>(i)], 0, nms.min_confidence)) {
+      const Grasp g = to_image_space(d.grasp, image.letterbox);
+      if (g.cx >= 0 && g.cx <= bgr[i].cols && g.cy >= 0 && g.cy <= bgr[i].rows)
+        candidates.push_back({d.grasp, d.confidence});
+      else
+        ++image.outside_image;
+    }
+    for (int k : rotated_nms(candidates, nms))
+      image.detections.push_back({candidates[k].confidence, to_image_space(candidates[k].grasp, image.letterbox)});
   }
   return out;
 }

@@ -10,17 +10,22 @@
 #include "datasets/letterbox.h"
 #include "models/grasp_net.h"
 #include "ragrasp/core/config.h"
+#include "ragrasp/core/grasp_nms.h"
 #include "ragrasp/deploy/inference_engine.h"
 #include "ragrasp/io/weights.h"
 #include "ragrasp/ram/anchor_coder.h"
 
 namespace ragrasp {
 
+struct DetectOptions {
+  NmsOptions nms;        // min_confidence, max_grasps and, with `suppress`, the NMS thresholds
+  bool suppress = true;  // false: the max_grasps most confident, however they overlap (the authors' top-k)
+};
+
 struct ImageDetections {
   Letterbox letterbox;                // how the image was mapped into the model's input
-  std::vector<Detection> detections;  // model-input pixels, most confident first
-  // Grasps left out because their centre falls outside the original image (in the letterbox's padding):
-  // those that would have been reported had they been inside.
+  std::vector<Detection> detections;  // the image's own pixels (letterbox undone), most confident first
+  // Candidates left out because their centre falls outside the original image (in the letterbox's padding).
   int outside_image = 0;
 };
 
@@ -29,9 +34,11 @@ class Predictor {
   // Builds the config's model, loads `weights` (any kind load_weights accepts) and prepares the engine.
   Predictor(const Config& config, const std::string& weights, const InferenceOptions& options = default_options());
 
-  // The top_k most confident grasps (top_k > 0), or all with confidence >= threshold (top_k == 0), whose
-  // centre lies inside the image.
-  ImageDetections detect(const cv::Mat& bgr, int top_k, double threshold);
+  // The grasps of `options` among those centred inside the image: at least min_confidence confident, after
+  // rotated NMS (in model-input pixels, where the model's boxes live), at most max_grasps.
+  ImageDetections detect(const cv::Mat& bgr, const DetectOptions& options);
+  // The same for several images of any sizes in one batch.
+  std::vector<ImageDetections> detect(const std::vector<cv::Mat>& bgr, const DetectOptions& options);
   // The raw head output for a batch of model-ready images [N, 3, S, S].
   torch::Tensor raw(const torch::Tensor& images);
 

@@ -15,6 +15,7 @@
 #include <torch/csrc/jit/serialization/import.h>
 
 #include "ragrasp/core/files.h"
+#include "ragrasp/deploy/torchscript_nms.h"
 #include "ragrasp/deploy/tracing_guard.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/weights.h"
@@ -108,10 +109,18 @@ std::string archive_info_json(const ArchiveInfo& info) {
       {"decoded", info.decoded},
       {"frozen", info.frozen},
       {"weights", info.weights},
+      {"selection", info.selection ? nlohmann::ordered_json{{"max_grasps", info.selection->max_grasps},
+                                                            {"min_confidence", info.selection->min_confidence},
+                                                            {"nms_iou", info.selection->iou},
+                                                            {"nms_angle_deg", info.selection->angle_deg}}
+                                   : nlohmann::ordered_json()},
       {"input", fmt::format("[N, 3, {0}, {0}] float32 RGB in [0, 1], letterboxed (pad bottom/right, area resize)",
                             info.input_size)},
-      {"output", info.decoded ? "[N, Hg*Wg*k, 6]: confidence, cx, cy, w, h, theta_deg (model-input pixels)"
-                              : "[N, 6k, Hg, Wg] raw logits; channel a*6+f, f = conf, tx, ty, tw, th, ttheta"}};
+      {"output", info.selection ? "[N, max_grasps, 6]: each image's grasps after NMS, most confident first: "
+                                  "confidence, cx, cy, w, h, theta_deg in [0, 180) (model-input pixels); rows of "
+                                  "zeros after the last"
+                 : info.decoded ? "[N, Hg*Wg*k, 6]: confidence, cx, cy, w, h, theta_deg (model-input pixels)"
+                                : "[N, 6k, Hg, Wg] raw logits; channel a*6+f, f = conf, tx, ty, tw, th, ttheta"}};
   return j.dump(1) + "\n";
 }
 
@@ -128,6 +137,15 @@ ArchiveInfo parse_archive_info(const std::string& json, const std::string& path)
     info.decoded = j.at("decoded").get<bool>();
     info.frozen = j.value("frozen", false);
     info.weights = j.value("weights", "");
+    if (j.contains("selection") && !j["selection"].is_null()) {
+      const auto& sel = j["selection"];
+      NmsOptions nms;
+      nms.max_grasps = sel.at("max_grasps").get<int>();
+      nms.min_confidence = sel.at("min_confidence").get<double>();
+      nms.iou = sel.at("nms_iou").get<double>();
+      nms.angle_deg = sel.at("nms_angle_deg").get<double>();
+      info.selection = nms;
+    }
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(fmt::format("{}: unreadable {} ({})", path, kArchiveInfoFile, e.what()));
   }
@@ -168,8 +186,10 @@ ArchiveInfo export_archive(const Config& config, const std::string& weights, con
   load_weights(net, weights, config.model.name);
   net->eval();
   const AnchorConfig anchors = anchors_of_weights(config.model, weights);
-  torch::jit::Module traced = trace_grasp_net(net, anchors, options.decode);
+  const bool decode = options.decode || options.selection.has_value();
+  torch::jit::Module traced = trace_grasp_net(net, anchors, decode);
   if (options.freeze) traced = freeze_grasp_module(traced);
+  if (options.selection) traced = with_grasp_selection(traced, *options.selection);
   ArchiveInfo info;
   info.model = config.model.name;
   info.input_size = anchors.input_size;
@@ -177,8 +197,9 @@ ArchiveInfo export_archive(const Config& config, const std::string& weights, con
   info.stride = anchors.stride;
   info.anchor_w = anchors.anchor_w;
   info.anchor_h = anchors.anchor_h;
-  info.decoded = options.decode;
+  info.decoded = decode;
   info.frozen = options.freeze;
+  info.selection = options.selection;
   info.weights = weights;
   save_archive(traced, info, out);
   return info;

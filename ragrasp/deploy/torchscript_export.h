@@ -15,6 +15,7 @@
 
 #include "models/grasp_net.h"
 #include "ragrasp/core/config.h"
+#include "ragrasp/core/grasp_nms.h"
 #include "ragrasp/ram/anchor_coder.h"
 
 namespace ragrasp {
@@ -29,6 +30,8 @@ struct ArchiveInfo {
       false;  // forward returns [N, Hg*Wg*k, 6] (confidence, cx, cy, w, h, theta_deg); else raw [N, 6k, Hg, Wg]
   bool frozen = false;  // weights are constants (BatchNorm folded); else attributes under the eager names
   std::string weights;  // the file the weights came from
+  // Set when forward returns the selected grasps [N, max_grasps, 6] (ragrasp/deploy/torchscript_nms.h).
+  std::optional<NmsOptions> selection;
 };
 inline constexpr const char* kArchiveInfoFile = "ragrasp.json";
 
@@ -62,6 +65,8 @@ ArchiveInfo parse_archive_info(const std::string& json, const std::string& path)
 struct ExportOptions {
   bool decode = false;  // forward returns decoded boxes
   bool freeze = true;   // false: weights stay attributes under the eager names, BatchNorms unfolded
+  // forward returns each image's grasps after confidence filtering and rotated NMS (implies decode).
+  std::optional<NmsOptions> selection;
 };
 
 // `ragrasp export`: builds the config's model, loads `weights` (any kind load_weights takes), traces,

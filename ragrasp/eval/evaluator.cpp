@@ -115,13 +115,18 @@ std::vector<std::string> write_detection_images(models::GraspNet& net, const std
   return written;
 }
 
+std::string checkpoint_of_run(const std::string& run_or_file) {
+  const std::string checkpoint =
+      fs::is_directory(run_or_file) ? (fs::path(run_or_file) / "best.ckpt").string() : run_or_file;
+  if (!fs::is_regular_file(checkpoint)) throw std::runtime_error(fmt::format("{}: no such checkpoint", checkpoint));
+  return checkpoint;
+}
+
 CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const std::string& data,
                                          const EvalOptions& options, bool whole_set) {
   const bool is_run = fs::is_directory(run_or_file);
   CheckpointEvaluation out;
-  out.checkpoint = is_run ? (fs::path(run_or_file) / "best.ckpt").string() : run_or_file;
-  if (!fs::is_regular_file(out.checkpoint))
-    throw std::runtime_error(fmt::format("{}: no such checkpoint", out.checkpoint));
+  out.checkpoint = checkpoint_of_run(run_or_file);
   const CheckpointMeta meta = read_checkpoint_meta(out.checkpoint);
   const Config config = checkpoint_config(out.checkpoint);
   out.data = data;

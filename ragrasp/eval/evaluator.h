@@ -56,6 +56,9 @@ struct CheckpointEvaluation {
   int epoch = 0;
   MetricAccumulator metric;
 };
+// The checkpoint a run folder (its best.ckpt) or a file names; throws std::runtime_error when there is none.
+std::string checkpoint_of_run(const std::string& run_or_file);
+
 // With `whole_set`, every image of `data` is scored (train and test: a cross-dataset evaluation); else its
 // test images, or for a run's own data the run's test images (ragrasp/io/run_split.h: a fold's, for a fold).
 CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const std::string& data,

@@ -283,8 +283,10 @@ std::vector<BadInput> catalogue() {
          {flag.substr(0, flag.find(' ')), "is not allowed"},
          "",
          nullptr});
-  for (const auto& [name, flag] : std::vector<std::pair<std::string, std::string>>{
-           {"TopKZero", "--top-k 0"}, {"TopKNegative", "--top-k -5"}, {"ThresholdNan", "--threshold nan"}})
+  for (const auto& [name, flag] :
+       std::vector<std::pair<std::string, std::string>>{{"MaxGraspsZero", "--max-grasps 0"},
+                                                        {"MaxGraspsNegative", "--max-grasps -5"},
+                                                        {"MinConfidenceNan", "--min-confidence nan"}})
     row({"flags",
          name,
          [flag = flag](W w, D d) {
@@ -338,7 +340,7 @@ std::vector<BadInput> catalogue() {
          [size = size](W w, D d) {
            cv::imwrite(d + "/in.png", cv::Mat(size, CV_8UC3, cv::Scalar(90, 120, 150)));
            return Invocation{detect(w, "--image " + d + "/in.png --out " + d + "/o.png --json " + d +
-                                           "/d.json --original-coords --top-k 20"),
+                                           "/d.json --max-grasps 20 --min-confidence 0"),
                              {}};
          },
          0,
@@ -435,7 +437,7 @@ std::vector<BadInput> catalogue() {
              detect(w, "--image " + png_header_only(d + "/huge.png", 100000, 100000) + " --out " + d + "/o.png"), {}};
        },
        kRefused,
-       {"huge.png", "not a readable image"},
+       {"huge.png: 100000 x 100000 pixels", "it would need 27.9 GiB"},
        "",
        nullptr});
   row({"unclear",

@@ -58,7 +58,7 @@ TEST(CliDetect, ParityThroughTheCli) {
   const std::string json = temp("detect.json"), png = temp("detect.png");
   const std::string image = kData + "/example_sss_000009r_416.png";
   const auto run = run_ragrasp("detect --config " + kConfigs + "/ragt-3-3.yaml --weights " + weights + " --image " +
-                               image + " --top-k 20 --json " + json + " --out " + png);
+                               image + " --max-grasps 20 --min-confidence 0 --no-nms --json " + json + " --out " + png);
   ASSERT_EQ(run.code, 0) << run.output;
   const auto got = read_json_file(json);
   const auto want = read_json_file(kData + "/ragt33_parity_expected.json")["top20"];
@@ -76,26 +76,28 @@ TEST(CliDetect, ParityThroughTheCli) {
   fs::remove(png);
 }
 
-// An image of another size is letterboxed in and the boxes mapped back with --original-coords.
-TEST(CliDetect, OriginalCoordinatesOfAnotherSize) {
+// An image of another size is letterboxed in and its grasps come back in its own pixels.
+TEST(CliDetect, GraspsOfAnotherSizeAreInItsOwnPixels) {
   const char* weights = test::parity_weights();
   if (!weights) GTEST_SKIP() << test::kNoParityWeights;
-  // 640x480 with the 416 example scaled into its top-left 640x640 square: the letterbox undoes it exactly.
-  cv::Mat example = cv::imread(kData + "/example_sss_000009r_416.png"), big;
-  cv::resize(example, big, cv::Size(640, 640), 0, 0, cv::INTER_CUBIC);
-  const std::string image = temp("wide.png"), json_model = temp("m.json"), json_image = temp("i.json");
-  cv::imwrite(image, big(cv::Rect(0, 0, 640, 480)));
-  const std::string base = "detect --config " + kConfigs + "/ragt-3-3.yaml --weights " + weights + " --image " + image +
-                           " --top-k 3 --out " + temp("wide_grasps.png");
-  ASSERT_EQ(run_ragrasp(base + " --json " + json_model).code, 0);
-  ASSERT_EQ(run_ragrasp(base + " --json " + json_image + " --original-coords").code, 0);
-  const auto m = read_json_file(json_model)["detections"], i = read_json_file(json_image)["detections"];
-  ASSERT_EQ(m.size(), 3u);
-  for (size_t n = 0; n < 3; ++n) {
-    EXPECT_NEAR(i[n]["cx"].get<double>(), m[n]["cx"].get<double>() / 0.65, 1e-3);
-    EXPECT_NEAR(i[n]["w"].get<double>(), m[n]["w"].get<double>() / 0.65, 1e-3);
-    EXPECT_DOUBLE_EQ(i[n]["theta"].get<double>(), m[n]["theta"].get<double>());
-  }
+  // The 416 example at twice its size, every pixel doubled: the letterbox's area resize gives the model the
+  // example's own pixels back, so the grasps must be the example's, doubled.
+  const std::string example = kData + "/example_sss_000009r_416.png";
+  cv::Mat big;
+  cv::resize(cv::imread(example), big, cv::Size(832, 832), 0, 0, cv::INTER_NEAREST);
+  const std::string image = temp("big.png"), json_example = temp("e.json"), json_image = temp("i.json");
+  cv::imwrite(image, big);
+  const std::string flags = " --max-grasps 3 --min-confidence 0 --out " + temp("wide_grasps.png") + " --json ";
+  const std::string base = "detect --config " + kConfigs + "/ragt-3-3.yaml --weights " + weights + " --image ";
+  ASSERT_EQ(run_ragrasp(base + example + flags + json_example).code, 0);
+  ASSERT_EQ(run_ragrasp(base + image + flags + json_image).code, 0);
+  const auto e = read_json_file(json_example)["detections"], i = read_json_file(json_image)["detections"];
+  ASSERT_EQ(e.size(), 3u);
+  ASSERT_EQ(i.size(), 3u);
+  EXPECT_EQ(read_json_file(json_image)["image_size"], nlohmann::json::array({832, 832}));
+  for (size_t n = 0; n < 3; ++n)
+    for (const char* f : {"cx", "cy", "w", "h"})
+      EXPECT_NEAR(i[n][f].get<double>(), 2 * e[n][f].get<double>(), 0.01) << "grasp " << n << " " << f;
 }
 
 }  // namespace

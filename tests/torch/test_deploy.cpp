@@ -358,9 +358,11 @@ TEST(CliExport, DecodedArchiveAndTheExampleProgram) {
   InferenceOptions eager;
   eager.path = InferencePath::kEager;
   Predictor predictor(config, weights, eager);
-  const ImageDetections want = predictor.detect(cv::imread(image), 1, 0);
+  DetectOptions best;
+  best.nms.max_grasps = 1;
+  const ImageDetections want = predictor.detect(cv::imread(image), best);
   ASSERT_EQ(want.detections.size(), 1u);
-  const Grasp g = to_image_space(want.detections[0].grasp, want.letterbox);
+  const Grasp& g = want.detections[0].grasp;
   EXPECT_NEAR(conf, want.detections[0].confidence, 1e-4);
   EXPECT_NEAR(cx, g.cx, 0.02);
   EXPECT_NEAR(cy, g.cy, 0.02);

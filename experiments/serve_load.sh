@@ -41,7 +41,8 @@ done
 command -v curl > /dev/null || { echo "serve_load: needs curl (apt-get install curl)" >&2; exit 2; }
 bin="${RAGRASP_BIN:-build/ragrasp}"
 work=$(mktemp -d)
-trap 'kill "$server" 2> /dev/null || true; rm -rf "$work"' EXIT
+[ -z "${SERVE_LOAD_KEEP:-}" ] || echo "serve_load: keeping $work" >&2
+trap 'kill "$server" 2> /dev/null || true; [ -n "${SERVE_LOAD_KEEP:-}" ] || rm -rf "$work"' EXIT
 
 "$bin" serve --config "$config" --weights "$weights" --port "$port" "${serve_flags[@]}" > "$work/serve.log" 2>&1 &
 server=$!
@@ -85,7 +86,7 @@ report=$(awk -v start="$start" -v end="$end" -v n="$requests" -v c="$clients" -v
     printf "| requests | clients | wall s | requests/s | p50 ms | p95 ms | errors | RSS before MiB | RSS after MiB | drained on SIGTERM |\n"
     printf "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n"
     printf "| %d | %d | %.2f | %.2f | %.0f | %.0f | %d | %.1f | %.1f | %s |\n", n, c, wall, n / wall, 1000 * p50,
-           1000 * p95, errors + 0, before / 1024, after / 1024, drained > 0 ? "yes" : "NO"
+           1000 * p95, errors + 0, before / 1024, after / 1024, (drained > 0 ? "yes" : "NO")
     printf "\n%s\n", model
   }' "$work/times")
 echo "$report"

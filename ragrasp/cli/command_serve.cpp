@@ -36,15 +36,15 @@ void run(ServeArgs args) {
   if (!args.camera.empty()) args.server.camera = load_camera(args.camera);
   args.server.max_body_bytes = static_cast<std::size_t>(args.max_body_mb * (1 << 20));
   args.server.detect = args.grasps.options();
-  Predictor predictor(load_config(args.config), args.weights, args.flags.options());
-
-  // SIGTERM and SIGINT go to one thread that asks the server to drain; blocked before any thread starts so
-  // that none of them takes the signal instead.
+  // SIGTERM and SIGINT go to one thread that asks the server to drain. They are blocked before any thread
+  // starts (torch's and OpenMP's pools start with the predictor), so that none of those takes the signal and
+  // dies of it instead.
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  Predictor predictor(load_config(args.config), args.weights, args.flags.options());
   GraspServer server(predictor, args.server);
   const int port = server.bind();
   std::cout << fmt::format(

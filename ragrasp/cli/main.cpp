@@ -4,12 +4,15 @@
 
 #include <iostream>
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "ragrasp/cli/commands.h"
 #include "ragrasp/runtime/process.h"
 
 int main(int argc, char** argv) {
-  ragrasp::ensure_openmp_policy(argc, argv);
+  // Every verb spins its torch threads between operators but serve, which waits for requests.
+  const bool service = argc > 1 && std::string(argv[1]) == "serve";
+  ragrasp::ensure_openmp_policy(argv, service ? "PASSIVE" : "ACTIVE");
   ragrasp::keep_freed_memory();
   ragrasp::report_write_limits();
   CLI::App app{"ragrasp: rotation-anchor grasp detection (RA-GraspNet) on LibTorch"};

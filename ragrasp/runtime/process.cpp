@@ -8,10 +8,9 @@
 
 namespace ragrasp {
 
-void ensure_openmp_policy(int argc, char** argv) {
-  (void)argc;
+void ensure_openmp_policy(char** argv, const char* policy) {
   if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
-  setenv("OMP_WAIT_POLICY", "ACTIVE", 1);
+  setenv("OMP_WAIT_POLICY", policy, 1);
   execv("/proc/self/exe", argv);
   // execv failed (no /proc): carry on with the default policy.
 }

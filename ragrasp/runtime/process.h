@@ -6,10 +6,11 @@ namespace ragrasp {
 // libgomp reads OMP_WAIT_POLICY once, when it loads. ragrasp runs one torch thread per core and little else,
 // so its threads should spin between parallel regions rather than sleep: a small training step is hundreds
 // of small operators, and waking sleeping threads for each costs a fifth of the training speed or more on a
-// 2-core machine (docs/speed.md). When the variable is unset this sets it to ACTIVE and re-executes the
-// program; it returns only when the policy is in place (or the user chose one, e.g. PASSIVE to share the
-// cores).
-void ensure_openmp_policy(int argc, char** argv);
+// 2-core machine (docs/speed.md). A service is the exception: it idles between requests and runs torch from
+// its batching thread, and the spinning workers of the thread that built the model would hold a core while
+// it waits. When the variable is unset this sets it to `policy` (ACTIVE or PASSIVE) and re-executes the
+// program; it returns only when a policy is in place (or the user chose one).
+void ensure_openmp_policy(char** argv, const char* policy);
 
 // glibc's malloc hands large freed blocks back to the kernel (munmap, heap trimming), so every forward pass
 // faults its activations and attention maps in again: tens of thousands of page faults per 416 px pass of

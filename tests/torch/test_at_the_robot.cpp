@@ -447,7 +447,7 @@ TEST(GraspServer, CliServesUntilSigtermThenDrainsAndExits) {
   fs::remove(log);
   FILE* shell =
       popen(("OMP_WAIT_POLICY=PASSIVE '" + std::string(RAGRASP_BINARY) + "' serve --config " + small_config_file() +
-             " --weights " + random_checkpoint() + " --port 0 --threads 1 > " + log + " 2>&1 & echo $!")
+             " --weights " + random_checkpoint() + " --port 0 --threads 2 > " + log + " 2>&1 & echo $!")
                 .c_str(),
             "r");
   ASSERT_NE(shell, nullptr);

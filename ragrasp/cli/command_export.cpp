@@ -105,8 +105,8 @@ void add_export_command(CLI::App& app) {
   cmd->add_flag("--decode", args->decode,
                 "forward returns decoded boxes [N, Hg*Wg*k, 6] (confidence, cx, cy, w, h, theta_deg)");
   cmd->add_flag("--nms", args->nms,
-                "forward returns each image's grasps after --min-confidence and rotated NMS, [N, --max-grasps, 6]")
-      ->excludes("--decode");
+                "forward returns each image's grasps after --min-confidence and rotated NMS, [N, --max-grasps, 6] "
+                "(decodes, with or without --decode)");
   args->grasps.add_to(cmd, /*with_no_nms=*/false);
   cmd->add_flag("--no-freeze", args->no_freeze,
                 "Keep the weights as attributes under the eager names (BatchNorm unfolded)");

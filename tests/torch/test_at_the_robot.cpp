@@ -156,7 +156,7 @@ TEST(GraspSelection, TorchScriptEqualsTheLibraryOnCrowdedRandomBoxes) {
 TEST(GraspSelection, ExportedArchiveReturnsTheLibrarysGraspsOnTestImages) {
   const std::string out = temp("nms.pt");
   const auto run = run_ragrasp("export " + small_config_file() + " --weights " + random_checkpoint() + " --out " + out +
-                               " --nms --max-grasps 8 --min-confidence 0.2 --nms-iou 0.25");
+                               " --decode --nms --max-grasps 8 --min-confidence 0.2 --nms-iou 0.25");
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("[N, 8, 6] grasps after NMS"), std::string::npos) << run.output;
   ArchiveInfo info;

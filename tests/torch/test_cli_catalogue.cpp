@@ -127,7 +127,7 @@ std::string evaluate(const std::string& predictions, const std::string& labels, 
   return "evaluate --predictions " + predictions + " --labels " + labels + " --json " + json;
 }
 
-// Every grasp of `json` (detect --json --original-coords) has its centre inside a width x height image.
+// Every grasp of `json` (detect --json, in the image's own pixels) has its centre inside a width x height image.
 void expect_centres_inside(const std::string& json, double width, double height) {
   const nlohmann::json out = test::read_json_file(json);
   for (const auto& d : out.at("detections")) {

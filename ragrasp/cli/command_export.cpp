@@ -33,11 +33,6 @@ struct ExportArgs {
   bool no_check = false;
 };
 
-// Decoded boxes hold pixels (up to the input size) and degrees: compared relative to their scale.
-double relative_difference(const torch::Tensor& got, const torch::Tensor& want) {
-  return ((got - want).abs() / want.abs().clamp_min(1.0)).max().item<double>();
-}
-
 // The archive, loaded back as a user would, against the eager model on two random images. An archive with NMS
 // is checked in two steps: its network against the eager decoded boxes, then its selection against the
 // library's on the archive's own boxes (on the eager boxes, confidences a rounding apart could swap ranks).
@@ -59,10 +54,10 @@ double check_against_eager(const Config& config, const ArchiveInfo& info, const 
     throw std::runtime_error(fmt::format("{}: the archive returns {}, the eager model {}", archive,
                                          c10::str(got.sizes()), c10::str(want.sizes())));
   if (!info.decoded) return (got - want).abs().max().item<double>();
-  const double boxes = relative_difference(got, want);
+  const double boxes = max_relative_difference(got, want);
   if (!info.selection) return boxes;
   const torch::Tensor selected = loaded.run_method("select", got).toTensor();
-  return std::max(boxes, relative_difference(selected, select_grasps(got, *info.selection)));
+  return std::max(boxes, max_relative_difference(selected, select_grasps(got, *info.selection)));
 }
 
 void run(const ExportArgs& args) {

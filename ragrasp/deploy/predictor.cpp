@@ -44,15 +44,17 @@ std::vector<ImageDetections> Predictor::detect(const std::vector<cv::Mat>& bgr, 
     ImageDetections& image = out[i];
     // Candidates centred in the padding are dropped before NMS: they must neither suppress nor be counted.
     std::vector<ScoredGrasp> candidates;
+    std::vector<Grasp> in_image;  // candidate k in the image's pixels
     for (const Detection& d : select_detections(decoded[static_cast<int64_t>(i)], 0, nms.min_confidence)) {
       const Grasp g = to_image_space(d.grasp, image.letterbox);
-      if (g.cx >= 0 && g.cx <= bgr[i].cols && g.cy >= 0 && g.cy <= bgr[i].rows)
+      if (g.cx >= 0 && g.cx <= bgr[i].cols && g.cy >= 0 && g.cy <= bgr[i].rows) {
         candidates.push_back({d.grasp, d.confidence});
-      else
+        in_image.push_back(g);
+      } else {
         ++image.outside_image;
+      }
     }
-    for (int k : rotated_nms(candidates, nms))
-      image.detections.push_back({candidates[k].confidence, to_image_space(candidates[k].grasp, image.letterbox)});
+    for (int k : rotated_nms(candidates, nms)) image.detections.push_back({candidates[k].confidence, in_image[k]});
   }
   return out;
 }

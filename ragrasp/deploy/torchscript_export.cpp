@@ -124,6 +124,10 @@ std::string archive_info_json(const ArchiveInfo& info) {
   return j.dump(1) + "\n";
 }
 
+double max_relative_difference(const torch::Tensor& got, const torch::Tensor& want) {
+  return ((got - want).abs() / want.abs().clamp_min(1.0)).max().item<double>();
+}
+
 ArchiveInfo parse_archive_info(const std::string& json, const std::string& path) {
   ArchiveInfo info;
   try {

@@ -60,6 +60,10 @@ torch::jit::Module load_archive(const std::string& path, ArchiveInfo* info = nul
                                 std::optional<torch::Device> device = std::nullopt);
 
 std::string archive_info_json(const ArchiveInfo& info);
+
+// How far `got` is from `want`, for decoded boxes (pixels up to the input size, degrees): the largest absolute
+// difference over max(|want|, 1), so that large coordinates are compared relative to their size.
+double max_relative_difference(const torch::Tensor& got, const torch::Tensor& want);
 ArchiveInfo parse_archive_info(const std::string& json, const std::string& path);
 
 struct ExportOptions {

@@ -99,10 +99,6 @@ torch::Tensor boxes_of(const std::vector<std::array<float, 6>>& rows) {
   return t;
 }
 
-double relative_diff(const torch::Tensor& a, const torch::Tensor& b) {
-  return ((a - b).abs() / b.abs().clamp_min(1.0)).max().item<double>();
-}
-
 TEST(GraspSelection, TorchScriptKeepsWhatTheLibraryKeepsOnKnownCases) {
   NmsOptions o;
   o.iou = 0.3;
@@ -121,7 +117,7 @@ TEST(GraspSelection, TorchScriptKeepsWhatTheLibraryKeepsOnKnownCases) {
   torch::jit::Module m = selection_only(o);
   const torch::Tensor got = m.run_method("select", boxes).toTensor();
   ASSERT_EQ(got.sizes(), (std::vector<int64_t>{1, 6, 6}));
-  EXPECT_LT(relative_diff(got, want), 1e-6);
+  EXPECT_LT(max_relative_difference(got, want), 1e-6);
   // Rows: the first box, the 90-degree one, the one elsewhere, then zeros.
   const std::vector<std::array<float, 2>> kept = {{0.9f, 10}, {0.7f, 100}, {0.5f, 45}};
   for (int r = 0; r < 3; ++r) {
@@ -148,7 +144,7 @@ TEST(GraspSelection, TorchScriptEqualsTheLibraryOnCrowdedRandomBoxes) {
     o.max_grasps = 40;
     torch::jit::Module s = selection_only(o);
     const torch::Tensor got = s.run_method("select", boxes).toTensor(), want = select_grasps(boxes, o);
-    EXPECT_LT(relative_diff(got, want), 1e-5) << "iou " << iou;
+    EXPECT_LT(max_relative_difference(got, want), 1e-5) << "iou " << iou;
     EXPECT_GT((want.select(2, 0) > 0).sum().item<int64_t>(), n) << "more than one grasp an image survives";
   }
 }
@@ -173,7 +169,7 @@ TEST(GraspSelection, ExportedArchiveReturnsTheLibrarysGraspsOnTestImages) {
   torch::InferenceMode guard;
   const torch::Tensor got = loaded.forward({batch}).toTensor();
   const torch::Tensor boxes = loaded.attr("net").toModule().forward({batch}).toTensor();
-  EXPECT_LT(relative_diff(got, select_grasps(boxes, *info.selection)), 1e-5);
+  EXPECT_LT(max_relative_difference(got, select_grasps(boxes, *info.selection)), 1e-5);
   EXPECT_GT((got.select(2, 0) > 0).sum().item<int64_t>(), 2);
   fs::remove(out);
 }

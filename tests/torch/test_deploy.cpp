@@ -80,11 +80,6 @@ torch::Tensor eager_raw(models::GraspNet& net, const torch::Tensor& x) {
 
 double max_diff(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<double>(); }
 
-// Decoded boxes hold pixels and degrees: their difference relative to their size.
-double max_relative_diff(const torch::Tensor& a, const torch::Tensor& b) {
-  return ((a - b).abs() / b.abs().clamp_min(1.0)).max().item<double>();
-}
-
 int count_nodes(const torch::jit::Module& m, const std::string& kind) {
   int n = 0;
   for (const auto* node : m.get_method("forward").graph()->nodes()) n += node->kind().toQualString() == kind;
@@ -178,7 +173,7 @@ TEST_P(EveryHead, EveryInferencePathMatchesEager) {
     const torch::Tensor got = engine.raw(x);
     ASSERT_EQ(got.sizes(), want.sizes()) << name_of(path);
     EXPECT_LT(max_diff(got, want), kTolerance) << engine.description();
-    EXPECT_LT(max_relative_diff(engine.decoded(x), want_boxes), kTolerance) << engine.description();
+    EXPECT_LT(max_relative_difference(engine.decoded(x), want_boxes), kTolerance) << engine.description();
     // The single image of a batch of one as well (the engine was warmed up at batch 1, measured at 2).
     EXPECT_LT(max_diff(engine.raw(x.narrow(0, 1, 1)), want.narrow(0, 1, 1)), kTolerance) << engine.description();
   }
@@ -254,7 +249,7 @@ TEST(TorchScript, AllTwentyTraceFreezeAndMatchEager) {
     const torch::Tensor want = decode(eager_raw(net, x), anchors);
     const torch::Tensor got = frozen.forward({x}).toTensor();
     ASSERT_EQ(got.sizes(), want.sizes()) << config.model.name;
-    EXPECT_LT(max_relative_diff(got, want), kTolerance) << config.model.name;
+    EXPECT_LT(max_relative_difference(got, want), kTolerance) << config.model.name;
     ++checked;
   }
   EXPECT_EQ(checked, 20);
@@ -332,7 +327,7 @@ TEST(CliExport, DecodedArchiveAndTheExampleProgram) {
     boxes = loaded.forward({x}).toTensor();
   }
   ASSERT_EQ(boxes.sizes(), (std::vector<int64_t>{2, 10 * 10 * 9, 6}));
-  EXPECT_LT(max_relative_diff(boxes, decode(eager_raw(net, x), anchors)), kTolerance);
+  EXPECT_LT(max_relative_difference(boxes, decode(eager_raw(net, x), anchors)), kTolerance);
 
   // A 640x480 image, letterboxed by the example as by ragrasp.
   cv::Mat example = cv::imread(kData + "/example_sss_000009r_416.png"), big;

@@ -63,6 +63,31 @@ target_link_libraries(ragrasp_lib PUBLIC ragrasp_models PkgConfig::HTTPLIB)
 target_compile_options(ragrasp_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)
 target_precompile_headers(ragrasp_lib REUSE_FROM ragrasp_models)
 
+# Data-parallel training on c10d: Gloo's headers (Debian's libgloo-dev; an official LibTorch ships them) turn on
+# ProcessGroupGloo, and NCCL's beside a CUDA LibTorch ProcessGroupNCCL. Without Gloo, `train --nproc-per-node`
+# says what to install.
+find_path(RAGRASP_GLOO_INCLUDE gloo/config.h HINTS ${TORCH_INCLUDE_DIRS})
+set(RAGRASP_DISTRIBUTED_DEFINITIONS)
+if(RAGRASP_GLOO_INCLUDE)
+  list(APPEND RAGRASP_DISTRIBUTED_DEFINITIONS USE_C10D_GLOO RAGRASP_HAS_GLOO)
+  find_path(RAGRASP_NCCL_INCLUDE nccl.h HINTS ${TORCH_INCLUDE_DIRS} ${CUDA_INCLUDE_DIRS})
+  if(RAGRASP_NCCL_INCLUDE AND TORCH_CUDA_LIBRARIES)
+    list(APPEND RAGRASP_DISTRIBUTED_DEFINITIONS USE_C10D_NCCL RAGRASP_HAS_NCCL)
+  endif()
+else()
+  message(WARNING "gloo/config.h not found (install libgloo-dev): ragrasp builds without data-parallel training")
+endif()
+# c10d's Reducer (ragrasp/train/data_parallel.cpp) includes a distributed-autograd header that Debian's package
+# leaves out; third_party/torch_autograd_context declares the two types the Reducer names of it.
+find_path(RAGRASP_DIST_AUTOGRAD_INCLUDE torch/csrc/distributed/autograd/context/context.h HINTS ${TORCH_INCLUDE_DIRS})
+if(NOT RAGRASP_DIST_AUTOGRAD_INCLUDE)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/ragrasp/train/data_parallel.cpp PROPERTIES
+                              INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/third_party/torch_autograd_context)
+endif()
+# Only the process group's translation unit sees them: the others share the precompiled header.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/ragrasp/runtime/distributed.cpp PROPERTIES
+                            COMPILE_DEFINITIONS "${RAGRASP_DISTRIBUTED_DEFINITIONS}" SKIP_PRECOMPILE_HEADERS ON)
+
 file(GLOB RAGRASP_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ragrasp/cli/*.cpp)
 add_executable(ragrasp ${RAGRASP_CLI_SOURCES})
 target_link_libraries(ragrasp PRIVATE ragrasp_lib CLI11::CLI11)

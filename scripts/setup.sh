@@ -11,6 +11,7 @@ packages=(
   libopencv-dev libeigen3-dev libyaml-cpp-dev libfmt-dev libgtest-dev
   libtinyxml2-dev nlohmann-json3-dev libcli11-dev
   libcpp-httplib-dev curl  # ragrasp serve, and its load script
+  libgloo-dev            # c10d's Gloo backend: data-parallel training (train --nproc-per-node)
 )
 missing=()
 for p in "${packages[@]}"; do

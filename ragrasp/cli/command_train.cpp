@@ -13,6 +13,9 @@
 #include "ragrasp/cli/paths.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/report/progress_bar.h"
+#include "ragrasp/runtime/device.h"
+#include "ragrasp/runtime/distributed.h"
+#include "ragrasp/runtime/launcher.h"
 #include "ragrasp/train/cross_validation.h"
 #include "ragrasp/train/trainer.h"
 #include "ragrasp/train/training_data.h"
@@ -32,7 +35,36 @@ struct TrainArgs {
   double validation_share = 0;
   DeviceFlags runtime;
   TrainSettings settings;
+  LaunchPlan launch;
+  int dist_timeout_s = kDefaultDistributedTimeoutS;
 };
+
+// Discards what the ranks other than 0 would print: their errors still reach stderr.
+struct NullBuffer : std::streambuf {
+  int overflow(int c) override { return c; }
+};
+
+// Joins the data-parallel job this process is a rank of, when the environment names one (a launcher set it):
+// its threads default to the cores shared among the machine's ranks, a GPU rank takes its local GPU, and the ranks
+// other than 0 print only errors.
+void join_job(TrainArgs& args, const CLI::App& cmd, std::ostream& quiet) {
+  const std::optional<RankPlace> place = rank_place_from_environment();
+  if (!place) return;
+  if (std::getenv(kLaunchedRankVariable) == nullptr && (args.launch.nproc_per_node > 1 || args.launch.nnodes > 1))
+    throw std::runtime_error(
+        "train: the environment already names a data-parallel job (WORLD_SIZE or SLURM_NTASKS): an outside "
+        "launcher starts the ranks, so drop --nproc-per-node / --nnodes");
+  if (cmd.count("--threads") == 0)
+    args.settings.threads =
+        std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / place->local_world_size);
+  if (args.settings.device.is_cuda())
+    args.settings.device = torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(place->local_rank));
+  args.settings.group = ProcessGroup::join(*place, std::chrono::seconds(args.dist_timeout_s), args.settings.device);
+  if (place->rank != 0) {
+    args.settings.log = &quiet;
+    args.settings.interactive = false;
+  }
+}
 
 // Without --validation-share, a cross-validation holds out a tenth of each fold's training part.
 constexpr double kFoldValidationShare = 0.1;
@@ -49,9 +81,20 @@ void print_cross_validation(const CrossValidationResult& r) {
 
 void run(TrainArgs& args, const CLI::App& cmd) {
   check_output_folder({"--out", args.settings.out_root}, {{"config", args.config}, {"--data", args.data}});
+  if (std::getenv(kLaunchedRankVariable) == nullptr && !rank_place_from_environment() &&
+      (args.launch.nproc_per_node > 1 || args.launch.nnodes > 1)) {
+    if (!distributed_available()) throw DistributedError(kNoDistributedBackend);
+    args.launch.timeout = std::chrono::seconds(args.dist_timeout_s);
+    std::cout << std::flush;
+    std::exit(launch_local_ranks(args.launch));
+  }
   args.settings.device = args.runtime.apply();
   args.settings.threads = args.runtime.threads;
   args.settings.interactive = stdout_is_terminal();
+  NullBuffer discard;
+  std::ostream quiet(&discard);
+  join_job(args, cmd, quiet);
+  std::ostream& out = args.settings.log ? *args.settings.log : std::cout;
   TrainResult result;
   if (!args.resume.empty()) {
     // A run's data, limits, sizes and augmentation are fixed when it starts; only its length may change.
@@ -79,7 +122,7 @@ void run(TrainArgs& args, const CLI::App& cmd) {
     if (args.input_size > 0) config.model.input_size = args.input_size;
     if (args.batch_size > 0) config.train.batch_size = args.batch_size;
     RunRecord record;
-    record.data = resolve_training_data(args.data, config.model.input_size, std::cout);
+    record.data = resolve_training_data(args.data, config.model.input_size, out);
     record.train_limit = args.train_limit;
     record.test_limit = args.test_limit;
     // A set augmented offline (the authors' 8x) is not augmented again.
@@ -90,6 +133,8 @@ void run(TrainArgs& args, const CLI::App& cmd) {
     record.validation_share = args.validation_share;
     record.split_seed = args.split_seed;
     if (args.folds > 0) {
+      if (args.settings.group)
+        throw std::runtime_error("train: --folds runs its folds one after another in one process: drop the ranks");
       FoldPlan plan;
       plan.folds = args.folds;
       plan.split = parse_choice<FoldSplit>(args.split, "--split");
@@ -104,9 +149,8 @@ void run(TrainArgs& args, const CLI::App& cmd) {
     }
     result = train_new_run(config, record, args.settings);
   }
-  std::cout << fmt::format("train: {} epochs, best mean accuracy {:.1f}% at epoch {}, {:.2f} training images/s -> {}\n",
-                           result.epochs, 100 * result.best_accuracy, result.best_epoch, result.images_per_s,
-                           result.run_dir);
+  out << fmt::format("train: {} epochs, best mean accuracy {:.1f}% at epoch {}, {:.2f} training images/s -> {}\n",
+                     result.epochs, 100 * result.best_accuracy, result.best_epoch, result.images_per_s, result.run_dir);
 }
 
 }  // namespace
@@ -153,11 +197,31 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--augment", args->augment, "Online augmentation; auto: unless the set was augmented offline")
       ->check(CLI::IsMember({"auto", "online", "none"}))
       ->capture_default_str();
+  cmd->add_option("--nproc-per-node", args->launch.nproc_per_node,
+                  "Data-parallel ranks to start on this machine, 1 to 64 (each trains on its share of every batch)")
+      ->check(in_range(1, 64))
+      ->capture_default_str();
+  cmd->add_option("--nnodes", args->launch.nnodes, "Machines in the job, 1 to 1024 (each runs this command)")
+      ->check(in_range(1, 1024))
+      ->capture_default_str();
+  cmd->add_option("--node-rank", args->launch.node_rank, "This machine's place among --nnodes, from 0")
+      ->check(at_least(0))
+      ->capture_default_str();
+  cmd->add_option("--master-addr", args->launch.master_addr, "Address of the machine of rank 0")->capture_default_str();
+  cmd->add_option("--master-port", args->launch.master_port,
+                  "Port of rank 0's rendezvous, 1 to 65535 (default: a free one; with --nnodes, 29500)")
+      ->check(in_range(1, 65535));
+  cmd->add_option("--dist-timeout", args->dist_timeout_s,
+                  "Seconds a rank waits for its peers before it stops and names the missing one, 5 to 86400")
+      ->check(in_range(5, 86400))
+      ->capture_default_str();
   cmd->add_option("--detections", args->settings.detection_images, "Test images drawn into detections/ (0: none)")
       ->check(at_least(0))
       ->capture_default_str();
   cmd->callback([cmd, args] {
     if (args->config.empty() && args->resume.empty()) throw CLI::ValidationError("give a CONFIG or --resume RUN");
+    if (args->launch.node_rank >= args->launch.nnodes) throw CLI::ValidationError("--node-rank must be below --nnodes");
+    if (args->launch.nnodes > 1 && args->launch.master_port == 0) args->launch.master_port = kDefaultMasterPort;
     run(*args, *cmd);
   });
 }

@@ -1,8 +1,10 @@
 #include "ragrasp/core/metric.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 #include "ragrasp/core/rotated_iou.h"
 
@@ -101,6 +103,45 @@ SweepResult MetricAccumulator::subset_mean() const {
   std::vector<SweepResult> results;
   for (const auto& [name, counts] : subsets_) results.push_back(with_accuracies(counts));
   return mean_of_subsets(results);
+}
+
+namespace {
+
+void append_counts(const SweepResult& r, std::vector<double>& out) {
+  out.push_back(r.images);
+  for (int c : r.angle_correct) out.push_back(c);
+  for (int c : r.iou_correct) out.push_back(c);
+}
+
+void add_counts_to(SweepResult& r, const double* in) {
+  r.images += static_cast<int>(std::lround(in[0]));
+  for (std::size_t t = 0; t < r.angle_correct.size(); ++t) {
+    r.angle_correct[t] += static_cast<int>(std::lround(in[1 + t]));
+    r.iou_correct[t] += static_cast<int>(std::lround(in[1 + r.angle_correct.size() + t]));
+  }
+}
+
+}  // namespace
+
+std::vector<double> MetricAccumulator::counts(const std::vector<std::string>& subsets) const {
+  std::vector<double> out;
+  append_counts(overall_, out);
+  for (const std::string& name : subsets) {
+    const auto it = subsets_.find(name);
+    append_counts(it == subsets_.end() ? SweepResult{} : it->second, out);
+  }
+  return out;
+}
+
+void MetricAccumulator::add_counts(const std::vector<std::string>& subsets, const std::vector<double>& counts) {
+  if (counts.size() != kCountsPerEntry * (subsets.size() + 1))
+    throw std::invalid_argument("metric: " + std::to_string(counts.size()) + " counts for " +
+                                std::to_string(subsets.size()) + " subsets");
+  add_counts_to(overall_, counts.data());
+  for (std::size_t i = 0; i < subsets.size(); ++i) {
+    const double* entry = counts.data() + kCountsPerEntry * (i + 1);
+    if (entry[0] > 0) add_counts_to(subsets_[subsets[i]], entry);
+  }
 }
 
 }  // namespace ragrasp

@@ -69,6 +69,9 @@ GraspBatches::GraspBatches(std::vector<PreparedSample> samples, BatchOptions opt
   if (samples_.empty()) throw std::invalid_argument("batches: no samples");
   if (options_.batch_size < 1) throw std::invalid_argument("batches: the batch size must be at least 1");
   if (options_.workers < 1) throw std::invalid_argument("batches: at least one worker is needed");
+  if (options_.shards < 1 || options_.shard < 0 || options_.shard >= options_.shards)
+    throw std::invalid_argument("batches: shard " + std::to_string(options_.shard) + " of " +
+                                std::to_string(options_.shards));
   if (options_.augment) validate(*options_.augment);
 }
 
@@ -91,9 +94,19 @@ std::vector<std::size_t> GraspBatches::epoch_order(int epoch) const {
 }
 
 Batch GraspBatches::build(std::size_t batch, int epoch, const std::vector<std::size_t>& order) const {
-  const std::size_t begin = batch * options_.batch_size;
-  const std::size_t end = std::min(order.size(), begin + options_.batch_size);
+  std::size_t begin = batch * options_.batch_size;
+  std::size_t end = std::min(order.size(), begin + options_.batch_size);
   Batch out;
+  if (options_.shards > 1) {
+    const std::size_t n = end - begin, shards = options_.shards, shard = options_.shard;
+    const std::size_t base = n / shards, extra = n % shards;
+    begin += shard * base + std::min(shard, extra);
+    end = begin + base + (shard < extra ? 1 : 0);
+    if (begin == end) {
+      begin = batch * options_.batch_size, end = begin + 1;
+      out.counted = false;
+    }
+  }
   for (std::size_t i = begin; i < end; ++i) {
     const std::size_t index = order[i];
     auto rng = sample_rng(options_.seed, epoch, index);

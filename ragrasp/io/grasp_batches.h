@@ -24,6 +24,9 @@ struct Batch {
   std::vector<std::vector<Grasp>> labels;           // per image, model-input pixels
   std::vector<std::vector<double>> centre_offsets;  // per image: one per label, or empty when the set has none
   std::vector<std::size_t> indices;                 // each image's index among the pipeline's samples
+  // False for a data-parallel rank whose share of a short last batch is empty: it holds a stand-in image (the
+  // batch's first) so that the rank runs the step with the others, and its loss must count zero.
+  bool counted = true;
 };
 
 struct BatchOptions {
@@ -33,6 +36,10 @@ struct BatchOptions {
   std::uint64_t seed = 42;
   int workers = 1;   // threads that decode and augment
   int prefetch = 2;  // batches a worker may prepare ahead of the consumer
+  // Data-parallel ranks: every batch of the epoch's order (batch_size samples, the global batch) is split into
+  // `shards` contiguous parts, as even as can be, and this pipeline yields part `shard`. The order and each
+  // sample's augmentation do not depend on the split, so any number of ranks sees the same samples.
+  int shard = 0, shards = 1;
 };
 
 // The first `limit` samples of each subset, in their order (limit 0: all of them).

@@ -1,8 +1,17 @@
 #include "ragrasp/ram/grasp_loss.h"
 
+#include <algorithm>
+#include <cstdint>
+
 namespace ragrasp {
 
-LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, const LossWeights& weights) {
+LossCounts loss_counts(const AnchorTargets& targets) {
+  const auto positives = static_cast<double>(targets.positive.sum().item<std::int64_t>());
+  return {positives, static_cast<double>(targets.positive.numel()) - positives};
+}
+
+LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, const LossWeights& weights,
+                     const LossCounts* counts) {
   TORCH_CHECK(targets.positive.dim() == 4, "grasp_loss: targets.positive must be [N, k, Hg, Wg]");
   const auto n = targets.positive.size(0), k = targets.positive.size(1);
   const auto hg = targets.positive.size(2), wg = targets.positive.size(3);
@@ -17,8 +26,11 @@ LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, con
   const auto pos = targets.positive.to(raw.device(), type);
   const auto neg = 1 - pos;
   // Means as sums over a mask divided by the count, clamped to 1 so that an empty set gives 0, not NaN;
-  // this needs no host synchronisation on the count.
-  const auto n_pos = pos.sum().clamp_min(1), n_neg = neg.sum().clamp_min(1);
+  // the batch's own counts need no host synchronisation.
+  const auto count = [&](double given, const torch::Tensor& mask) {
+    return counts ? torch::full({}, std::max(given, 1.0), pos.options()) : mask.sum().clamp_min(1);
+  };
+  const auto n_pos = count(counts ? counts->positives : 0, pos), n_neg = count(counts ? counts->negatives : 0, neg);
 
   // The confidence target of a positive is its label's weight: 1 for plain labels, less for the outer
   // grasps of weighted labels (ragrasp/core/label_weighting.h); 0 elsewhere.

@@ -17,6 +17,17 @@ struct LossTerms {
   torch::Tensor total, pos, neg, reg;  // 0-dim; pos and reg are 0 when the batch has no positive
 };
 
-LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, const LossWeights& weights);
+// The counts the means divide by. Data-parallel ranks pass the whole global batch's counts, so that their
+// terms add up to the loss of the batch trained in one process.
+struct LossCounts {
+  double positives = 0, negatives = 0;
+};
+
+// The positive and negative anchors of `targets`.
+LossCounts loss_counts(const AnchorTargets& targets);
+
+// `counts`: what the means divide by (clamped to 1); null: the batch's own.
+LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, const LossWeights& weights,
+                     const LossCounts* counts = nullptr);
 
 }  // namespace ragrasp

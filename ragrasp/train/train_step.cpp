@@ -14,7 +14,7 @@
 namespace ragrasp {
 
 TrainStep::TrainStep(const Config& config, models::GraspNet net, models::GraspNet average, const torch::Device& device,
-                     std::int64_t steps_per_epoch)
+                     std::int64_t steps_per_epoch, std::shared_ptr<ProcessGroup> group)
     : train_(config.train),
       anchors_(anchor_config_of(config.model)),
       net_(std::move(net)),
@@ -24,6 +24,7 @@ TrainStep::TrainStep(const Config& config, models::GraspNet net, models::GraspNe
   anchors_.assignment = train_.assignment;
   net_->to(device_);
   if (average_) average_->to(device_);
+  if (group) parallel_ = std::make_unique<DataParallel>(std::move(group), net_);
   const OptimizerConfig& o = train_.optimizer;
   optimizer_ = std::make_unique<torch::optim::AdamW>(
       net_->parameters(),
@@ -51,25 +52,46 @@ StepLosses TrainStep::run(const Batch& batch, int epoch, std::int64_t step) {
                                       fmt::format("training image {} of the batch", b + 1)));
   const AnchorTargets targets =
       encode_targets(batch.labels, anchors_, train_.label_weights.enabled ? &weights : nullptr);
+  // A rank's stand-in image (a short last batch) counts nothing.
+  const double share = batch.counted ? 1.0 : 0.0;
+  LossCounts counts;
+  if (parallel_) {
+    const LossCounts mine = loss_counts(targets);
+    auto global = torch::tensor({share * mine.positives, share * mine.negatives}, torch::kDouble);
+    parallel_->group().all_reduce_sum({global}, fmt::format("step {}: counting the batch's anchors", step + 1));
+    counts = {global[0].item<double>(), global[1].item<double>()};
+    parallel_->before_forward();
+  }
   torch::Tensor raw;
   {
     AutocastScope autocast(precision(epoch), device_);
     raw = net_->forward(batch.images.to(device_));
   }
-  const LossTerms terms = grasp_loss(raw.to(torch::kFloat), targets, train_.loss);
+  const LossTerms terms = grasp_loss(raw.to(torch::kFloat), targets, train_.loss, parallel_ ? &counts : nullptr);
   StepLosses out;
   out.lr = scheduled_lr(train_.optimizer.lr, train_.schedule, step, total_steps_);
   for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(out.lr);
   optimizer_->zero_grad();
-  terms.total.backward();
+  if (parallel_) {
+    parallel_->before_backward(raw);
+    // The Reducer averages over the ranks: times the world size, the gradients add up to the global batch's.
+    (terms.total * (share * parallel_->world_size())).backward();
+  } else {
+    terms.total.backward();
+  }
   if (train_.optimizer.clip_grad_norm > 0)
     torch::nn::utils::clip_grad_norm_(net_->parameters(), train_.optimizer.clip_grad_norm);
   optimizer_->step();
   if (average_) update_weight_average(average_, net_, train_.ema_decay, step);
-  out.total = terms.total.item<double>();
+  auto reported = torch::stack({terms.total, terms.pos, terms.neg, terms.reg}).detach().to(torch::kCPU, torch::kDouble);
+  reported = torch::cat(
+      {reported * share, torch::tensor({share * static_cast<double>(batch.indices.size())}, torch::kDouble)});
+  if (parallel_) parallel_->group().all_reduce_sum({reported}, fmt::format("step {}: adding up the losses", step + 1));
+  out.total = reported[0].item<double>();
   if (!std::isfinite(out.total))
     throw std::runtime_error(fmt::format("the loss is {} (lower the learning rate?)", out.total));
-  out.pos = terms.pos.item<double>(), out.neg = terms.neg.item<double>(), out.reg = terms.reg.item<double>();
+  out.pos = reported[1].item<double>(), out.neg = reported[2].item<double>(), out.reg = reported[3].item<double>();
+  out.images = reported[4].item<double>();
   return out;
 }
 

@@ -4,6 +4,10 @@
 // the first train.fp32_epochs epochs), the three-term loss, backward, gradient clipping, AdamW at the
 // scheduled learning rate, and the update of the weight average (train.ema_decay). The trainer runs it for
 // every batch; `ragrasp bench` times the same step.
+//
+// Data-parallel (a process group given): each rank runs its share of the global batch; the loss's means divide by
+// the counts of the whole global batch and the Reducer's averaged gradients are scaled back to their sum, so
+// every rank takes the step one process would take on the whole batch, and the reported losses are the batch's.
 #include <torch/torch.h>
 
 #include <cstdint>
@@ -13,6 +17,8 @@
 #include "ragrasp/core/config.h"
 #include "ragrasp/io/grasp_batches.h"
 #include "ragrasp/ram/anchor_coder.h"
+#include "ragrasp/runtime/distributed.h"
+#include "ragrasp/train/data_parallel.h"
 
 namespace ragrasp {
 
@@ -20,6 +26,7 @@ namespace ragrasp {
 struct StepLosses {
   double total = 0, pos = 0, neg = 0, reg = 0;
   double lr = 0;
+  double images = 0;  // in the (global) batch
 };
 
 class TrainStep {
@@ -28,7 +35,7 @@ class TrainStep {
   // moved to `device`. `steps_per_epoch` fixes the schedule's length (train.epochs epochs of it). The config's
   // precision must be one the device runs (ragrasp/runtime/mixed_precision.h: precision_for).
   TrainStep(const Config& config, models::GraspNet net, models::GraspNet average, const torch::Device& device,
-            std::int64_t steps_per_epoch);
+            std::int64_t steps_per_epoch, std::shared_ptr<ProcessGroup> group = nullptr);
 
   // One step on `batch`, step number `step` (0-based, over the whole run) of epoch `epoch` (1-based). Throws
   // std::runtime_error when the loss is not finite.
@@ -41,6 +48,9 @@ class TrainStep {
   // After loading optimiser state (read onto the CPU): moves it to the parameters' device.
   void move_optimizer_state();
 
+  // The data-parallel engine, or null in a process of its own.
+  DataParallel* data_parallel() { return parallel_.get(); }
+
  private:
   TrainConfig train_;
   AnchorConfig anchors_;
@@ -48,6 +58,7 @@ class TrainStep {
   torch::Device device_;
   std::int64_t total_steps_;
   std::unique_ptr<torch::optim::AdamW> optimizer_;
+  std::unique_ptr<DataParallel> parallel_;
 };
 
 }  // namespace ragrasp

@@ -6,8 +6,10 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <memory>
+#include <set>
 
 #include "datasets/nbmod_reader.h"
 #include "datasets/prepare.h"
@@ -23,6 +25,7 @@
 #include "ragrasp/report/run_results.h"
 #include "ragrasp/runtime/device.h"
 #include "ragrasp/runtime/mixed_precision.h"
+#include "ragrasp/train/data_parallel.h"
 #include "ragrasp/train/run_folder.h"
 #include "ragrasp/train/train_step.h"
 
@@ -118,6 +121,11 @@ class TrainingRun {
     options.seed = config_.train.seed;
     options.workers = settings_.workers;
     if (record_.augment) options.augment = AugmentConfig{AugmentMode::online};
+    if (group()) {
+      options.shard = group()->rank();
+      options.shards = group()->size();
+      check_same_run_on_every_rank();
+    }
     batches_ = std::make_unique<GraspBatches>(train_, options);
   }
 
@@ -125,9 +133,11 @@ class TrainingRun {
   // optimiser.
   void start(const std::string& dir) {
     dir_ = dir;
-    write_file_atomically(path("config.yaml"), config_to_yaml(config_, kConfigComment));
-    write_dataset_info(path("dataset.json"), data_.info);
-    write_run_record(dir_, record_);
+    if (writes()) {
+      write_file_atomically(path("config.yaml"), config_to_yaml(config_, kConfigComment));
+      write_dataset_info(path("dataset.json"), data_.info);
+      write_run_record(dir_, record_);
+    }
     if (!config_.model.pretrained.empty()) {
       const LoadSummary s = load_weights(net_, config_.model.pretrained, config_.model.name);
       log_ << fmt::format("weights: {} tensors from {} ({})\n", s.loaded, config_.model.pretrained, s.kind);
@@ -173,13 +183,17 @@ class TrainingRun {
   TrainResult run() {
     log_ << fmt::format(
         "{}: {} training, {} validation, {} test images at {} px, batch {}, anchors w {:.2f} h {:.2f}, {}, {}{}, "
-        "{} threads, {} workers -> {}\n"
+        "{} threads, {} workers{} -> {}\n"
         "  best.ckpt is chosen on {}\n",
         config_.model.name, train_.size(), validation_is_test_ ? 0 : validation_.size(), test_.size(),
         config_.model.input_size, config_.train.batch_size, anchors_.anchor_w, anchors_.anchor_h,
         settings_.device.str(), name_of(config_.train.precision),
         record_.precision_fallback.empty() ? "" : " (" + record_.precision_fallback + ")", torch::get_num_threads(),
-        settings_.workers, dir_, selection_);
+        settings_.workers,
+        group() ? fmt::format(" per rank, {} data-parallel ranks (c10d {})", group()->size(),
+                              group()->c10d_group()->getBackendName())
+                : "",
+        dir_, selection_);
     double images = 0, seconds = 0;
     for (int epoch = done_ + 1; epoch <= config_.train.epochs; ++epoch) {
       const EpochRow row = run_epoch(epoch);
@@ -199,7 +213,50 @@ class TrainingRun {
 
   void make_step() {
     step_ = std::make_unique<TrainStep>(config_, net_, average_, settings_.device,
-                                        static_cast<std::int64_t>(batches_->batches()));
+                                        static_cast<std::int64_t>(batches_->batches()), settings_.group);
+  }
+
+  ProcessGroup* group() const { return settings_.group.get(); }
+  // Rank 0 (or a process of its own) writes the run folder; the other ranks only compute.
+  bool writes() const { return !group() || group()->rank() == 0; }
+
+  // Ranks that were given different configs or data would train different models under one name.
+  void check_same_run_on_every_rank() {
+    const std::string run = config_to_yaml(config_, "") +
+                            fmt::format("{}|{}|{}|{}|{}|{}|{}", record_.data, record_.train_limit, record_.test_limit,
+                                        record_.augment, record_.validation_share, record_.split_seed, train_.size());
+    const auto hash = static_cast<std::int64_t>(std::hash<std::string>{}(run) >> 1);
+    auto hashes = torch::zeros({group()->size()}, torch::kLong);
+    hashes[group()->rank()] = hash;
+    group()->all_reduce_sum({hashes}, "comparing the ranks' configs");
+    std::string differ;
+    for (int r = 1; r < group()->size(); ++r)
+      if (hashes[r].item<std::int64_t>() != hashes[0].item<std::int64_t>()) differ += fmt::format(" {}", r);
+    if (!differ.empty())
+      throw std::runtime_error(
+          fmt::format("rank {}: the config or data of rank(s){} differ from rank 0's ({}, {}): "
+                      "every rank must be started with the same config, data and flags",
+                      group()->rank(), differ, config_.path, record_.data));
+  }
+
+  // The metric of `samples`: with ranks, each scores every size()-th image and the counts are added up.
+  MetricAccumulator evaluate(models::GraspNet& model, const std::vector<PreparedSample>& samples) {
+    if (!group()) return evaluate_model(model, samples, anchors_, eval_options());
+    std::vector<PreparedSample> mine;
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      names.insert(samples[i].subset);
+      if (static_cast<int>(i % group()->size()) == group()->rank()) mine.push_back(samples[i]);
+    }
+    const std::vector<std::string> subsets(names.begin(), names.end());
+    MetricAccumulator local;
+    if (!mine.empty()) local = evaluate_model(model, mine, anchors_, eval_options());
+    auto counts = torch::tensor(local.counts(subsets), torch::kDouble);
+    group()->all_reduce_sum({counts}, "adding up the evaluation");
+    MetricAccumulator pooled;
+    pooled.add_counts(subsets,
+                      std::vector<double>(counts.data_ptr<double>(), counts.data_ptr<double>() + counts.numel()));
+    return pooled;
   }
 
   EvalOptions eval_options() const { return {config_.train.batch_size, settings_.workers, settings_.device}; }
@@ -228,16 +285,25 @@ class TrainingRun {
       auto batch = batches.next();
       data_wait += seconds_since(wait_start);
       if (!batch) break;
-      const auto n = static_cast<double>(batch->indices.size());
       const std::int64_t step = (epoch - 1) * static_cast<std::int64_t>(batches.batches()) + done_batches;
       StepLosses losses;
       try {
         losses = step_->run(*batch, epoch, step);
+      } catch (const DistributedError&) {
+        throw;
+      } catch (const c10::Error& e) {
+        // With ranks, a failed collective inside backward (the Reducer's) surfaces as LibTorch's error.
+        if (group())
+          group()->fail(fmt::format("epoch {}, batch {}", epoch, done_batches + 1), e.what_without_backtrace());
+        throw;
       } catch (const std::runtime_error& e) {
+        if (group()) group()->fail(fmt::format("epoch {}, batch {}", epoch, done_batches + 1), e.what());
         throw std::runtime_error(fmt::format("epoch {}, batch {}: {}", epoch, done_batches + 1, e.what()));
       }
+      if (group()) group()->completed_step(step + 1);
+      const double n = losses.images;
       sum_total += n * losses.total, sum_pos += n * losses.pos, sum_neg += n * losses.neg, sum_reg += n * losses.reg;
-      seen += batch->indices.size();
+      seen += static_cast<std::size_t>(n);
       ++done_batches;
       const double m = static_cast<double>(seen);
       bar.update(
@@ -247,7 +313,7 @@ class TrainingRun {
     bar.finish();
     const double train_seconds = seconds_since(epoch_start);
 
-    const MetricAccumulator metric = evaluate_model(scored(), validation_, anchors_, eval_options());
+    const MetricAccumulator metric = evaluate(scored(), validation_);
     EpochRow row;
     row.epoch = epoch;
     row.loss = sum_total / seen, row.loss_pos = sum_pos / seen, row.loss_neg = sum_neg / seen;
@@ -260,33 +326,46 @@ class TrainingRun {
     rows_.push_back(row);
 
     // last.ckpt goes last: it marks the epoch complete (restore() drops a table row written after it).
-    write_file_atomically(path("epochs.csv"), epochs_csv(rows_));
-    write_curves_png(path("curves.png"), rows_);
+    if (writes()) {
+      write_file_atomically(path("epochs.csv"), epochs_csv(rows_));
+      write_curves_png(path("curves.png"), rows_);
+    }
     const bool best = best_epoch_ == 0 || row.mean_acc > best_accuracy_;
     if (best) {
       best_accuracy_ = row.mean_acc;
       best_epoch_ = epoch;
-      save_checkpoint(path("best.ckpt"), scored(), nullptr, meta(epoch));
+      if (writes()) save_checkpoint(path("best.ckpt"), scored(), nullptr, meta(epoch));
     }
-    save_checkpoint(path("last.ckpt"), scored(), &step_->optimizer(), meta(epoch), average_ ? &net_ : nullptr);
+    if (writes())
+      save_checkpoint(path("last.ckpt"), scored(), &step_->optimizer(), meta(epoch), average_ ? &net_ : nullptr);
     done_ = epoch;
+    std::string communication;
+    if (DataParallel* parallel = step_->data_parallel()) {
+      const DataParallel::Timing t = parallel->timing();
+      communication = fmt::format(" | all-reduce {:.0f} ms per step ({:.0f} ms of it during backward's compute)",
+                                  1e3 * t.backward_comm, 1e3 * t.overlap);
+    }
     log_ << fmt::format(
         "epoch {}/{}: loss {:.4f} (L1 {:.4f}, L2 {:.4f}, L3 {:.4f}) | {} {}{} | {:.2f} images/s, "
-        "{:.1f} s waiting for data | {}\n",
+        "{:.1f} s waiting for data{} | {}\n",
         epoch, config_.train.epochs, row.loss, row.loss_pos, row.loss_neg, row.loss_reg,
         validation_is_test_ ? "test" : "validation", subset_accuracies(metric), best ? " (best)" : "", row.images_per_s,
-        data_wait, format_duration(row.seconds));
+        data_wait, communication, format_duration(row.seconds));
     return row;
   }
 
   // The test images, scored once at the end: best.ckpt (the run's result) and last.ckpt, for results.md /
   // results.json; then a few of best.ckpt's detections drawn.
   TrainResult finish() {
-    const TestScore last = test_score(evaluate_model(scored(), test_, anchors_, eval_options()));
+    const TestScore last = test_score(evaluate(scored(), test_));
     const std::string best = path("best.ckpt");
-    const CheckpointMeta meta = load_checkpoint(best, net_, nullptr, config_.model.name);
+    CheckpointMeta meta;
+    meta.epoch = best_epoch_;
+    if (writes()) meta = load_checkpoint(best, net_, nullptr, config_.model.name);
     net_->to(settings_.device);
-    const TestScore score = test_score(evaluate_model(net_, test_, anchors_, eval_options()));
+    if (DataParallel* parallel = step_->data_parallel())
+      parallel->broadcast_weights(net_, "sharing best.ckpt's weights");
+    const TestScore score = test_score(evaluate(net_, test_));
     RunResults r;
     r.model = config_.model.name;
     r.run_dir = dir_;
@@ -310,9 +389,12 @@ class TrainingRun {
                   {"precision", name_of(config_.train.precision)},
                   {"mean_images_per_s", speed},
                   {"device", settings_.device.str()}};
+    if (group()) r.training["ranks"] = group()->size();
     if (!record_.precision_fallback.empty()) r.notes.push_back("train.precision: " + record_.precision_fallback);
-    write_results(dir_, r);
-    write_detection_images(net_, test_, anchors_, path("detections"), settings_.detection_images, eval_options());
+    if (writes()) {
+      write_results(dir_, r);
+      write_detection_images(net_, test_, anchors_, path("detections"), settings_.detection_images, eval_options());
+    }
     log_ << fmt::format(
         "test ({} images): best.ckpt (epoch {}, chosen on {}) mean {:.1f}% (SSS {:.1f}% NSS {:.1f}%); last.ckpt mean "
         "{:.1f}% -> {}\n",
@@ -355,11 +437,14 @@ TrainResult train_new_run(Config config, const RunRecord& record, const TrainSet
   config.model.anchor_h = info.anchor_h;
   TrainingRun run(config, record, settings, /*new_run=*/true);
   std::string dir = settings.run_folder;
-  if (dir.empty()) {
-    dir = create_run_folder(settings.out_root, config.model.name);
-  } else if (!fs::create_directories(dir)) {
-    throw std::runtime_error(fmt::format("{}: the run folder exists already", dir));
+  if (!settings.group || settings.group->rank() == 0) {
+    if (dir.empty()) {
+      dir = create_run_folder(settings.out_root, config.model.name);
+    } else if (!fs::create_directories(dir)) {
+      throw std::runtime_error(fmt::format("{}: the run folder exists already", dir));
+    }
   }
+  if (settings.group) dir = settings.group->share_from_rank0("run_folder", dir);
   run.start(dir);
   return run.run();
 }
@@ -371,7 +456,8 @@ TrainResult resume_run(const std::string& run_dir, int epochs, const TrainSettin
   Config config = load_config(config_path);
   if (epochs > 0 && epochs != config.train.epochs) {
     config.train.epochs = epochs;
-    write_file_atomically(config_path, config_to_yaml(config, kConfigComment));
+    if (!settings.group || settings.group->rank() == 0)
+      write_file_atomically(config_path, config_to_yaml(config, kConfigComment));
   }
   TrainingRun run(config, read_run_record(run_dir), settings, /*new_run=*/false);
   run.restore(run_dir);

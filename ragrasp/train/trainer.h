@@ -14,6 +14,7 @@
 #include "ragrasp/core/config.h"
 #include "ragrasp/io/run_record.h"
 #include "ragrasp/report/run_results.h"
+#include "ragrasp/runtime/distributed.h"
 
 namespace ragrasp {
 
@@ -27,6 +28,11 @@ struct TrainSettings {
   int detection_images = 8;     // test images drawn into detections/ at the end
   std::ostream* log = nullptr;  // progress and summaries; null: std::cout
   bool interactive = false;     // redraw the progress bar in place (a terminal)
+  // Data-parallel: this rank's group (ragrasp/train/data_parallel.h). Each rank trains on its share of every
+  // global batch (train.batch_size) and scores its share of the evaluation images; rank 0 alone writes the run
+  // folder, and its log is the run's. All ranks must be given the same config and data (checked at start), and
+  // on --resume the same run folder (a shared file system across machines).
+  std::shared_ptr<ProcessGroup> group;
 };
 
 struct TrainResult {

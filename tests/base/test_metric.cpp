@@ -120,6 +120,35 @@ TEST(Metric, SubsetsAndTheirMean) {
   EXPECT_EQ(MetricAccumulator().overall().accuracy(), 0.0);
 }
 
+// Shards scored apart and pooled through their counts give the accumulator of all images (data-parallel ranks).
+TEST(Metric, CountsOfShardsAddUpToTheWhole) {
+  const std::vector<std::pair<Grasp, std::string>> images{{kSquare, "SSS"},
+                                                          {shifted_for_iou(0.1), "SSS"},
+                                                          {turned(20), "NSS"},
+                                                          {kSquare, "NSS"},
+                                                          {shifted_for_iou(0.3), "NSS"}};
+  const std::vector<std::string> subsets{"MOS", "NSS", "SSS"};  // MOS: in the list, no images
+  MetricAccumulator whole, pooled;
+  std::vector<double> sum(MetricAccumulator::kCountsPerEntry * (subsets.size() + 1), 0.0);
+  for (int shard = 0; shard < 2; ++shard) {
+    MetricAccumulator part;
+    for (std::size_t i = shard; i < images.size(); i += 2) part.add(images[i].first, {kSquare}, images[i].second);
+    const std::vector<double> counts = part.counts(subsets);
+    ASSERT_EQ(counts.size(), sum.size());
+    for (std::size_t k = 0; k < sum.size(); ++k) sum[k] += counts[k];
+  }
+  for (const auto& [g, subset] : images) whole.add(g, {kSquare}, subset);
+  pooled.add_counts(subsets, sum);
+  EXPECT_EQ(pooled.subsets(), (std::vector<std::string>{"NSS", "SSS"}));
+  EXPECT_EQ(pooled.overall().images, 5);
+  for (const std::string& name : {"NSS", "SSS"}) {
+    EXPECT_EQ(pooled.subset(name).angle_correct, whole.subset(name).angle_correct) << name;
+    EXPECT_EQ(pooled.subset(name).iou_correct, whole.subset(name).iou_correct) << name;
+  }
+  EXPECT_DOUBLE_EQ(pooled.subset_mean().accuracy(), whole.subset_mean().accuracy());
+  EXPECT_THROW(pooled.add_counts(subsets, {1.0, 2.0}), std::invalid_argument);
+}
+
 TEST(EvalReport, JsonHasTheExactLayout) {
   const SweepResult r = test::sweep_counts(200, {156, 154, 150, 143, 135}, {156, 148, 143, 138, 130});
   EXPECT_EQ(sweep_json(r).dump(),

@@ -1,0 +1,414 @@
+// Data-parallel training on c10d (loopback only): where a rank stands, the collectives, the sharded batches, two
+// ranks taking the steps of one process, and the CLI: a 2-rank run writes one run folder, a killed rank stops the
+// other with a message that names it, and the run resumes on one rank.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "cli_runner.h"
+#include "datasets/prepare.h"
+#include "ragrasp/io/checkpoint.h"
+#include "ragrasp/io/grasp_batches.h"
+#include "ragrasp/ram/registry.h"
+#include "ragrasp/runtime/distributed.h"
+#include "ragrasp/runtime/launcher.h"
+#include "ragrasp/train/train_step.h"
+#include "tiny_training_set.h"
+
+namespace ragrasp {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Sets environment variables for one test and restores the previous values after it.
+class ScopedEnv {
+ public:
+  explicit ScopedEnv(std::map<std::string, std::string> values) {
+    for (const char* name : {"WORLD_SIZE", "RANK", "LOCAL_RANK", "LOCAL_WORLD_SIZE", "MASTER_ADDR", "MASTER_PORT",
+                             "SLURM_NTASKS", "SLURM_PROCID", "SLURM_LOCALID", "SLURM_NTASKS_PER_NODE"}) {
+      if (const char* v = std::getenv(name)) saved_[name] = v;
+      unsetenv(name);
+    }
+    for (const auto& [k, v] : values) setenv(k.c_str(), v.c_str(), 1);
+    set_ = std::move(values);
+  }
+  ~ScopedEnv() {
+    for (const auto& [k, v] : set_) unsetenv(k.c_str());
+    for (const auto& [k, v] : saved_) setenv(k.c_str(), v.c_str(), 1);
+  }
+
+ private:
+  std::map<std::string, std::string> saved_, set_;
+};
+
+TEST(DistributedPlace, ReadsTorchrunsAndSlurmsVariables) {
+  {
+    ScopedEnv env({});
+    EXPECT_FALSE(rank_place_from_environment().has_value());
+  }
+  {
+    ScopedEnv env({{"WORLD_SIZE", "4"},
+                   {"RANK", "3"},
+                   {"LOCAL_RANK", "1"},
+                   {"LOCAL_WORLD_SIZE", "2"},
+                   {"MASTER_ADDR", "node7"},
+                   {"MASTER_PORT", "1234"}});
+    const RankPlace p = *rank_place_from_environment();
+    EXPECT_EQ(p.rank, 3);
+    EXPECT_EQ(p.world_size, 4);
+    EXPECT_EQ(p.local_rank, 1);
+    EXPECT_EQ(p.local_world_size, 2);
+    EXPECT_EQ(p.master_addr, "node7");
+    EXPECT_EQ(p.master_port, 1234);
+  }
+  {
+    ScopedEnv env({{"SLURM_NTASKS", "6"},
+                   {"SLURM_PROCID", "4"},
+                   {"SLURM_LOCALID", "1"},
+                   {"SLURM_NTASKS_PER_NODE", "3(x2)"},
+                   {"MASTER_ADDR", "head"}});
+    const RankPlace p = *rank_place_from_environment();
+    EXPECT_EQ(p.rank, 4);
+    EXPECT_EQ(p.world_size, 6);
+    EXPECT_EQ(p.local_rank, 1);
+    EXPECT_EQ(p.local_world_size, 3);
+    EXPECT_EQ(p.master_port, kDefaultMasterPort);
+  }
+  {
+    ScopedEnv env({{"WORLD_SIZE", "1"}, {"RANK", "0"}});
+    EXPECT_FALSE(rank_place_from_environment().has_value());  // a world of one is no job
+  }
+  const std::vector<std::pair<std::map<std::string, std::string>, std::string>> bad{
+      {{{"WORLD_SIZE", "2"}, {"RANK", "2"}}, "RANK=2"},
+      {{{"WORLD_SIZE", "two"}, {"RANK", "0"}}, "WORLD_SIZE=two"},
+      {{{"WORLD_SIZE", "2"}}, "RANK is not"}};
+  for (const auto& [values, named] : bad) {
+    ScopedEnv env(values);
+    try {
+      rank_place_from_environment();
+      ADD_FAILURE() << "accepted " << named;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(named), std::string::npos) << e.what();
+    }
+  }
+}
+
+// Runs `body(rank, group)` on `world` threads, each a rank of one loopback job.
+template <class Body>
+void run_ranks(int world, Body body) {
+  const int port = free_local_port();
+  std::vector<std::thread> threads;
+  std::vector<std::string> errors(world);
+  for (int r = 0; r < world; ++r)
+    threads.emplace_back([&, r] {
+      try {
+        RankPlace place;
+        place.rank = r, place.world_size = world, place.local_rank = r, place.local_world_size = world;
+        place.master_port = port;
+        body(r, ProcessGroup::join(place, std::chrono::seconds(30)));
+      } catch (const std::exception& e) {
+        errors[r] = e.what();
+      }
+    });
+  for (auto& t : threads) t.join();
+  for (int r = 0; r < world; ++r) EXPECT_EQ(errors[r], "") << "rank " << r;
+}
+
+TEST(DistributedGroup, AllReducesBroadcastsAndShares) {
+  if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
+  std::vector<torch::Tensor> sums(2), sent(2), counts(2);
+  std::vector<std::string> shared(2);
+  run_ranks(2, [&](int r, std::shared_ptr<ProcessGroup> group) {
+    auto a = torch::full({3}, r + 1.0), b = torch::full({2, 2}, 10.0 * (r + 1));
+    auto c = torch::tensor({std::int64_t(r + 5)});
+    group->all_reduce_sum({a, b, c}, "test sum");  // two dtypes, three tensors
+    sums[r] = torch::cat({a, b.reshape(-1)});
+    counts[r] = c;
+    auto w = torch::full({4}, r == 0 ? 7.0 : -1.0);
+    group->broadcast_from_rank0({w}, "test broadcast");
+    sent[r] = w;
+    shared[r] = group->share_from_rank0("folder", r == 0 ? "runs/x" : "");
+    group->barrier("test barrier");
+  });
+  for (int r = 0; r < 2; ++r) {
+    EXPECT_TRUE(torch::equal(sums[r], torch::tensor({3.0, 3.0, 3.0, 30.0, 30.0, 30.0, 30.0}).to(torch::kFloat)))
+        << sums[r];
+    EXPECT_EQ(counts[r].item<std::int64_t>(), 11);
+    EXPECT_TRUE(torch::equal(sent[r], torch::full({4}, 7.0)));
+    EXPECT_EQ(shared[r], "runs/x");
+  }
+}
+
+TEST(DistributedGroup, NoRankZeroMeansAClearErrorWithinTheTimeout) {
+  if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
+  RankPlace place;
+  place.rank = 1, place.world_size = 2, place.local_rank = 1, place.local_world_size = 2;
+  place.master_port = free_local_port();
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    ProcessGroup::join(place, std::chrono::seconds(5));
+    ADD_FAILURE() << "joined a job without a master";
+  } catch (const DistributedError& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot reach the master at 127.0.0.1:"), std::string::npos) << e.what();
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
+}
+
+TEST(DistributedGroup, APortInUseIsNamed) {
+  if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
+  // A first job's rank 0 holds the port while a second job's rank 0 tries it.
+  const int port = free_local_port();
+  std::thread first([&] {
+    RankPlace place;
+    place.world_size = 2, place.local_world_size = 2, place.master_port = port;
+    try {
+      ProcessGroup::join(place, std::chrono::seconds(6));
+    } catch (const DistributedError&) {  // its peer never comes
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  RankPlace place;
+  place.world_size = 2, place.local_world_size = 2, place.master_port = port;
+  try {
+    ProcessGroup::join(place, std::chrono::seconds(5));
+    ADD_FAILURE() << "two masters on one port";
+  } catch (const DistributedError& e) {
+    EXPECT_NE(std::string(e.what()).find("the port is in use"), std::string::npos) << e.what();
+  }
+  first.join();
+}
+
+std::vector<PreparedSample> tiny_train_samples() {
+  return load_prepared(testing::TinyTrainingSet::get().prepared).train;
+}
+
+TEST(DataParallelBatches, ShardsSplitEveryGlobalBatchInOrder) {
+  const auto samples = tiny_train_samples();  // 8 training images: batches of 3, 3, 2
+  ASSERT_EQ(samples.size(), 8u);
+  auto collect = [&](int shard, int shards, int epoch) {
+    BatchOptions o;
+    o.batch_size = 3, o.seed = 9, o.shard = shard, o.shards = shards;
+    GraspBatches batches(samples, o);
+    std::vector<Batch> out;
+    batches.start_epoch(epoch);
+    while (auto b = batches.next()) out.push_back(std::move(*b));
+    return out;
+  };
+  for (int epoch : {1, 2}) {
+    const auto whole = collect(0, 1, epoch);
+    for (int shards : {2, 3}) {
+      std::vector<std::vector<Batch>> parts;
+      for (int s = 0; s < shards; ++s) parts.push_back(collect(s, shards, epoch));
+      for (std::size_t b = 0; b < whole.size(); ++b) {
+        std::vector<std::size_t> joined;
+        torch::Tensor images;
+        for (int s = 0; s < shards; ++s) {
+          const Batch& part = parts[s][b];
+          if (!part.counted) {
+            EXPECT_EQ(part.indices.size(), 1u);  // a stand-in, the batch's first image
+            EXPECT_EQ(part.indices[0], whole[b].indices[0]);
+            continue;
+          }
+          joined.insert(joined.end(), part.indices.begin(), part.indices.end());
+          images = images.defined() ? torch::cat({images, part.images}) : part.images;
+        }
+        EXPECT_EQ(joined, whole[b].indices) << "epoch " << epoch << ", " << shards << " shards, batch " << b;
+        EXPECT_TRUE(torch::equal(images, whole[b].images));  // the same augmentation, whatever the split
+      }
+    }
+  }
+}
+
+// Two ranks, each given the same two images A and B, take the steps one process takes: their global batch is
+// A, B, A, B, whose loss and gradient are those of A, B (means over duplicates), and one process on A, B runs the
+// same kernels as each rank, so any difference is the data-parallel machinery's: the loss dividing by the global
+// batch's counts, the Reducer's average scaled back to the sum, rank 0's broadcast (rank 1 starts from other
+// weights). BatchNorm agrees too: each rank's batch has the global batch's statistics.
+TEST(DataParallel, TwoRanksTakeTheStepsOfOneProcess) {
+  if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
+  torch::set_num_threads(1);
+  const Config config =
+      load_config(testing::tiny_config(testing::TinyTrainingSet::get().root + "/dp-steps", 1, "  dropout: 0.0\n"));
+  BatchOptions o;
+  o.batch_size = 2, o.shuffle = false;
+  GraspBatches pairs(tiny_train_samples(), o);
+  pairs.start_epoch(1);
+  const Batch two = *pairs.next();
+  constexpr int kSteps = 3;
+  auto build = [&](std::uint64_t seed) {
+    torch::manual_seed(seed);
+    return build_model(config.model);
+  };
+  auto gradients = [](models::GraspNet& net) {
+    std::vector<torch::Tensor> g;
+    for (const torch::Tensor& p : net->parameters())
+      g.push_back(p.grad().defined() ? p.grad().clone() : torch::Tensor());
+    return g;
+  };
+  models::GraspNet alone = build(1);
+  std::vector<models::GraspNet> ranks{build(1), build(2)};
+  std::vector<double> alone_losses, rank_losses(kSteps);
+  std::vector<torch::Tensor> alone_grads;
+  std::vector<std::vector<torch::Tensor>> rank_grads(2);
+  {
+    TrainStep step(config, alone, nullptr, torch::kCPU, kSteps);
+    alone->train();
+    for (int s = 0; s < kSteps; ++s) {
+      alone_losses.push_back(step.run(two, 1, s).total);
+      if (s == 0) alone_grads = gradients(alone);
+    }
+  }
+  run_ranks(2, [&](int r, std::shared_ptr<ProcessGroup> group) {
+    TrainStep step(config, ranks[r], nullptr, torch::kCPU, kSteps, group);
+    ranks[r]->train();
+    for (int s = 0; s < kSteps; ++s) {
+      const StepLosses l = step.run(two, 1, s);
+      if (r == 0) rank_losses[s] = l.total;
+      if (s == 0) rank_grads[r] = gradients(ranks[r]);
+      EXPECT_EQ(l.images, 4);
+    }
+  });
+  for (int s = 0; s < kSteps; ++s) EXPECT_NEAR(rank_losses[s], alone_losses[s], 1e-6 * alone_losses[s]) << s;
+  for (int r = 0; r < 2; ++r) {
+    ASSERT_EQ(rank_grads[r].size(), alone_grads.size());
+    double worst = 0, largest = 0;
+    for (std::size_t i = 0; i < alone_grads.size(); ++i) {
+      ASSERT_EQ(rank_grads[r][i].defined(), alone_grads[i].defined()) << i;
+      if (!alone_grads[i].defined()) continue;
+      largest = std::max(largest, alone_grads[i].abs().max().item<double>());
+      worst = std::max(worst, (rank_grads[r][i] - alone_grads[i]).abs().max().item<double>());
+    }
+    EXPECT_LT(worst, 1e-6 * largest) << "rank " << r << ": first step's gradients";
+  }
+  const auto reference = alone->named_parameters();
+  for (int r = 0; r < 2; ++r) {
+    const auto params = ranks[r]->named_parameters();
+    double worst = 0;
+    for (const auto& item : reference)
+      worst = std::max(worst, (params[item.key()] - item.value()).abs().max().item<double>());
+    EXPECT_LT(worst, 1e-5) << "rank " << r << ": weights after " << kSteps << " steps";
+  }
+}
+
+// --- the CLI ---
+
+struct Job {
+  std::string root, config;
+};
+
+Job tiny_job(const std::string& name, int epochs) {
+  Job j;
+  j.root = testing::TinyTrainingSet::get().root + "/" + name;
+  fs::remove_all(j.root);
+  j.config = testing::tiny_config(j.root, epochs);
+  return j;
+}
+
+std::string data_flags() {
+  return "--data '" + testing::TinyTrainingSet::get().prepared + "' --train-limit 3 --test-limit 1 --detections 0";
+}
+
+TEST(DataParallelCli, TwoRanksWriteOneRunFolder) {
+  if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
+  const Job job = tiny_job("dp-cli", 1);
+  const auto run = test::run_ragrasp("train '" + job.config + "' " + data_flags() + " --nproc-per-node 2 --out '" +
+                                     job.root + "/runs'");
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("2 data-parallel ranks (c10d gloo)"), std::string::npos) << run.output;
+  // Rank 1 prints nothing but errors: the summary appears once.
+  const auto first = run.output.find("train: 1 epochs");
+  ASSERT_NE(first, std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("train: 1 epochs", first + 1), std::string::npos) << run.output;
+  std::vector<fs::path> runs;
+  for (const auto& e : fs::directory_iterator(job.root + "/runs")) runs.push_back(e.path());
+  ASSERT_EQ(runs.size(), 1u);
+  for (const char* file : {"config.yaml", "epochs.csv", "last.ckpt", "best.ckpt", "results.md", "results.json"})
+    EXPECT_TRUE(fs::is_regular_file(runs[0] / file)) << file;
+  EXPECT_EQ(test::read_json_file((runs[0] / "results.json").string())["training"]["ranks"], 2);
+}
+
+TEST(DataParallelCli, AnOutsideLauncherAndNprocPerNodeDoNotMix) {
+  const auto run = test::run_ragrasp("train x.yaml --nproc-per-node 2", "WORLD_SIZE=2 RANK=0");
+  EXPECT_EQ(run.code, 1);
+  EXPECT_NE(run.output.find("an outside launcher starts the ranks"), std::string::npos) << run.output;
+}
+
+// Starts one rank of a 2-rank job as an outside launcher would; its output goes to `log`.
+pid_t start_rank(int rank, int port, const std::string& args, const std::string& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    setenv("RANK", std::to_string(rank).c_str(), 1);
+    setenv("WORLD_SIZE", "2", 1);
+    setenv("LOCAL_RANK", std::to_string(rank).c_str(), 1);
+    setenv("LOCAL_WORLD_SIZE", "2", 1);
+    setenv("MASTER_ADDR", "127.0.0.1", 1);
+    setenv("MASTER_PORT", std::to_string(port).c_str(), 1);
+    setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+    const std::string command = "exec '" + std::string(RAGRASP_BINARY) + "' " + args + " > '" + log + "' 2>&1";
+    execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Rank 1 is killed once the first epoch is complete; rank 0 stops within the timeout and names it, last.ckpt
+// is intact, and one rank resumes the run to its end.
+TEST(DataParallelCli, AKilledRankStopsTheOtherAndTheRunResumesOnOneRank) {
+  if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
+  const Job job = tiny_job("dp-kill", 40);
+  const std::string runs = job.root + "/runs";
+  const std::string args =
+      "train '" + job.config + "' " + data_flags() + " --out '" + runs + "' --dist-timeout 10 --threads 1";
+  const int port = free_local_port();
+  const pid_t rank0 = start_rank(0, port, args, job.root + "/rank0.log");
+  const pid_t rank1 = start_rank(1, port, args, job.root + "/rank1.log");
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::minutes(3);
+  std::string dir;
+  while (std::chrono::steady_clock::now() < give_up) {
+    if (fs::is_directory(runs))
+      for (const auto& e : fs::directory_iterator(runs))
+        if (fs::exists(e.path() / "last.ckpt")) dir = e.path().string();
+    if (!dir.empty()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (dir.empty()) kill(rank0, SIGKILL), kill(rank1, SIGKILL);
+  ASSERT_FALSE(dir.empty()) << read_text(job.root + "/rank0.log");
+  kill(rank1, SIGKILL);
+  const auto killed = std::chrono::steady_clock::now();
+  int status = 0;
+  waitpid(rank1, &status, 0);
+  waitpid(rank0, &status, 0);
+  const auto stopped_after = std::chrono::steady_clock::now() - killed;
+  const std::string log = read_text(job.root + "/rank0.log");
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0) << log;
+  EXPECT_LT(stopped_after, std::chrono::seconds(30)) << log;
+  EXPECT_NE(log.find("rank 0 of 2: "), std::string::npos) << log;
+  EXPECT_NE(log.find("rank 1 (it had completed"), std::string::npos) << log;
+  EXPECT_NE(log.find("stopped answering"), std::string::npos) << log;
+  const CheckpointMeta meta = read_checkpoint_meta(dir + "/last.ckpt");
+  ASSERT_GE(meta.epoch, 1);
+  const int target = meta.epoch + 1;
+  const auto resumed =
+      test::run_ragrasp("train --resume '" + dir + "' --epochs " + std::to_string(target) + " --threads 1");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("resumed"), std::string::npos) << resumed.output;
+  EXPECT_EQ(read_checkpoint_meta(dir + "/last.ckpt").epoch, target);
+}
+
+}  // namespace
+}  // namespace ragrasp

@@ -7,10 +7,6 @@ torch::nn::Conv2d conv2d(int64_t in, int64_t out, int64_t kernel, int64_t stride
       torch::nn::Conv2dOptions(in, out, kernel).stride(stride).padding((kernel - 1) / 2).groups(groups).bias(bias));
 }
 
-torch::nn::BatchNorm2d batch_norm(int64_t channels) {
-  return torch::nn::BatchNorm2d(torch::nn::BatchNorm2dOptions(channels).momentum(0.1).eps(1e-5));
-}
-
 ConvLayerImpl::ConvLayerImpl(const ConvLayerOptions& opts) : options(opts) {
   block = torch::nn::Sequential();
   block->push_back("conv", conv2d(opts.in(), opts.out(), opts.kernel(), opts.stride(), opts.groups()));

@@ -6,13 +6,13 @@
 // (`conv1_3x3`, `bn1`, `res_conv_block.0`). ConvLayer is the former; the factories below serve the latter.
 #include <torch/torch.h>
 
+#include "models/batch_norm.h"
+
 namespace ragrasp::models {
 
 // A bias-free k x k convolution with padding (k-1)/2.
 torch::nn::Conv2d conv2d(int64_t in, int64_t out, int64_t kernel, int64_t stride = 1, int64_t groups = 1,
                          bool bias = false);
-// BatchNorm with PyTorch's defaults (momentum 0.1, eps 1e-5).
-torch::nn::BatchNorm2d batch_norm(int64_t channels);
 
 struct ConvLayerOptions {
   ConvLayerOptions(int64_t in, int64_t out, int64_t kernel) : in_(in), out_(out), kernel_(kernel) {}

@@ -25,7 +25,7 @@ class RegionAttentionImpl : public torch::nn::Module {
   ResBlock res_block{nullptr};
   ConvLayer conv{nullptr};
   torch::nn::ConvTranspose2d transpose_conv{nullptr};
-  torch::nn::BatchNorm2d bn{nullptr};
+  SyncableBatchNorm2d bn{nullptr};
 };
 TORCH_MODULE(RegionAttention);
 

@@ -128,6 +128,9 @@ struct TrainConfig {
   int fp32_epochs = 0;
   LabelWeighting label_weights;  // off unless the config turns it on
   LabelAssignment assignment = LabelAssignment::kLast;
+  // Data-parallel runs: BatchNorm normalises with the statistics of the whole global batch (reduced across the
+  // ranks) instead of each rank's share.
+  bool sync_batchnorm = false;
 };
 
 struct Config {

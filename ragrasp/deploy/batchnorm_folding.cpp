@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 
+#include "models/batch_norm.h"
 #include "ragrasp/ram/registry.h"
 
 namespace ragrasp {
@@ -11,7 +12,7 @@ namespace ragrasp {
 namespace {
 
 // Folds `bn` into `conv` (eval-mode statistics), in double precision.
-void fold_into(torch::nn::Conv2dImpl& conv, const torch::nn::BatchNorm2dImpl& bn) {
+void fold_into(torch::nn::Conv2dImpl& conv, const models::SyncableBatchNorm2dImpl& bn) {
   torch::NoGradGuard no_grad;
   const auto dtype = conv.weight.scalar_type();
   const auto var = bn.running_var.to(torch::kDouble), mean = bn.running_mean.to(torch::kDouble);
@@ -33,7 +34,7 @@ FoldSummary fold_sequential(torch::nn::SequentialImpl& seq) {
   torch::nn::Conv2dImpl* previous_conv = nullptr;
   for (std::size_t i = 0; i < children.size() && it != seq.end(); ++i, ++it) {
     const std::shared_ptr<torch::nn::Module>& child = children[i].value();
-    if (auto* bn = dynamic_cast<torch::nn::BatchNorm2dImpl*>(child.get())) {
+    if (auto* bn = dynamic_cast<models::SyncableBatchNorm2dImpl*>(child.get())) {
       if (previous_conv == nullptr || !bn->options.track_running_stats()) {
         ++summary.kept;
       } else {
@@ -59,7 +60,7 @@ FoldSummary fold_batchnorms(torch::nn::Module& module) {
   int batchnorms = 0;
   for (const auto& m : module.modules(/*include_self=*/true)) {
     if (auto* seq = dynamic_cast<torch::nn::SequentialImpl*>(m.get())) sequentials.push_back(seq);
-    if (dynamic_cast<torch::nn::BatchNorm2dImpl*>(m.get())) ++batchnorms;
+    if (dynamic_cast<models::SyncableBatchNorm2dImpl*>(m.get())) ++batchnorms;
   }
   for (auto* seq : sequentials) summary.folded += fold_sequential(*seq).folded;
   summary.kept = batchnorms - summary.folded;
@@ -70,7 +71,7 @@ void randomize_batchnorms(torch::nn::Module& module, std::uint64_t seed) {
   torch::NoGradGuard no_grad;
   torch::manual_seed(seed);
   for (const auto& m : module.modules(/*include_self=*/true)) {
-    auto* bn = dynamic_cast<torch::nn::BatchNorm2dImpl*>(m.get());
+    auto* bn = dynamic_cast<models::SyncableBatchNorm2dImpl*>(m.get());
     if (bn == nullptr) continue;
     const auto n = bn->running_mean.size(0);
     const auto uniform = [&](double lo, double hi) { return torch::rand({n}) * (hi - lo) + lo; };

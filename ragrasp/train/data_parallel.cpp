@@ -3,7 +3,10 @@
 #include <torch/csrc/distributed/c10d/logger.hpp>
 #include <torch/csrc/distributed/c10d/reducer.hpp>
 
+#include <cstdint>
 #include <unordered_map>
+
+#include "models/batch_norm.h"
 
 namespace ragrasp {
 
@@ -12,6 +15,32 @@ namespace {
 // torch's DistributedDataParallel defaults: a small first bucket, so that communication starts early.
 constexpr std::size_t kFirstBucketBytes = 1024 * 1024;
 constexpr std::size_t kBucketBytes = 25 * 1024 * 1024;
+
+// The sum over the ranks as an autograd function: the backward pass sums the ranks' gradients.
+struct AllReduceSum : torch::autograd::Function<AllReduceSum> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& t, ProcessGroup* group) {
+    ctx->saved_data["group"] = reinterpret_cast<std::int64_t>(group);
+    torch::Tensor sum = t.detach().clone();
+    group->all_reduce_sum({sum}, "synchronising BatchNorm's statistics");
+    return sum;
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    auto* group = reinterpret_cast<ProcessGroup*>(ctx->saved_data["group"].toInt());
+    torch::Tensor sum = grads[0].contiguous().clone();
+    group->all_reduce_sum({sum}, "synchronising BatchNorm's gradients");
+    return {sum, torch::Tensor()};
+  }
+};
+
+class GroupBatchNormSync : public models::BatchNormSync {
+ public:
+  explicit GroupBatchNormSync(std::shared_ptr<ProcessGroup> group) : group_(std::move(group)) {}
+  torch::Tensor all_reduce_sum(const torch::Tensor& t) override { return AllReduceSum::apply(t, group_.get()); }
+
+ private:
+  std::shared_ptr<ProcessGroup> group_;
+};
 
 std::vector<torch::Tensor> weights_of(models::GraspNet& model) {
   std::vector<torch::Tensor> tensors;
@@ -22,10 +51,13 @@ std::vector<torch::Tensor> weights_of(models::GraspNet& model) {
 
 }  // namespace
 
-DataParallel::DataParallel(std::shared_ptr<ProcessGroup> group, models::GraspNet net)
+DataParallel::DataParallel(std::shared_ptr<ProcessGroup> group, models::GraspNet net, bool sync_batchnorm)
     : group_(std::move(group)), net_(std::move(net)) {
   broadcast_weights(net_, "broadcasting rank 0's initial weights");
-  for (const torch::Tensor& b : net_->buffers()) buffers_.push_back(b);
+  if (sync_batchnorm)
+    models::set_batchnorm_sync(*net_, std::make_shared<GroupBatchNormSync>(group_));
+  else
+    for (const torch::Tensor& b : net_->buffers()) buffers_.push_back(b);
   std::vector<torch::Tensor> params;
   std::unordered_map<std::size_t, std::string> names;
   for (const auto& item : net_->named_parameters())
@@ -43,7 +75,7 @@ DataParallel::DataParallel(std::shared_ptr<ProcessGroup> group, models::GraspNet
       /*find_unused_parameters=*/true, /*gradient_as_bucket_view=*/false, names, kFirstBucketBytes);
   logger_ = std::make_shared<c10d::Logger>(reducer_);
   reducer_->set_logger(logger_);
-  logger_->set_construction_data_and_log("GraspNet", {}, -1, /*broadcast_buffers=*/true, /*has_sync_bn=*/false,
+  logger_->set_construction_data_and_log("GraspNet", {}, -1, /*broadcast_buffers=*/!sync_batchnorm, sync_batchnorm,
                                          /*static_graph=*/false);
   reducer_->set_ddp_runtime_logging_sample_rate(1);
 }

@@ -3,8 +3,10 @@
 // all-reduces the gradients in buckets (1 MB first, then 25 MB, in the reverse order of the parameters) from
 // autograd hooks while backward runs, and averages them; every rank starts from rank 0's weights, and rank 0's
 // buffers (BatchNorm's running statistics) are broadcast before every forward pass, so all ranks hold the same
-// model. The step itself (ragrasp/train/train_step.h) makes the average the gradient of the whole global batch.
-// c10d's Logger times the backward's communication.
+// model. With train.sync_batchnorm, BatchNorm uses the global batch's statistics instead (models/batch_norm.h),
+// reduced across the ranks forward and backward, and the buffers need no broadcast. The step itself
+// (ragrasp/train/train_step.h) makes the average the gradient of the whole global batch. c10d's Logger times
+// the backward's communication.
 #include <torch/torch.h>
 
 #include <memory>
@@ -22,7 +24,7 @@ namespace ragrasp {
 class DataParallel {
  public:
   // Broadcasts rank 0's parameters and buffers into `net` (already on its device), then builds the Reducer.
-  DataParallel(std::shared_ptr<ProcessGroup> group, models::GraspNet net);
+  DataParallel(std::shared_ptr<ProcessGroup> group, models::GraspNet net, bool sync_batchnorm);
   ~DataParallel();
 
   ProcessGroup& group() { return *group_; }
@@ -33,8 +35,8 @@ class DataParallel {
 
   // Around one training step: before the forward pass (rank 0's buffers, the Reducer's bookkeeping and its
   // bucket order, learnt from the first backward), and after it with its output (the Reducer then waits for the
-  // gradients of the parameters that output depends on: a model may hold some that a configuration leaves
-  // unused, whose gradients stay undefined as in one process).
+  // gradients of the parameters that output depends on: RAGT-3/3 holds 0.46 M parameters its head leaves
+  // unused (`ragrasp info`), whose gradients stay undefined as in one process).
   void before_forward();
   void before_backward(const torch::Tensor& output);
 
@@ -48,7 +50,7 @@ class DataParallel {
  private:
   std::shared_ptr<ProcessGroup> group_;
   models::GraspNet net_;
-  std::vector<torch::Tensor> buffers_;
+  std::vector<torch::Tensor> buffers_;  // broadcast before each forward pass (empty with synchronised BatchNorm)
   std::shared_ptr<c10d::Reducer> reducer_;
   std::shared_ptr<c10d::Logger> logger_;
 };

@@ -24,7 +24,7 @@ TrainStep::TrainStep(const Config& config, models::GraspNet net, models::GraspNe
   anchors_.assignment = train_.assignment;
   net_->to(device_);
   if (average_) average_->to(device_);
-  if (group) parallel_ = std::make_unique<DataParallel>(std::move(group), net_);
+  if (group) parallel_ = std::make_unique<DataParallel>(std::move(group), net_, train_.sync_batchnorm);
   const OptimizerConfig& o = train_.optimizer;
   optimizer_ = std::make_unique<torch::optim::AdamW>(
       net_->parameters(),

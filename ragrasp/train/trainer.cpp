@@ -190,8 +190,9 @@ class TrainingRun {
         settings_.device.str(), name_of(config_.train.precision),
         record_.precision_fallback.empty() ? "" : " (" + record_.precision_fallback + ")", torch::get_num_threads(),
         settings_.workers,
-        group() ? fmt::format(" per rank, {} data-parallel ranks (c10d {})", group()->size(),
-                              group()->c10d_group()->getBackendName())
+        group() ? fmt::format(" per rank, {} data-parallel ranks (c10d {}{})", group()->size(),
+                              group()->c10d_group()->getBackendName(),
+                              config_.train.sync_batchnorm ? ", synchronised BatchNorm" : "")
                 : "",
         dir_, selection_);
     double images = 0, seconds = 0;

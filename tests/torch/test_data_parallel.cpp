@@ -298,6 +298,85 @@ TEST(DataParallel, TwoRanksTakeTheStepsOfOneProcess) {
   }
 }
 
+// The first image of `batch` alone, or its second.
+Batch one_of(const Batch& batch, std::size_t i) {
+  Batch one;
+  one.images = batch.images.narrow(0, static_cast<int64_t>(i), 1);
+  one.labels = {batch.labels[i]};
+  one.centre_offsets = {batch.centre_offsets[i]};
+  one.indices = {batch.indices[i]};
+  return one;
+}
+
+// The gradients of the first step of `ranks` ranks given `shares` against one process given `whole`, relative
+// to the largest gradient, and rank 0's BatchNorm statistics after it against the process's.
+struct FirstStep {
+  double gradient_difference = 0, statistics_difference = 0, loss_difference = 0;
+};
+
+FirstStep compare_first_step(const Config& config, const Batch& whole, const std::vector<Batch>& shares) {
+  const auto world = static_cast<int>(shares.size());
+  auto build = [&] {
+    torch::manual_seed(1);
+    return build_model(config.model);
+  };
+  auto grads_and_stats = [](models::GraspNet& net) {
+    std::vector<torch::Tensor> out;
+    for (const torch::Tensor& p : net->parameters())
+      if (p.grad().defined()) out.push_back(p.grad().reshape(-1));
+    torch::Tensor stats;
+    for (const auto& b : net->named_buffers())
+      if (b.key().find("running_") != std::string::npos)
+        stats = stats.defined() ? torch::cat({stats, b.value().reshape(-1)}) : b.value().reshape(-1);
+    return std::make_pair(torch::cat(out), stats);
+  };
+  models::GraspNet alone = build();
+  alone->train();
+  double alone_loss = TrainStep(config, alone, nullptr, torch::kCPU, 1).run(whole, 1, 0).total;
+  const auto [alone_grads, alone_stats] = grads_and_stats(alone);
+  std::vector<models::GraspNet> nets;
+  for (int r = 0; r < world; ++r) nets.push_back(build());
+  std::vector<torch::Tensor> grads(world), stats(world);
+  double rank_loss = 0;
+  run_ranks(world, [&](int r, std::shared_ptr<ProcessGroup> group) {
+    TrainStep step(config, nets[r], nullptr, torch::kCPU, 1, group);
+    nets[r]->train();
+    const double loss = step.run(shares[r], 1, 0).total;
+    if (r == 0) rank_loss = loss;
+    std::tie(grads[r], stats[r]) = grads_and_stats(nets[r]);
+  });
+  FirstStep out;
+  out.loss_difference = std::abs(rank_loss - alone_loss) / alone_loss;
+  out.gradient_difference =
+      (grads[0] - alone_grads).abs().max().item<double>() / alone_grads.abs().max().item<double>();
+  out.statistics_difference = (stats[0] - alone_stats).abs().max().item<double>();
+  return out;
+}
+
+// With train.sync_batchnorm, two ranks given one image each normalise with the statistics of both, as one
+// process given the two does; without it, each rank's BatchNorm sees only its image and the step differs.
+TEST(DataParallel, SynchronisedBatchNormSeesTheWholeGlobalBatch) {
+  if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
+  torch::set_num_threads(1);
+  const std::string root = testing::TinyTrainingSet::get().root;
+  const std::string synced = testing::tiny_config(root + "/dp-syncbn", 1, "  dropout: 0.0\n");
+  std::ofstream(synced, std::ios::app) << "  sync_batchnorm: true\n";
+  const std::string plain = testing::tiny_config(root + "/dp-plainbn", 1, "  dropout: 0.0\n");
+  BatchOptions o;
+  o.batch_size = 2, o.shuffle = false;
+  GraspBatches pairs(tiny_train_samples(), o);
+  pairs.start_epoch(1);
+  const Batch two = *pairs.next();
+  const std::vector<Batch> ones{one_of(two, 0), one_of(two, 1)};
+  const FirstStep with = compare_first_step(load_config(synced), two, ones);
+  EXPECT_LT(with.loss_difference, 1e-5);
+  EXPECT_LT(with.gradient_difference, 1e-4);
+  EXPECT_LT(with.statistics_difference, 1e-5);
+  const FirstStep without = compare_first_step(load_config(plain), two, ones);
+  EXPECT_GT(without.loss_difference, 1e-3);
+  EXPECT_GT(without.gradient_difference, 1e-2);
+}
+
 // --- the CLI ---
 
 struct Job {
@@ -364,6 +443,27 @@ std::string read_text(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// Ranks started with different configs stop before training, each saying which rank differs.
+TEST(DataParallelCli, RanksWithDifferentConfigsStopBeforeTraining) {
+  if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
+  const Job a = tiny_job("dp-mismatch-a", 1), b = tiny_job("dp-mismatch-b", 2);
+  const int port = free_local_port();
+  const auto args = [&](const Job& j) {
+    return "train '" + j.config + "' " + data_flags() + " --out '" + j.root + "/runs' --dist-timeout 20 --threads 1";
+  };
+  const pid_t rank0 = start_rank(0, port, args(a), a.root + "/rank0.log");
+  const pid_t rank1 = start_rank(1, port, args(b), b.root + "/rank1.log");
+  int status0 = 0, status1 = 0;
+  waitpid(rank0, &status0, 0);
+  waitpid(rank1, &status1, 0);
+  for (const auto& [status, log] :
+       {std::pair{status0, read_text(a.root + "/rank0.log")}, std::pair{status1, read_text(b.root + "/rank1.log")}}) {
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << log;
+    EXPECT_NE(log.find("the config or data of rank(s) 1 differ from rank 0's"), std::string::npos) << log;
+    EXPECT_EQ(log.find("epoch 1/"), std::string::npos) << log;
+  }
 }
 
 // Rank 1 is killed once the first epoch is complete; rank 0 stops within the timeout and names it, last.ckpt

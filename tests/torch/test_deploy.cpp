@@ -16,6 +16,7 @@
 #include <torch/csrc/jit/serialization/import.h>
 
 #include "cli_runner.h"
+#include "models/batch_norm.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/deploy/batchnorm_folding.h"
 #include "ragrasp/deploy/fused_attention.h"
@@ -122,7 +123,7 @@ TEST_P(EveryHead, FoldedCopyMatchesEagerAndLeavesTheModelAlone) {
   // Only RARA's BatchNorm after its transposed convolution is not in a Sequential after a Conv2d.
   EXPECT_EQ(summary.kept, GetParam() == "rara-3" ? 1 : 0);
   int left = 0;
-  for (const auto& m : folded->modules()) left += dynamic_cast<torch::nn::BatchNorm2dImpl*>(m.get()) != nullptr;
+  for (const auto& m : folded->modules()) left += dynamic_cast<models::SyncableBatchNorm2dImpl*>(m.get()) != nullptr;
   EXPECT_EQ(left, summary.kept);
   EXPECT_LT(max_diff(eager_raw(folded, x), before), kTolerance);
   // The checkpoint model keeps its names and its output.

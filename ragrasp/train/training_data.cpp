@@ -2,6 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -17,12 +23,33 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Several processes may resolve the same data at once (the ranks of a data-parallel job on one machine): the
+// first to take the lock generates or prepares, the others wait for it and then find the data ready.
+class PreparationLock {
+ public:
+  explicit PreparationLock(const fs::path& path) {
+    if (path.has_parent_path()) fs::create_directories(path.parent_path());
+    fd_ = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0 || flock(fd_, LOCK_EX) != 0)
+      throw std::runtime_error(fmt::format("{}: cannot lock ({})", path.string(), std::strerror(errno)));
+  }
+  ~PreparationLock() {
+    if (fd_ >= 0) close(fd_);  // releases the lock; the empty file stays for the next process
+  }
+  PreparationLock(const PreparationLock&) = delete;
+  PreparationLock& operator=(const PreparationLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 bool is_prepared(const fs::path& dir) { return fs::is_regular_file(dir / "dataset.json"); }
 bool is_raw(const fs::path& dir) { return fs::is_directory(dir / "img") && fs::is_directory(dir / "label"); }
 
 // DIR/prepared-<size>, made from the raw tree in DIR unless an earlier run finished it.
 std::string prepared_from_raw(const fs::path& raw, int input_size, std::size_t test_per_subset, std::ostream& log) {
   const fs::path out = raw / fmt::format("prepared-{}", input_size);
+  const PreparationLock lock(out.string() + ".lock");
   if (is_prepared(out)) {
     log << fmt::format("data: {} (prepared earlier)\n", out.string());
     return out.string();
@@ -39,6 +66,7 @@ std::string prepared_from_raw(const fs::path& raw, int input_size, std::size_t t
 // The synthetic tree, generated unless its record says that these very images are already there.
 void ensure_synthetic(const SyntheticDefault& s, std::ostream& log) {
   const fs::path record = fs::path(s.root) / "synthetic.json";
+  const PreparationLock lock(fs::path(s.root).string() + ".lock");
   const nlohmann::json wanted = {{"seed", s.seed}, {"sss", s.sss_images}, {"nss", s.nss_images}};
   if (fs::is_regular_file(record)) {
     std::ifstream in(record);

@@ -4,7 +4,9 @@
 
 #include <sstream>
 #include <string>
+#include <thread>
 #include <utility>
+#include <vector>
 
 #include "../base/tiny_nbmod_tree.h"
 #include "datasets/prepare.h"
@@ -53,6 +55,38 @@ TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
   EXPECT_NE(changed.str().find("generating 3 SSS + 4 NSS"), std::string::npos) << changed.str();
   EXPECT_EQ(files_in(dir / "synthetic/img/single-complex"), 4u);
   EXPECT_EQ(counts(prepared, "single-complex"), Counts(3, 1));
+}
+
+// The ranks of a data-parallel job on one machine resolve the same default at once: one generates and prepares,
+// the others wait for it and find the set ready.
+TEST(TrainingData, ProcessesResolvingAtOnceMakeTheSetOnce) {
+  const test::TempDir dir("training_data_at_once");
+  SyntheticDefault synthetic;
+  synthetic.root = dir / "synthetic";
+  synthetic.sss_images = 6;
+  synthetic.nss_images = 6;
+  synthetic.test_per_subset = 1;
+  std::vector<std::ostringstream> logs(3);
+  std::vector<std::string> results(3), errors(3);
+  std::vector<std::thread> ranks;
+  for (int r = 0; r < 3; ++r)
+    ranks.emplace_back([&, r] {
+      try {
+        results[r] = resolve_training_data("", 64, logs[r], synthetic);
+      } catch (const std::exception& e) {
+        errors[r] = e.what();
+      }
+    });
+  for (auto& t : ranks) t.join();
+  int generated = 0;
+  for (int r = 0; r < 3; ++r) {
+    EXPECT_EQ(errors[r], "") << r;
+    EXPECT_EQ(results[r], dir / "synthetic/prepared-64") << r;
+    generated += logs[r].str().find("generating") != std::string::npos;
+  }
+  EXPECT_EQ(generated, 1);
+  EXPECT_EQ(files_in(dir / "synthetic/img/single-complex"), 6u);
+  EXPECT_EQ(counts(results[0], "single-complex"), Counts(5, 1));
 }
 
 }  // namespace

@@ -1,10 +1,12 @@
 #pragma once
-// What the test suites share: where the test data and the configs are, fresh temporary folders, sweep
-// results built from counts, and grasps moved and turned.
+// What the test suites share: where the test data and the configs are, fresh temporary folders, a file's
+// bytes, sweep results built from counts, and grasps moved and turned.
 #include <unistd.h>
 
 #include <array>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "ragrasp/core/metric.h"
@@ -29,6 +31,14 @@ inline std::string fresh_temp_dir(const std::string& suite, const std::string& n
 }
 
 // A sweep result of `images` images with these counts of correct ones at each threshold.
+// The whole file as bytes (empty when it cannot be read).
+inline std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
 inline SweepResult sweep_counts(int images, std::array<int, 5> angle, std::array<int, 5> iou) {
   SweepResult r;
   r.images = images;

@@ -44,23 +44,15 @@ struct NullBuffer : std::streambuf {
   int overflow(int c) override { return c; }
 };
 
-// Joins the data-parallel job this process is a rank of, when the environment names one (a launcher set it):
-// its threads default to the cores shared among the machine's ranks, a GPU rank takes its local GPU, and the ranks
+// Joins the data-parallel job this process is a rank of (the environment names it: a launcher set it): its
+// threads default to the cores shared among the machine's ranks, a GPU rank takes its local GPU, and the ranks
 // other than 0 print only errors.
-void join_job(TrainArgs& args, const CLI::App& cmd, std::ostream& quiet) {
-  const std::optional<RankPlace> place = rank_place_from_environment();
-  if (!place) return;
-  if (std::getenv(kLaunchedRankVariable) == nullptr && (args.launch.nproc_per_node > 1 || args.launch.nnodes > 1))
-    throw std::runtime_error(
-        "train: the environment already names a data-parallel job (WORLD_SIZE or SLURM_NTASKS): an outside "
-        "launcher starts the ranks, so drop --nproc-per-node / --nnodes");
-  if (cmd.count("--threads") == 0)
-    args.settings.threads =
-        std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / place->local_world_size);
+void join_job(TrainArgs& args, const CLI::App& cmd, const RankPlace& place, std::ostream& quiet) {
+  if (cmd.count("--threads") == 0) args.settings.threads = std::max(1, hardware_threads() / place.local_world_size);
   if (args.settings.device.is_cuda())
-    args.settings.device = torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(place->local_rank));
-  args.settings.group = ProcessGroup::join(*place, std::chrono::seconds(args.dist_timeout_s), args.settings.device);
-  if (place->rank != 0) {
+    args.settings.device = torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(place.local_rank));
+  args.settings.group = ProcessGroup::join(place, std::chrono::seconds(args.dist_timeout_s), args.settings.device);
+  if (place.rank != 0) {
     args.settings.log = &quiet;
     args.settings.interactive = false;
   }
@@ -81,8 +73,15 @@ void print_cross_validation(const CrossValidationResult& r) {
 
 void run(TrainArgs& args, const CLI::App& cmd) {
   check_output_folder({"--out", args.settings.out_root}, {{"config", args.config}, {"--data", args.data}});
-  if (std::getenv(kLaunchedRankVariable) == nullptr && !rank_place_from_environment() &&
-      (args.launch.nproc_per_node > 1 || args.launch.nnodes > 1)) {
+  // --nproc-per-node / --nnodes ask this process to launch the ranks, unless it is one that was launched.
+  const std::optional<RankPlace> place = rank_place_from_environment();
+  const bool launches =
+      std::getenv(kLaunchedRankVariable) == nullptr && (args.launch.nproc_per_node > 1 || args.launch.nnodes > 1);
+  if (launches && place)
+    throw std::runtime_error(
+        "train: the environment already names a data-parallel job (WORLD_SIZE or SLURM_NTASKS): an outside "
+        "launcher starts the ranks, so drop --nproc-per-node / --nnodes");
+  if (launches) {
     if (!distributed_available()) throw DistributedError(kNoDistributedBackend);
     args.launch.timeout = std::chrono::seconds(args.dist_timeout_s);
     std::cout << std::flush;
@@ -93,7 +92,7 @@ void run(TrainArgs& args, const CLI::App& cmd) {
   args.settings.interactive = stdout_is_terminal();
   NullBuffer discard;
   std::ostream quiet(&discard);
-  join_job(args, cmd, quiet);
+  if (place) join_job(args, cmd, *place, quiet);
   std::ostream& out = args.settings.log ? *args.settings.log : std::cout;
   TrainResult result;
   if (!args.resume.empty()) {

@@ -94,8 +94,8 @@ std::vector<std::size_t> GraspBatches::epoch_order(int epoch) const {
 }
 
 Batch GraspBatches::build(std::size_t batch, int epoch, const std::vector<std::size_t>& order) const {
-  std::size_t begin = batch * options_.batch_size;
-  std::size_t end = std::min(order.size(), begin + options_.batch_size);
+  const std::size_t first = batch * options_.batch_size;
+  std::size_t begin = first, end = std::min(order.size(), first + options_.batch_size);
   Batch out;
   if (options_.shards > 1) {
     const std::size_t n = end - begin, shards = options_.shards, shard = options_.shard;
@@ -103,7 +103,7 @@ Batch GraspBatches::build(std::size_t batch, int epoch, const std::vector<std::s
     begin += shard * base + std::min(shard, extra);
     end = begin + base + (shard < extra ? 1 : 0);
     if (begin == end) {
-      begin = batch * options_.batch_size, end = begin + 1;
+      begin = first, end = first + 1;
       out.counted = false;
     }
   }

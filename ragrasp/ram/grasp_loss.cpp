@@ -27,10 +27,9 @@ LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, con
   const auto neg = 1 - pos;
   // Means as sums over a mask divided by the count, clamped to 1 so that an empty set gives 0, not NaN;
   // the batch's own counts need no host synchronisation.
-  const auto count = [&](double given, const torch::Tensor& mask) {
-    return counts ? torch::full({}, std::max(given, 1.0), pos.options()) : mask.sum().clamp_min(1);
-  };
-  const auto n_pos = count(counts ? counts->positives : 0, pos), n_neg = count(counts ? counts->negatives : 0, neg);
+  const auto given = [&](double n) { return torch::full({}, std::max(n, 1.0), pos.options()); };
+  const auto n_pos = counts ? given(counts->positives) : pos.sum().clamp_min(1);
+  const auto n_neg = counts ? given(counts->negatives) : neg.sum().clamp_min(1);
 
   // The confidence target of a positive is its label's weight: 1 for plain labels, less for the outer
   // grasps of weighted labels (ragrasp/core/label_weighting.h); 0 elsewhere.

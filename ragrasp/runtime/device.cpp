@@ -10,9 +10,9 @@
 
 namespace ragrasp {
 
-namespace {
-
 int hardware_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+namespace {
 
 int recorded_default_threads = 0;  // LibTorch's count before configure_torch_threads first changed it
 

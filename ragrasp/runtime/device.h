@@ -14,6 +14,8 @@ torch::Device default_device();
 torch::Device parse_device(const std::string& name);
 inline constexpr const char* kDeviceHelp = "auto (the GPU when there is one), cpu, cuda, cuda:N";
 
+// The machine's hardware threads (at least 1).
+int hardware_threads();
 // The most intra-op threads a command may ask for: 4 per hardware thread (more only oversubscribe the cores).
 int max_torch_threads();
 // Sets torch's intra-op threads: `threads` when positive, else one per hardware thread (LibTorch's own

@@ -6,6 +6,8 @@
 #include <map>
 #include <thread>
 
+#include "ragrasp/core/text.h"
+
 #ifdef RAGRASP_HAS_GLOO
 #include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
@@ -23,11 +25,10 @@ namespace {
 std::optional<int> env_int(const char* name, int low, int high) {
   const char* text = std::getenv(name);
   if (text == nullptr || *text == '\0') return std::nullopt;
-  char* end = nullptr;
-  const long value = std::strtol(text, &end, 10);
-  if (*end != '\0' || value < low || value > high)
+  int value = 0;
+  if (!parse_integer(text, value) || value < low || value > high)
     throw std::invalid_argument(fmt::format("{}={}: expected an integer from {} to {}", name, text, low, high));
-  return static_cast<int>(value);
+  return value;
 }
 
 std::string env_text(const char* name, const std::string& fallback) {
@@ -101,7 +102,7 @@ std::shared_ptr<gloo::transport::Device> gloo_device(const std::string& master_a
 }  // namespace
 
 std::shared_ptr<ProcessGroup> ProcessGroup::join(const RankPlace& place, std::chrono::seconds timeout,
-                                                 const torch::Device& device) {
+                                                 [[maybe_unused]] const torch::Device& device) {
   std::shared_ptr<ProcessGroup> group(new ProcessGroup(place, timeout));
   const std::string where = fmt::format("{}:{}", place.master_addr, place.master_port);
   const std::string me = fmt::format("rank {} of {}", place.rank, place.world_size);
@@ -151,7 +152,6 @@ std::shared_ptr<ProcessGroup> ProcessGroup::join(const RankPlace& place, std::ch
     throw DistributedError(
         fmt::format("{}: cannot connect to the other ranks: {}", me, cause.substr(0, cause.find('\n'))));
   }
-  (void)device;
   return group;
 }
 

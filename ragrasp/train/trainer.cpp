@@ -65,6 +65,9 @@ TestScore test_score(const MetricAccumulator& metric) {
           metric.subsets().empty() ? metric.overall() : metric.subset_mean(), metric.overall()};
 }
 
+// Rank 0 (or a process of its own) writes the run folder; the other ranks only compute.
+bool writes_run_folder(const TrainSettings& settings) { return !settings.group || settings.group->rank() == 0; }
+
 // One run in memory: what it trains on, its model and optimiser, and its history.
 class TrainingRun {
  public:
@@ -218,8 +221,7 @@ class TrainingRun {
   }
 
   ProcessGroup* group() const { return settings_.group.get(); }
-  // Rank 0 (or a process of its own) writes the run folder; the other ranks only compute.
-  bool writes() const { return !group() || group()->rank() == 0; }
+  bool writes() const { return writes_run_folder(settings_); }
 
   // Ranks that were given different configs or data would train different models under one name.
   void check_same_run_on_every_rank() {
@@ -288,18 +290,18 @@ class TrainingRun {
       if (!batch) break;
       const std::int64_t step = (epoch - 1) * static_cast<std::int64_t>(batches.batches()) + done_batches;
       StepLosses losses;
+      const auto where = [&] { return fmt::format("epoch {}, batch {}", epoch, done_batches + 1); };
       try {
         losses = step_->run(*batch, epoch, step);
       } catch (const DistributedError&) {
         throw;
       } catch (const c10::Error& e) {
         // With ranks, a failed collective inside backward (the Reducer's) surfaces as LibTorch's error.
-        if (group())
-          group()->fail(fmt::format("epoch {}, batch {}", epoch, done_batches + 1), e.what_without_backtrace());
+        if (group()) group()->fail(where(), e.what_without_backtrace());
         throw;
       } catch (const std::runtime_error& e) {
-        if (group()) group()->fail(fmt::format("epoch {}, batch {}", epoch, done_batches + 1), e.what());
-        throw std::runtime_error(fmt::format("epoch {}, batch {}: {}", epoch, done_batches + 1, e.what()));
+        if (group()) group()->fail(where(), e.what());
+        throw std::runtime_error(fmt::format("{}: {}", where(), e.what()));
       }
       if (group()) group()->completed_step(step + 1);
       const double n = losses.images;
@@ -438,7 +440,7 @@ TrainResult train_new_run(Config config, const RunRecord& record, const TrainSet
   config.model.anchor_h = info.anchor_h;
   TrainingRun run(config, record, settings, /*new_run=*/true);
   std::string dir = settings.run_folder;
-  if (!settings.group || settings.group->rank() == 0) {
+  if (writes_run_folder(settings)) {
     if (dir.empty()) {
       dir = create_run_folder(settings.out_root, config.model.name);
     } else if (!fs::create_directories(dir)) {
@@ -457,8 +459,7 @@ TrainResult resume_run(const std::string& run_dir, int epochs, const TrainSettin
   Config config = load_config(config_path);
   if (epochs > 0 && epochs != config.train.epochs) {
     config.train.epochs = epochs;
-    if (!settings.group || settings.group->rank() == 0)
-      write_file_atomically(config_path, config_to_yaml(config, kConfigComment));
+    if (writes_run_folder(settings)) write_file_atomically(config_path, config_to_yaml(config, kConfigComment));
   }
   TrainingRun run(config, read_run_record(run_dir), settings, /*new_run=*/false);
   run.restore(run_dir);

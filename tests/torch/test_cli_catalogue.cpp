@@ -67,13 +67,6 @@ struct Workspace {
   }
 };
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 std::string write(const std::string& path, const std::string& content) {
   std::ofstream(path, std::ios::binary) << content;
   return path;
@@ -309,7 +302,7 @@ std::vector<BadInput> catalogue() {
   row({"wrong-weights",
        "CheckpointWithFlippedBytes",
        [](W w, D d) {
-         std::string bytes = read_bytes(w.weights);
+         std::string bytes = test::read_file(w.weights);
          for (std::size_t i = bytes.size() / 2; i < bytes.size() / 2 + 4096; ++i)
            bytes[i] = static_cast<char>(~bytes[i]);
          return Invocation{"detect --config " + w.config + " --weights " + write(d + "/flipped.ckpt", bytes) +
@@ -485,14 +478,14 @@ TEST_P(Catalogue, RefusedClearlyAndNothingLost) {
   const std::string dir = test::fresh_temp_dir("catalogue", c.kind + "_" + c.name);
   const Invocation call = c.build(Workspace::get(), dir);
   std::map<std::string, std::string> before;
-  for (const std::string& file : call.unchanged) before[file] = read_bytes(file);
+  for (const std::string& file : call.unchanged) before[file] = test::read_file(file);
   const CliRun run = test::run_ragrasp(call.args, c.shell);
   EXPECT_EQ(run.code, c.code) << run.output;
   for (const std::string& word : c.words)
     EXPECT_NE(run.output.find(word), std::string::npos) << word << "\n" << run.output;
   for (const char* leak : {"Exception raised from", "terminate called", "Aborted", "what():"})
     EXPECT_EQ(run.output.find(leak), std::string::npos) << run.output;
-  for (const auto& [file, bytes] : before) EXPECT_EQ(read_bytes(file), bytes) << file << " changed";
+  for (const auto& [file, bytes] : before) EXPECT_EQ(test::read_file(file), bytes) << file << " changed";
   for (const auto& entry : fs::recursive_directory_iterator(dir))
     EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path() << " left behind";
   if (c.after) c.after(dir, run);

@@ -24,13 +24,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 TEST(CrossValidation, TwoObjectWiseFoldsOfTheCornellCropsEndWithAReport) {
   const std::string dir = test::fresh_temp_dir("cross_validation", "cornell");
   const std::string prepared = dir + "/cornell-64";
@@ -49,7 +42,7 @@ TEST(CrossValidation, TwoObjectWiseFoldsOfTheCornellCropsEndWithAReport) {
   EXPECT_NE(run.output.find("train: 2 folds, mean accuracy"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("best.ckpt is chosen on the validation images"), std::string::npos) << run.output;
 
-  const std::string md = read_text(folds + "/folds.md");
+  const std::string md = test::read_file(folds + "/folds.md");
   for (const char* part : {"# 2-fold cross-validation: TINY-RAGT/3", "object-wise folds (seed 42)",
                            "10 % validation share", "| 1 |", "| 2 |", "**Mean ± std**"})
     EXPECT_NE(md.find(part), std::string::npos) << part << "\n" << md;
@@ -88,7 +81,7 @@ TEST(CrossValidation, TwoObjectWiseFoldsOfTheCornellCropsEndWithAReport) {
   const test::CliRun again = test::run_ragrasp("train --resume " + folds);
   ASSERT_EQ(again.code, 0) << again.output;
   EXPECT_EQ(again.output.find("epoch 1/1"), std::string::npos) << "trained again:\n" << again.output;
-  EXPECT_EQ(read_text(folds + "/folds.md"), md);
+  EXPECT_EQ(test::read_file(folds + "/folds.md"), md);
 
   // The same model on every image of the set: a cross-dataset score is one command.
   const test::CliRun all = test::run_ragrasp("evaluate --checkpoint " + folds + "/fold-1 --data " + prepared +

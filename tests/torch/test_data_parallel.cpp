@@ -21,6 +21,7 @@
 #include "ragrasp/runtime/distributed.h"
 #include "ragrasp/runtime/launcher.h"
 #include "ragrasp/train/train_step.h"
+#include "test_support.h"
 #include "tiny_training_set.h"
 
 namespace ragrasp {
@@ -438,13 +439,6 @@ pid_t start_rank(int rank, int port, const std::string& args, const std::string&
   return pid;
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Ranks started with different configs stop before training, each saying which rank differs.
 TEST(DataParallelCli, RanksWithDifferentConfigsStopBeforeTraining) {
   if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
@@ -458,8 +452,8 @@ TEST(DataParallelCli, RanksWithDifferentConfigsStopBeforeTraining) {
   int status0 = 0, status1 = 0;
   waitpid(rank0, &status0, 0);
   waitpid(rank1, &status1, 0);
-  for (const auto& [status, log] :
-       {std::pair{status0, read_text(a.root + "/rank0.log")}, std::pair{status1, read_text(b.root + "/rank1.log")}}) {
+  for (const auto& [status, log] : {std::pair{status0, test::read_file(a.root + "/rank0.log")},
+                                    std::pair{status1, test::read_file(b.root + "/rank1.log")}}) {
     EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << log;
     EXPECT_NE(log.find("the config or data of rank(s) 1 differ from rank 0's"), std::string::npos) << log;
     EXPECT_EQ(log.find("epoch 1/"), std::string::npos) << log;
@@ -487,14 +481,14 @@ TEST(DataParallelCli, AKilledRankStopsTheOtherAndTheRunResumesOnOneRank) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   if (dir.empty()) kill(rank0, SIGKILL), kill(rank1, SIGKILL);
-  ASSERT_FALSE(dir.empty()) << read_text(job.root + "/rank0.log");
+  ASSERT_FALSE(dir.empty()) << test::read_file(job.root + "/rank0.log");
   kill(rank1, SIGKILL);
   const auto killed = std::chrono::steady_clock::now();
   int status = 0;
   waitpid(rank1, &status, 0);
   waitpid(rank0, &status, 0);
   const auto stopped_after = std::chrono::steady_clock::now() - killed;
-  const std::string log = read_text(job.root + "/rank0.log");
+  const std::string log = test::read_file(job.root + "/rank0.log");
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0) << log;
   EXPECT_LT(stopped_after, std::chrono::seconds(30)) << log;
   EXPECT_NE(log.find("rank 0 of 2: "), std::string::npos) << log;

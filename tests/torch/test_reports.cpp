@@ -27,13 +27,6 @@ using test::kConfigs;
 
 std::string temp_dir(const std::string& name) { return test::fresh_temp_dir("reports", name); }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 bool has_line(const std::string& text, const std::string& line) {
   return ("\n" + text).find("\n" + line + "\n") != std::string::npos;
 }
@@ -92,7 +85,7 @@ TEST(SweepReport, Table3RunsAndChartOfAMixedSweep) {
   const std::string dir = mixed_sweep();
   const auto models = write_sweep_report(dir, {});
   ASSERT_EQ(models.size(), 7u);
-  const std::string md = read_text(dir + "/report.md");
+  const std::string md = test::read_file(dir + "/report.md");
 
   EXPECT_TRUE(has_line(md, "# Sweep report: " + fs::path(dir).filename().string())) << md;
   EXPECT_TRUE(has_line(md,
@@ -152,7 +145,7 @@ TEST(SweepReport, SensitivityTablesOfSeveralModels) {
   const std::string dir = mixed_sweep();
   // As in the tsv, sanitised, and one that did not finish.
   write_sweep_report(dir, {"RAGT-3/3", "rast-9", "RARA-1"});
-  const std::string md = read_text(dir + "/report.md");
+  const std::string md = test::read_file(dir + "/report.md");
   const std::string angle =
       "## Sensitivity to the angle threshold (IoU >= 0.25; the paper's Tables 4 to 7)\n\n"
       "| Model | Subset | 30° | 25° | 20° | 15° | 10° |\n"
@@ -204,7 +197,7 @@ TEST(SweepReport, OneArchitectureIsOnePanel) {
   const cv::Mat chart = cv::imread(dir + "/accuracy_vs_anchors.png");
   EXPECT_EQ(chart.cols, 640);
   EXPECT_EQ(chart.rows, 420);
-  EXPECT_TRUE(has_line(read_text(dir + "/report.md"), "| RAGT-3/9 | 98.0 | 96.0 | 97.0 |"));
+  EXPECT_TRUE(has_line(test::read_file(dir + "/report.md"), "| RAGT-3/9 | 98.0 | 96.0 | 97.0 |"));
   fs::remove_all(dir);
 }
 
@@ -287,7 +280,7 @@ TEST(CliReport, SweepFromTheCommandLine) {
   const auto run = run_ragrasp("report sweep " + dir + " --sensitivity RAGT-3/3 --sensitivity RAGT-3/9");
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("RARA-1       failed   out of memory | killed"), std::string::npos) << run.output;
-  const std::string md = read_text(dir + "/report.md");
+  const std::string md = test::read_file(dir + "/report.md");
   EXPECT_TRUE(has_line(md, "| RAGT-3/9 | SSS | 98.0 | 97.0 | 96.0 | 94.0 | 80.0 |")) << md;
   EXPECT_TRUE(fs::exists(dir + "/accuracy_vs_anchors.png"));
 
@@ -308,7 +301,7 @@ TEST(CliReport, ModelsOfAConfigFolderWithBench) {
   const auto run = run_ragrasp("report models --config-dir " + dir + "/configs --bench " + dir + "/bench --out " + dir +
                                "/table2.md");
   ASSERT_EQ(run.code, 0) << run.output;
-  const std::string md = read_text(dir + "/table2.md");
+  const std::string md = test::read_file(dir + "/table2.md");
   // The paper's order: RARA before RAGT-3. RAGT-3/3 has the authors' 17,765,890 parameters.
   const auto rara = md.find("\n| RARA-3 | "), ragt = md.find("\n| RAGT-3/3 | 17.77 | ");
   ASSERT_NE(rara, std::string::npos) << md;

@@ -57,6 +57,7 @@
 //   json.dump(expected, open("python_checkpoints_expected.json", "w"), indent=1)
 #include "parity_weights.h"
 #include "ragrasp/io/state_dict_reader.h"
+#include "test_support.h"
 
 #include <caffe2/serialize/inline_container.h>
 #include <gtest/gtest.h>
@@ -84,13 +85,6 @@ nlohmann::ordered_json read_json(const std::string& path) {
   std::ifstream in(path);
   EXPECT_TRUE(in) << path;
   return nlohmann::ordered_json::parse(in);
-}
-
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 void write_bytes(const std::string& path, const std::string& bytes) { std::ofstream(path, std::ios::binary) << bytes; }
@@ -246,7 +240,7 @@ TEST(StateDictReader, WrappedStateDictNeedsItsKey) {
 }
 
 TEST(StateDictReader, TruncatedFilesGiveAnError) {
-  const std::string bytes = read_bytes(data_path("tiny_state_dict.pth"));
+  const std::string bytes = ragrasp::test::read_file(data_path("tiny_state_dict.pth"));
   ASSERT_EQ(bytes.size(), 2391u);
   TempDir dir;
   const std::string path = dir.file("truncated.pth");

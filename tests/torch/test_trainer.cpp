@@ -20,6 +20,7 @@
 #include "ragrasp/runtime/mixed_precision.h"
 #include "ragrasp/train/run_folder.h"
 #include "ragrasp/train/trainer.h"
+#include "test_support.h"
 #include "tiny_training_set.h"
 
 namespace ragrasp {
@@ -43,13 +44,6 @@ RunRecord tiny_record() {
   r.train_limit = 3;  // 6 training images: batches of 4 and 2
   r.test_limit = 1;
   return r;
-}
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 TEST(Trainer, LossFallsOverAFewStepsOnATinyBatch) {
@@ -108,7 +102,7 @@ void expect_same_final_weights(const std::string& straight, const std::string& r
 
 void expect_complete_run_folder(const fs::path& dir, const std::string& log) {
   EXPECT_EQ(dir.filename().string(), "tiny-ragt-3-1");
-  const std::string csv = read_text(dir / "epochs.csv");
+  const std::string csv = test::read_file(dir / "epochs.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "epoch,loss,loss_pos,loss_neg,loss_reg,sss_acc,nss_acc,mean_acc,images_per_s,seconds");
   const auto rows = read_epochs_csv(dir / "epochs.csv");
@@ -140,7 +134,7 @@ void expect_complete_run_folder(const fs::path& dir, const std::string& log) {
   EXPECT_TRUE(fs::is_regular_file(dir / "dataset.json"));
   EXPECT_EQ(read_run_record(dir.string()).train_limit, 3u);
 
-  const std::string md = read_text(dir / "results.md");
+  const std::string md = test::read_file(dir / "results.md");
   for (const char* part :
        {"| Model | SSS (%) | NSS (%) | Mean (%) |", "| TINY-RAGT/3 |", "## Angle sweep", "## IoU sweep"})
     EXPECT_NE(md.find(part), std::string::npos) << part << "\n" << md;
@@ -208,7 +202,7 @@ TEST(Trainer, AveragedBf16RunResumesExactly) {
     EXPECT_EQ(used.train.precision, Precision::kFloat32);
     EXPECT_NE(fallback.find("no bf16 instructions"), std::string::npos) << fallback;
     EXPECT_NE(log1.str().find("train.precision: " + fallback), std::string::npos) << log1.str();
-    EXPECT_NE(read_text(straight + "/results.md").find("Note: train.precision: " + fallback), std::string::npos);
+    EXPECT_NE(test::read_file(straight + "/results.md").find("Note: train.precision: " + fallback), std::string::npos);
   }
 
   auto average = build_model(used.model), raw = build_model(used.model), again = build_model(used.model);

@@ -25,14 +25,20 @@ Counts counts(const std::string& prepared, const std::string& subset) {
   return {c.at("train").images, c.at("test").images};
 }
 
-TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
-  const test::TempDir dir("training_data");
+// A small built-in default under `dir`, one test image per subset.
+SyntheticDefault small_default(const test::TempDir& dir, int sss, int nss) {
   SyntheticDefault synthetic;
   synthetic.root = dir / "synthetic";
-  synthetic.sss_images = 3;
-  synthetic.nss_images = 5;
+  synthetic.sss_images = sss;
+  synthetic.nss_images = nss;
   synthetic.test_per_subset = 1;
   synthetic.seed = 7;
+  return synthetic;
+}
+
+TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
+  const test::TempDir dir("training_data");
+  SyntheticDefault synthetic = small_default(dir, 3, 5);
 
   std::ostringstream first;
   const std::string prepared = resolve_training_data("", 64, first, synthetic);
@@ -61,11 +67,7 @@ TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
 // the others wait for it and find the set ready.
 TEST(TrainingData, ProcessesResolvingAtOnceMakeTheSetOnce) {
   const test::TempDir dir("training_data_at_once");
-  SyntheticDefault synthetic;
-  synthetic.root = dir / "synthetic";
-  synthetic.sss_images = 6;
-  synthetic.nss_images = 6;
-  synthetic.test_per_subset = 1;
+  const SyntheticDefault synthetic = small_default(dir, 6, 6);
   std::vector<std::ostringstream> logs(3);
   std::vector<std::string> results(3), errors(3);
   std::vector<std::thread> ranks;

@@ -151,12 +151,14 @@ cv::Mat pca_lighting(const cv::Mat& image, std::mt19937_64& rng, double std_dev)
   if (image.type() != CV_8UC3) throw std::invalid_argument("pca_lighting: expects an 8-bit 3-channel image");
   cv::Mat pixels;
   image.reshape(1, static_cast<int>(image.total())).convertTo(pixels, CV_64F);  // N x 3
+  // Per-channel means, then one standard deviation over all three centred channels: sqrt of the mean of the
+  // channels' variances (n denominator), the authors' sqrt(3 / sum(var)) scale factor.
   cv::Mat mean, stddev;
   cv::meanStdDev(image, mean, stddev);
-  for (int c = 0; c < 3; ++c) {
-    const double sd = stddev.at<double>(c) > 0 ? stddev.at<double>(c) : 1.0;  // a flat channel stays 0
-    pixels.col(c) = (pixels.col(c) - mean.at<double>(c)) / sd;
-  }
+  double variance = 0;
+  for (int c = 0; c < 3; ++c) variance += stddev.at<double>(c) * stddev.at<double>(c) / 3;
+  const double sd = variance > 0 ? std::sqrt(variance) : 1.0;  // a flat image stays 0
+  for (int c = 0; c < 3; ++c) pixels.col(c) = (pixels.col(c) - mean.at<double>(c)) / sd;
   cv::Mat covariance, column_mean;
   cv::calcCovarMatrix(pixels, covariance, column_mean, cv::COVAR_NORMAL | cv::COVAR_ROWS | cv::COVAR_SCALE);
   covariance *= static_cast<double>(pixels.rows) / std::max(1, pixels.rows - 1);  // n - 1, as numpy's cov
@@ -252,11 +254,13 @@ OfflineAugmentResult augment_offline(const std::string& prepared_root, const std
     create_folder(fs::path(out_root) / "images" / subset);
     create_folder(fs::path(out_root) / "labels" / subset);
   }
-  for (const auto* list : {&source.train, &source.test})
-    for (const PreparedSample& s : *list)
-      if (!s.depth_path.empty()) create_folder(fs::path(out_root) / "depth" / s.subset);
+  // Validation and test images are copied as they are: they are scored, not trained on.
+  std::vector<PreparedSample> scored = source.validation;
+  scored.insert(scored.end(), source.test.begin(), source.test.end());
+  for (const PreparedSample& s : source.all())
+    if (!s.depth_path.empty()) create_folder(fs::path(out_root) / "depth" / s.subset);
 
-  const long n_train = static_cast<long>(source.train.size()), n_test = static_cast<long>(source.test.size());
+  const long n_train = static_cast<long>(source.train.size()), n_test = static_cast<long>(scored.size());
   std::vector<std::string> errors(n_train + n_test);
   const int n_threads = threads > 0 ? threads : omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 2) num_threads(n_threads)
@@ -265,7 +269,7 @@ OfflineAugmentResult augment_offline(const std::string& prepared_root, const std
       if (i < n_train)
         augment_sample(source.train[i], out_root, config);
       else
-        copy_sample(source.test[i - n_train], out_root);
+        copy_sample(scored[i - n_train], out_root);
     } catch (const std::exception& e) {
       errors[i] = e.what();
     }

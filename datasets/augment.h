@@ -41,7 +41,8 @@ bool is_geometric(Transform t);
 // The label transforms of docs/method.md §2 (S = size), theta wrapped into [0, pi); photometric ones are identities.
 Grasp transform_grasp(const Grasp& g, Transform t, int size);
 
-// AlexNet-style PCA lighting on an 8-bit 3-channel image: standardise each channel, take the 3x3 covariance
+// AlexNet-style PCA lighting on an 8-bit 3-channel image, as the authors' PCA.py: subtract each channel's mean,
+// divide by one standard deviation of all three centred channels (not each channel's own), take the 3x3 covariance
 // (n - 1 denominator) and its eigen-decomposition, draw alpha_i ~ N(0, std_dev), add
 // 255 * sum_i eigvec_i * alpha_i * eigval_i to every pixel, round and clip to [0, 255].
 cv::Mat pca_lighting(const cv::Mat& image, std::mt19937_64& rng, double std_dev = 0.08);
@@ -102,9 +103,9 @@ struct OfflineAugmentResult {
 
 // Reads the prepared set at prepared_root and writes a complete prepared set at out_root: every training
 // image as it is plus one copy per step, named <stem>_<the transform's name> (labels and depth alongside), the
-// test images and labels copied unchanged, split.json listing the augmented training stems and the same
-// test stems, and dataset.json with the same anchors (rotations, flips and colour changes keep every w
-// and h, so the mean of the 8x set is the mean of the original). Each (image, step) draws from its own
+// validation and test images and labels copied unchanged, split.json listing the augmented training stems and
+// the same validation and test stems, and dataset.json with the same anchors (rotations, flips and colour changes keep
+// every w and h, so the mean of the 8x set is the mean of the original). Each (image, step) draws from its own
 // std::mt19937_64 seeded from config.seed, the subset and the stem, so the output does not depend on
 // the thread count. Throws std::runtime_error naming a file that cannot be read or written, and
 // std::invalid_argument when out_root is prepared_root.

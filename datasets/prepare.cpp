@@ -109,6 +109,7 @@ PrepareResult prepare_dataset(const std::string& raw_root, const std::string& ou
   split_options.seed = options.seed;
   split_options.test_per_subset = options.test_per_subset;
   split_options.test_share = options.test_share;
+  split_options.validation_share = options.validation_share;
   const Split split = make_split(stems, split_options);
 
   for (const std::string& subset : subsets) {
@@ -143,13 +144,16 @@ PrepareResult prepare_dataset(const std::string& raw_root, const std::string& ou
   std::size_t n_train = 0;
   for (long i = 0; i < n; ++i) {
     const NbmodSample& s = scan.samples[i];
-    const std::vector<std::string>& test = split.subsets.at(s.subset).test;
-    const bool is_test = std::binary_search(test.begin(), test.end(), s.stem);
-    SplitCounts& c = info.counts[s.subset][is_test ? "test" : "train"];
+    const SubsetSplit& lists = split.subsets.at(s.subset);
+    const auto holds = [&](const std::vector<std::string>& list) {
+      return std::binary_search(list.begin(), list.end(), s.stem);
+    };
+    const char* part = holds(lists.test) ? "test" : holds(lists.validation) ? "validation" : "train";
+    SplitCounts& c = info.counts[s.subset][part];
     ++c.images;
     c.grasps += model_grasps[i].size();
     info.grasps += model_grasps[i].size();
-    if (is_test) continue;
+    if (part != std::string("train")) continue;
     for (const Grasp& g : model_grasps[i]) {
       sum_w += g.w;
       sum_h += g.h;
@@ -237,8 +241,8 @@ PreparedDataset load_prepared(const std::string& root, const std::string& split_
     }
   }
   for (const auto& [subset, s] : set.split.subsets) {
-    for (const auto* list : {&s.train, &s.test}) {
-      std::vector<PreparedSample>& out = list == &s.train ? set.train : set.test;
+    for (const auto& [list, out] :
+         {std::pair{&s.train, &set.train}, std::pair{&s.validation, &set.validation}, std::pair{&s.test, &set.test}}) {
       for (const std::string& stem : *list) {
         PreparedSample sample{
             subset, stem, "", prepared_image_path(root, subset, stem), find_prepared_depth(root, subset, stem), {}, {}};
@@ -246,7 +250,7 @@ PreparedDataset load_prepared(const std::string& root, const std::string& split_
         if (!fs::is_regular_file(sample.image_path))
           throw std::runtime_error(fmt::format("{}: image named by the split is missing", sample.image_path));
         sample.grasps = read_txt_labels(prepared_label_path(root, subset, stem), &sample.centre_offsets);
-        out.push_back(std::move(sample));
+        out->push_back(std::move(sample));
       }
     }
   }
@@ -255,6 +259,7 @@ PreparedDataset load_prepared(const std::string& root, const std::string& split_
 
 std::vector<PreparedSample> PreparedDataset::all() const {
   std::vector<PreparedSample> out = train;
+  out.insert(out.end(), validation.begin(), validation.end());
   out.insert(out.end(), test.begin(), test.end());
   return out;
 }

@@ -8,7 +8,7 @@
 //                                 the raw depth (optional)
 //   labels/<subset>/<stem>.txt    the authors' TXT format, model-input pixels, w >= h, theta in [0, pi),
 //                                 and each grasp's centre offset when the raw labels have them
-//   split.json                    the seeded split (datasets/split.h)
+//   split.json                    the seeded train/validation/test split (datasets/split.h)
 //   objects.json                  {subset: {stem: object}}, when the data set says which object each image shows
 //   labels-drawn/<subset>_<stem>.png  a few prepared images with their labels drawn (PrepareOptions::draw)
 //   dataset.json                  input size, anchors, counts, skipped files; written last, so its
@@ -35,6 +35,8 @@ struct PrepareOptions {
   std::size_t test_per_subset = 500;
   // > 0: the test images are this share of each subset instead (Cornell and Jacquard have no fixed split).
   double test_share = 0;
+  // Of each subset's non-test images, held out as validation (datasets/split.h).
+  double validation_share = kDefaultValidationShare;
   std::uint64_t seed = 42;
   // The paper's accuracy tables use SSS and NSS only. Folder names or codes (SSS, NSS, MOS); MOS, when
   // listed, goes to training only.
@@ -55,7 +57,7 @@ struct SplitCounts {
 struct DatasetInfo {
   int input_size = 0;
   double anchor_w = 0, anchor_h = 0;  // mean w and h of the training labels, model-input pixels
-  std::map<std::string, std::map<std::string, SplitCounts>> counts;  // subset -> "train"/"test" -> counts
+  std::map<std::string, std::map<std::string, SplitCounts>> counts;  // subset -> "train"/"validation"/"test" -> counts
   std::size_t grasps = 0;                                            // over every split and subset
   std::string source;              // the raw root (or the prepared set an augmented one came from)
   std::string format;              // of the raw tree: nbmod, cornell or jacquard
@@ -90,8 +92,8 @@ struct PreparedDataset {
   std::string root;
   DatasetInfo info;
   Split split;
-  std::vector<PreparedSample> train, test;  // subsets in name order, stems sorted
-  std::vector<PreparedSample> all() const;  // train and test, in that order
+  std::vector<PreparedSample> train, validation, test;  // subsets in name order, stems sorted
+  std::vector<PreparedSample> all() const;              // train, validation and test, in that order
 };
 
 // Reads dataset.json, the split (split_path, or <root>/split.json when empty) and every label file it names.

@@ -30,9 +30,12 @@ void seeded_shuffle(std::vector<std::string>& items, std::mt19937_64& rng) {
 }
 
 Split make_split(const std::map<std::string, std::vector<std::string>>& stems_by_subset, const SplitOptions& options) {
+  if (!(options.validation_share >= 0 && options.validation_share < 1))
+    throw std::invalid_argument(fmt::format("split: validation share {} is not in [0, 1)", options.validation_share));
   Split split;
   split.seed = options.seed;
   split.test_per_subset = options.test_per_subset;
+  split.validation_share = options.validation_share;
   for (const auto& [subset, stems_in] : stems_by_subset) {
     std::vector<std::string> stems = stems_in;
     std::sort(stems.begin(), stems.end());
@@ -52,10 +55,17 @@ Split make_split(const std::map<std::string, std::vector<std::string>>& stems_by
             ? std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(options.test_share * stems.size())))
             : options.test_per_subset;
     const std::size_t n_test_kept = std::min(n_test, stems.size());
+    const std::size_t rest = stems.size() - n_test_kept;
+    const std::size_t n_validation =
+        options.validation_share > 0 && rest >= 2
+            ? std::clamp<std::size_t>(static_cast<std::size_t>(std::llround(options.validation_share * rest)), 1,
+                                      rest - 1)
+            : 0;
+    const auto validation_end = stems.begin() + n_test_kept + n_validation;
     out.test.assign(stems.begin(), stems.begin() + n_test_kept);
-    out.train.assign(stems.begin() + n_test_kept, stems.end());
-    std::sort(out.test.begin(), out.test.end());
-    std::sort(out.train.begin(), out.train.end());
+    out.validation.assign(stems.begin() + n_test_kept, validation_end);
+    out.train.assign(validation_end, stems.end());
+    for (auto* list : {&out.test, &out.validation, &out.train}) std::sort(list->begin(), list->end());
   }
   return split;
 }
@@ -64,11 +74,13 @@ void write_split(const std::string& path, const Split& split) {
   nlohmann::json j;
   j["seed"] = split.seed;
   j["test_per_subset"] = split.test_per_subset;
+  j["validation_share"] = split.validation_share;
   j["shuffle"] =
       "per subset: sorted stems, std::mt19937_64(seed), Fisher-Yates (ragrasp seeded_shuffle); "
-      "the first test_per_subset are the test set";
+      "the first test_per_subset are the test set, the next validation_share of the rest the validation set";
   nlohmann::json subsets = nlohmann::json::object();
-  for (const auto& [name, s] : split.subsets) subsets[name] = {{"train", s.train}, {"test", s.test}};
+  for (const auto& [name, s] : split.subsets)
+    subsets[name] = {{"train", s.train}, {"validation", s.validation}, {"test", s.test}};
   j["subsets"] = std::move(subsets);
   write_file_atomically(path, j.dump(1) + "\n");
 }
@@ -81,9 +93,11 @@ Split read_split(const std::string& path) {
     Split split;
     split.seed = j.at("seed").get<std::uint64_t>();
     split.test_per_subset = j.at("test_per_subset").get<std::size_t>();
+    split.validation_share = j.value("validation_share", 0.0);
     for (const auto& [name, s] : j.at("subsets").items()) {
       SubsetSplit& out = split.subsets[name];
       out.train = s.at("train").get<std::vector<std::string>>();
+      if (s.contains("validation")) out.validation = s.at("validation").get<std::vector<std::string>>();
       out.test = s.at("test").get<std::vector<std::string>>();
     }
     return split;

@@ -1,5 +1,8 @@
 #pragma once
-// The seeded train/test split (docs/method.md §2), written to a file so that a run can be repeated.
+// The seeded train/validation/test split (docs/method.md §2), written to a file so that a run can be
+// repeated. Validation is a share of each subset's training part that chooses a run's checkpoint, so that the
+// test images are looked at once, at the end. A split file without validation lists (an older two-way one)
+// reads with empty ones.
 // The shuffle is std::mt19937_64 (whose output the C++ standard fixes) driving a Fisher-Yates written
 // here, with a rejection-sampled bounded integer: std::shuffle and std::uniform_int_distribution are
 // implementation-defined, so they would give another split on another standard library.
@@ -12,12 +15,16 @@
 namespace ragrasp {
 
 struct SubsetSplit {
-  std::vector<std::string> train, test;  // stems, each list sorted
+  std::vector<std::string> train, validation, test;  // stems, disjoint, each list sorted
 };
+
+// The share of a subset's non-test images held out as validation by default.
+inline constexpr double kDefaultValidationShare = 0.05;
 
 struct Split {
   std::uint64_t seed = 42;
   std::size_t test_per_subset = 500;
+  double validation_share = 0;                 // of each subset's non-test images; 0: a two-way split
   std::map<std::string, SubsetSplit> subsets;  // by subset folder name
 };
 
@@ -25,6 +32,7 @@ struct SplitOptions {
   std::uint64_t seed = 42;
   std::size_t test_per_subset = 500;
   double test_share = 0;  // > 0: round(test_share * n) test images per subset instead (at least one)
+  double validation_share = kDefaultValidationShare;  // of the rest: round(share * rest), at least one
   // Subsets whose images all go to training: MOS is not part of the paper's test sets.
   std::vector<std::string> train_only = {"multi-object"};
 };
@@ -35,12 +43,16 @@ std::uint64_t uniform_below(std::mt19937_64& rng, std::uint64_t n);
 void seeded_shuffle(std::vector<std::string>& items, std::mt19937_64& rng);
 
 // For each subset: sort its stems, shuffle them with a fresh std::mt19937_64(seed) (so one subset's split
-// does not depend on which others are present), take the first min(test_per_subset, n) as test, the rest as
-// train (or with test_share, that share). Throws std::invalid_argument on a duplicate stem within a subset.
+// does not depend on which others are present), take the first min(test_per_subset, n) as test (or with
+// test_share, that share), the next round(validation_share * rest) as validation (at least one when the
+// share is above 0 and two or more are left), the rest as train; train_only subsets have no test or
+// validation. The test lists do not depend on validation_share. Throws std::invalid_argument on a duplicate
+// stem within a subset or a validation_share outside [0, 1).
 Split make_split(const std::map<std::string, std::vector<std::string>>& stems_by_subset,
                  const SplitOptions& options = {});
 
-// JSON: {"seed", "test_per_subset", "shuffle", "subsets": {name: {"train": [...], "test": [...]}}}.
+// JSON: {"seed", "test_per_subset", "validation_share", "shuffle",
+//        "subsets": {name: {"train": [...], "validation": [...], "test": [...]}}}.
 // Written atomically (temporary file, then rename).
 void write_split(const std::string& path, const Split& split);
 // Throws std::runtime_error naming the file and the problem.

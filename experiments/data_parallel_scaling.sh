@@ -33,7 +33,7 @@ for setting in "1 2" "2 1" "4 1"; do
   read -r ranks threads <<< "$setting"
   log="$work/train-$ranks-$threads.log"
   $bin train configs/quick/ragt-3-3.yaml --data "$data" --epochs 1 --train-limit "$limit" --test-limit 20 \
-    --detections 0 --validation-share 0.05 --threads "$threads" --nproc-per-node "$ranks" \
+    --detections 0 --threads "$threads" --nproc-per-node "$ranks" \
     --out "$work/runs-$ranks" > "$log" 2>&1
   speed=$(grep -o '[0-9.]* images/s' "$log" | head -1 | cut -d' ' -f1 || true)
   comm=$( (grep -o 'all-reduce [0-9]* ms per step ([0-9]* ms' "$log" || true) | head -1 | sed 's/all-reduce \([0-9]*\) ms per step (\([0-9]*\) ms/\1 (\2)/' || true)

@@ -18,10 +18,10 @@ torch::Tensor PatchAttentionImpl::forward(const torch::Tensor& x) {
 MobileViTTransformerImpl::MobileViTTransformerImpl(const MobileViTTransformerOptions& o) {
   pre_norm_mha = torch::nn::Sequential(torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.dim()})),
                                        PatchAttention(o.dim(), o.heads()), torch::nn::Dropout(o.dropout()));
-  pre_norm_ffn =
-      torch::nn::Sequential(torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.dim()})),
-                            torch::nn::Linear(o.dim(), o.ffn_dim()), torch::nn::SiLU(), torch::nn::Dropout(o.dropout()),
-                            torch::nn::Linear(o.ffn_dim(), o.dim()), torch::nn::Dropout(o.dropout()));
+  pre_norm_ffn = torch::nn::Sequential(torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.dim()})),
+                                       torch::nn::Linear(o.dim(), o.ffn_dim()), torch::nn::SiLU(),
+                                       torch::nn::Dropout(o.ffn_dropout()), torch::nn::Linear(o.ffn_dim(), o.dim()),
+                                       torch::nn::Dropout(o.dropout()));
   register_module("pre_norm_mha", pre_norm_mha);
   register_module("pre_norm_ffn", pre_norm_ffn);
 }

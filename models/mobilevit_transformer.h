@@ -1,7 +1,8 @@
 #pragma once
 // The transformer layer inside the MobileViT block, named as ml-cvnets names it:
 // `pre_norm_mha` = [LayerNorm, MultiHeadAttention(qkv_proj, out_proj), Dropout] and
-// `pre_norm_ffn` = [LayerNorm, Linear, SiLU, Dropout, Linear, Dropout], both residual.
+// `pre_norm_ffn` = [LayerNorm, Linear, SiLU, Dropout(ffn_dropout), Linear, Dropout], both residual. The
+// authors' ffn_dropout is 0 (ml-cvnets' model_config.py): the module stays, so the indices match theirs.
 #include <torch/torch.h>
 
 namespace ragrasp::models {
@@ -24,7 +25,8 @@ struct MobileViTTransformerOptions {
   TORCH_ARG(int64_t, dim);
   TORCH_ARG(int64_t, ffn_dim);
   TORCH_ARG(int64_t, heads) = 4;
-  TORCH_ARG(double, dropout) = 0.1;
+  TORCH_ARG(double, dropout) = 0.1;      // after attention and after the feed-forward block
+  TORCH_ARG(double, ffn_dropout) = 0.0;  // between the feed-forward block's two linear layers
 };
 
 class MobileViTTransformerImpl : public torch::nn::Module {

@@ -1,16 +1,11 @@
 #!/usr/bin/env bash
 # The main job on the built-in default: set up, generate synthetic NBMOD scenes (600 SSS + 1,600 NSS, 100 of
-# each held out as the test set), train RAGT-3/3 from scratch with the short-run recipe of
-# configs/quick/ragt-3-3.yaml (192 px, 7 epochs; docs/recipes.md) on 95 % of the training images, choose
-# best.ckpt on the other 5 % (validation), score the test images once for best.ckpt and last.ckpt, and leave
-# the run folder under runs/. Extra arguments go to `ragrasp train` (e.g. --epochs 4, --resume runs/ragt-3-3-1;
-# a resumed run keeps its own split).
+# each held out as the test set and 5 % of the rest as the validation set), train RAGT-3/3 from scratch with
+# the short-run recipe of configs/quick/ragt-3-3.yaml (192 px, 7 epochs; docs/recipes.md), choose best.ckpt on
+# the validation images, score the test images once for best.ckpt and last.ckpt, and leave the run folder
+# under runs/. Extra arguments go to `ragrasp train` (e.g. --epochs 4, --resume runs/ragt-3-3-1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 build/ragrasp info configs/quick/ragt-3-3.yaml
-validation=(--validation-share 0.05)
-for arg in "$@"; do
-  [ "$arg" != --resume ] || validation=()
-done
-build/ragrasp train configs/quick/ragt-3-3.yaml "${validation[@]}" "$@"
+build/ragrasp train configs/quick/ragt-3-3.yaml "$@"

@@ -28,8 +28,10 @@ train:
   assignment: nearest
   ema_decay: 0.998
   precision: bf16   # on a CPU without AVX512-BF16 the trainer says so and stays in fp32
+  epoch_views: one  # one view per image drawn online: 8x the epochs of the authors' 8 views in the same steps
   optimizer:
     lr: 3.0e-4
+    beta2: 0.99     # as the recipe was measured
     clip_grad_norm: 10
   schedule:
     decay: cosine

@@ -25,17 +25,17 @@ struct PrepareArgs {
 constexpr double kDefaultTestShare = 0.1;
 
 void print_summary(const DatasetInfo& info) {
-  std::cout << fmt::format("| {:<16} | {:>12} | {:>12} | {:>11} | {:>11} |\n", "subset", "train images", "train grasps",
-                           "test images", "test grasps");
-  std::cout << "|------------------|--------------|--------------|-------------|-------------|\n";
+  std::cout << fmt::format("| {:<16} | {:>12} | {:>12} | {:>17} | {:>11} | {:>11} |\n", "subset", "train images",
+                           "train grasps", "validation images", "test images", "test grasps");
+  std::cout << "|------------------|--------------|--------------|-------------------|-------------|-------------|\n";
   for (const auto& [subset, splits] : info.counts) {
     const auto count = [&splits = splits](const char* split) {
       const auto it = splits.find(split);
       return it == splits.end() ? SplitCounts{} : it->second;
     };
-    const SplitCounts train = count("train"), test = count("test");
-    std::cout << fmt::format("| {:<16} | {:>12} | {:>12} | {:>11} | {:>11} |\n", subset, train.images, train.grasps,
-                             test.images, test.grasps);
+    const SplitCounts train = count("train"), validation = count("validation"), test = count("test");
+    std::cout << fmt::format("| {:<16} | {:>12} | {:>12} | {:>17} | {:>11} | {:>11} |\n", subset, train.images,
+                             train.grasps, validation.images, test.images, test.grasps);
   }
   std::cout << fmt::format("anchor w {:.3f} h {:.3f} (mean of the training labels, {} px input); {} grasps in all\n",
                            info.anchor_w, info.anchor_h, info.input_size, info.grasps);
@@ -80,6 +80,10 @@ void add_prepare_command(CLI::App& app) {
   cmd->add_option("--test-share", args->options.test_share,
                   "The test images as this share of each subset instead (Cornell, Jacquard: 0.1 by default)")
       ->check(in_range(0, 0.99));
+  cmd->add_option("--validation-share", args->options.validation_share,
+                  "Of each subset's non-test images, the share held out as validation (chooses best.ckpt)")
+      ->check(in_range(0, 0.99))
+      ->capture_default_str();
   cmd->add_option("--seed", args->options.seed, "Split seed (>= 0)")->check(at_least(0))->capture_default_str();
   cmd->add_option("--subsets", args->options.subsets, "Subset folders or codes SSS, NSS, MOS, comma separated")
       ->delimiter(',')

@@ -32,7 +32,8 @@ struct TrainArgs {
   int folds = 0;
   std::string split = name_of(FoldSplit::kImage);
   std::uint64_t split_seed = 42;
-  double validation_share = 0;
+  double validation_share = kPreparedValidation;
+  std::string pretrained;
   DeviceFlags runtime;
   TrainSettings settings;
   LaunchPlan launch;
@@ -98,7 +99,7 @@ void run(TrainArgs& args, const CLI::App& cmd) {
   if (!args.resume.empty()) {
     // A run's data, limits, sizes and augmentation are fixed when it starts; only its length may change.
     for (const char* fixed : {"--data", "--input-size", "--batch-size", "--train-limit", "--test-limit", "--augment",
-                              "--folds", "--split", "--split-seed", "--validation-share"})
+                              "--folds", "--split", "--split-seed", "--validation-share", "--pretrained"})
       if (cmd.count(fixed) > 0)
         throw std::runtime_error(fmt::format("train: {} cannot change on --resume (the run folder fixes it)", fixed));
     if (!args.config.empty()) {
@@ -120,6 +121,7 @@ void run(TrainArgs& args, const CLI::App& cmd) {
     if (args.epochs > 0) config.train.epochs = args.epochs;
     if (args.input_size > 0) config.model.input_size = args.input_size;
     if (args.batch_size > 0) config.train.batch_size = args.batch_size;
+    if (!args.pretrained.empty()) config.model.pretrained = args.pretrained;
     RunRecord record;
     record.data = resolve_training_data(args.data, config.model.input_size, out);
     record.train_limit = args.train_limit;
@@ -139,10 +141,6 @@ void run(TrainArgs& args, const CLI::App& cmd) {
       plan.split = parse_choice<FoldSplit>(args.split, "--split");
       plan.seed = args.split_seed;
       plan.validation_share = cmd.count("--validation-share") > 0 ? args.validation_share : kFoldValidationShare;
-      if (!(plan.validation_share > 0))
-        throw std::runtime_error(
-            "train: a cross-validation chooses each fold's checkpoint on validation: give a "
-            "--validation-share above 0");
       print_cross_validation(cross_validate(config, record, plan, args.settings));
       return;
     }
@@ -186,9 +184,12 @@ void add_train_command(CLI::App& app) {
       ->check(at_least(0))
       ->capture_default_str();
   cmd->add_option("--validation-share", args->validation_share,
-                  "Hold out this share of the training images to choose best.ckpt on (0: the test images choose it; "
-                  "--folds: 0.1 by default)")
-      ->check(in_range(0, 0.5));
+                  "Choose best.ckpt on this share of the set's non-test images instead of the prepared validation "
+                  "split (--folds: of each fold's training part, 0.1 by default)")
+      ->check(CLI::Range(0.001, 0.5));
+  cmd->add_option("--pretrained", args->pretrained,
+                  "Start the backbone from Apple's ImageNet MobileViT-S checkpoint (sets model.pretrained)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--train-limit", args->train_limit, "At most N training images per subset (0: all)")
       ->check(at_least(0));
   cmd->add_option("--test-limit", args->test_limit, "At most N test images per subset (0: all)")->check(at_least(0));

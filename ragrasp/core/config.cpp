@@ -59,6 +59,7 @@ void visit_train(V& v, TrainConfig& t) {
   v.choice("precision", t.precision);
   v.value("fp32_epochs", t.fp32_epochs, non_negative<int>(), "a number of epochs >= 0");
   v.choice("assignment", t.assignment);
+  v.choice("epoch_views", t.epoch_views);
   v.value("sync_batchnorm", t.sync_batchnorm, Check<bool>(), "");
   v.section("optimizer", [&](V& o) {
     o.value("lr", t.optimizer.lr, positive<double>(), "a positive learning rate");

@@ -33,9 +33,20 @@ constexpr std::array<Choice<Architecture>, 4> choice_names(Architecture) {
 }
 
 // The initial weights of a fresh build (models/initialisation.h).
-enum class Initialisation { kPytorch, kZeroResidual };
-constexpr std::array<Choice<Initialisation>, 2> choice_names(Initialisation) {
-  return {{{Initialisation::kPytorch, "pytorch"}, {Initialisation::kZeroResidual, "zero_residual"}}};
+enum class Initialisation { kPytorch, kAuthors, kZeroResidual };
+constexpr std::array<Choice<Initialisation>, 3> choice_names(Initialisation) {
+  return {{{Initialisation::kPytorch, "pytorch"},
+           {Initialisation::kAuthors, "authors"},
+           {Initialisation::kZeroResidual, "zero_residual"}}};
+}
+
+// What an epoch of online augmentation holds (ragrasp/io/grasp_batches.h): every training image in all eight
+// of the authors' views (as it is and its seven transforms: the sample count and transforms of an epoch over
+// their offline 8x set), or each image once in one view drawn at random (the same distribution, 1/8 of the
+// steps).
+enum class EpochViews { kAll, kOne };
+constexpr std::array<Choice<EpochViews>, 2> choice_names(EpochViews) {
+  return {{{EpochViews::kAll, "all"}, {EpochViews::kOne, "one"}}};
 }
 
 // Which label an anchor learns when several fall on it (the same cell and angle bin): the last in file order
@@ -72,7 +83,8 @@ inline constexpr int kMaxBatchSize = 4096;
 // NBMOD's anchor size at 416 px: the mean w and h of the authors' training labels (docs/method.md §3). A
 // prepared set records its own, which a training run uses instead.
 inline constexpr double kNbmodAnchorW = 85.72, kNbmodAnchorH = 19.15;
-// Dropout after the transformers' attention and feed-forward blocks (docs/method.md §6).
+// Dropout after the transformers' attention and feed-forward blocks (docs/method.md §6). The MobileViT
+// transformer has none between its feed-forward layers (ml-cvnets' ffn_dropout 0) nor on its attention weights.
 inline constexpr double kAuthorsDropout = 0.1;
 
 // Head widths by architecture (docs/method.md §6): RAGT-3's and RAST's are the authors'; the ones the paper
@@ -82,7 +94,7 @@ struct RagtWidths {
   int downsample2_hidden, downsample2_out, width, ffn_dim;
 };
 inline constexpr RagtWidths kRagt3Widths{192, 128, 120, 240, 160, 240, 480};
-inline constexpr RagtWidths kRagt2Widths{0, 0, 0, 256, 160, 304, 608};
+inline constexpr RagtWidths kRagt2Widths{0, 0, 0, 304, 256, 240, 480};
 inline constexpr int kRastFfnDim = 432;
 struct RaraWidths {
   int attention_hidden, sppf_pooled, sppf_fuse_kernel;
@@ -97,7 +109,7 @@ struct ModelConfig {
   int input_size = kPaperInputSize;                           // a multiple of 32
   double dropout = kAuthorsDropout;
   std::string pretrained;  // ImageNet MobileViT-S checkpoint for the backbone, optional
-  Initialisation init = Initialisation::kPytorch;
+  Initialisation init = Initialisation::kAuthors;
   std::map<std::string, int> head;  // architecture-specific widths: the keys of head_defaults(architecture)
 };
 
@@ -106,8 +118,9 @@ struct LossWeights {
   double pos = 2.0, neg = 0.024, reg = 10.0;
 };
 
+// The authors' AdamW: torch's defaults (the paper's text prints beta2 0.99; docs/method.md §8).
 struct OptimizerConfig {
-  double lr = 1e-3, beta1 = 0.9, beta2 = 0.99, eps = 1e-8, weight_decay = 0.01;
+  double lr = 1e-3, beta1 = 0.9, beta2 = 0.999, eps = 1e-8, weight_decay = 0.01;
   double clip_grad_norm = 0;  // > 0: the gradients' global L2 norm is clipped to this before each step
 };
 
@@ -128,6 +141,7 @@ struct TrainConfig {
   int fp32_epochs = 0;
   LabelWeighting label_weights;  // off unless the config turns it on
   LabelAssignment assignment = LabelAssignment::kLast;
+  EpochViews epoch_views = EpochViews::kAll;  // with online augmentation
   // Data-parallel runs: BatchNorm normalises with the statistics of the whole global batch (reduced across the
   // ranks) instead of each rank's share.
   bool sync_batchnorm = false;

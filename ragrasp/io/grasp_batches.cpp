@@ -44,9 +44,11 @@ std::mt19937_64 sample_rng(std::uint64_t seed, int epoch, std::size_t index) {
   return std::mt19937_64(mix(epoch_seed(seed, epoch) ^ mix(static_cast<std::uint64_t>(index) + 1)));
 }
 
-AugmentSample load_sample(const PreparedSample& sample, const AugmentConfig* augment, std::mt19937_64& rng) {
+AugmentSample load_sample(const PreparedSample& sample, const AugmentConfig* augment, std::mt19937_64& rng, int view) {
   AugmentSample s{read_image(sample.image_path), cv::Mat(), sample.grasps, sample.centre_offsets};
-  return augment ? augment_online(s, *augment, rng) : s;
+  if (!augment) return s;
+  if (view == 0) return augment_online(s, *augment, rng);
+  return apply_transform(s, augment->steps.at(static_cast<std::size_t>(view - 1)).transform, rng, *augment);
 }
 
 // One epoch in flight: batch b is prepared by whichever worker takes it and handed out in order.
@@ -77,13 +79,19 @@ GraspBatches::GraspBatches(std::vector<PreparedSample> samples, BatchOptions opt
 
 GraspBatches::~GraspBatches() { stop(); }
 
+int GraspBatches::views() const {
+  return options_.augment && options_.all_views ? 1 + static_cast<int>(options_.augment->steps.size()) : 1;
+}
+
+std::size_t GraspBatches::items() const { return samples_.size() * static_cast<std::size_t>(views()); }
+
 std::size_t GraspBatches::batches() const {
   const auto b = static_cast<std::size_t>(options_.batch_size);
-  return (samples_.size() + b - 1) / b;
+  return (items() + b - 1) / b;
 }
 
 std::vector<std::size_t> GraspBatches::epoch_order(int epoch) const {
-  std::vector<std::size_t> order(samples_.size());
+  std::vector<std::size_t> order(items());
   std::iota(order.begin(), order.end(), std::size_t{0});
   if (options_.shuffle) {
     // Fisher-Yates with split.h's portable bounded integer: the same order on every standard library.
@@ -107,10 +115,15 @@ Batch GraspBatches::build(std::size_t batch, int epoch, const std::vector<std::s
       out.counted = false;
     }
   }
+  const auto views = static_cast<std::size_t>(this->views());
   for (std::size_t i = begin; i < end; ++i) {
-    const std::size_t index = order[i];
-    auto rng = sample_rng(options_.seed, epoch, index);
-    AugmentSample s = load_sample(samples_[index], options_.augment ? &*options_.augment : nullptr, rng);
+    const std::size_t item = order[i], index = item / views;
+    // With all views, view 0 is the image as stored (no online draw).
+    const int view = static_cast<int>(item % views);
+    auto rng = sample_rng(options_.seed, epoch, item);
+    AugmentSample s = views > 1 && view == 0
+                          ? load_sample(samples_[index], nullptr, rng)
+                          : load_sample(samples_[index], options_.augment ? &*options_.augment : nullptr, rng, view);
     if (!out.images.defined()) {
       if (s.image.rows != s.image.cols)
         throw std::runtime_error(fmt::format("{}: {}x{} image, expected a square model input",
@@ -124,6 +137,7 @@ Batch GraspBatches::build(std::size_t batch, int epoch, const std::vector<std::s
     out.labels.push_back(std::move(s.grasps));
     out.centre_offsets.push_back(std::move(s.centre_offsets));
     out.indices.push_back(index);
+    out.views.push_back(view);
   }
   return out;
 }

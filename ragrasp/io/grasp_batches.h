@@ -3,9 +3,12 @@
 // image tensors [B, 3, S, S] (RGB, float in [0, 1]) and their labels (model-input pixels). Images are
 // decoded, augmented online and converted on worker threads, a few batches ahead of the consumer.
 //
+// An epoch holds each sample once (augmented online by one drawn step), or, with `all_views`, each sample in
+// every one of its views: as stored, then once per augmentation step (the authors' offline 8x set, online).
+//
 // The result does not depend on the number of workers or on thread timing: an epoch's order is drawn
-// from (seed, epoch), and each sample's augmentation from its own generator seeded from
-// (seed, epoch, sample index), so the same batches come out in the same order either way.
+// from (seed, epoch), and each item's augmentation from its own generator seeded from
+// (seed, epoch, item index), so the same batches come out in the same order either way.
 #include <torch/torch.h>
 
 #include <cstdint>
@@ -24,6 +27,7 @@ struct Batch {
   std::vector<std::vector<Grasp>> labels;           // per image, model-input pixels
   std::vector<std::vector<double>> centre_offsets;  // per image: one per label, or empty when the set has none
   std::vector<std::size_t> indices;                 // each image's index among the pipeline's samples
+  std::vector<int> views;                           // each image's view: 0 as stored, v the v-th step's transform
   // False for a data-parallel rank whose share of a short last batch is empty: it holds a stand-in image (the
   // batch's first) so that the rank runs the step with the others, and its loss must count zero.
   bool counted = true;
@@ -33,6 +37,9 @@ struct BatchOptions {
   int batch_size = 8;
   bool shuffle = true;                   // a new seeded order every epoch; else the samples' order
   std::optional<AugmentConfig> augment;  // online augmentation (mode ignored); none: images as stored
+  // With `augment`: every sample in all 1 + steps views each epoch (each step's transform applied, its
+  // probability ignored), instead of one drawn view.
+  bool all_views = false;
   std::uint64_t seed = 42;
   int workers = 1;   // threads that decode and augment
   int prefetch = 2;  // batches a worker may prepare ahead of the consumer
@@ -51,8 +58,10 @@ std::uint64_t epoch_seed(std::uint64_t seed, int epoch);
 // The generator of one sample's augmentation in one epoch.
 std::mt19937_64 sample_rng(std::uint64_t seed, int epoch, std::size_t index);
 
-// Decodes one sample's image (8-bit BGR) and labels, then augments them when `augment` is given.
-AugmentSample load_sample(const PreparedSample& sample, const AugmentConfig* augment, std::mt19937_64& rng);
+// Decodes one sample's image (8-bit BGR) and labels, then augments them when `augment` is given: view 0 by
+// one step drawn online, view v > 0 by the v-th step's transform.
+AugmentSample load_sample(const PreparedSample& sample, const AugmentConfig* augment, std::mt19937_64& rng,
+                          int view = 0);
 
 class GraspBatches {
  public:
@@ -63,9 +72,11 @@ class GraspBatches {
   GraspBatches& operator=(const GraspBatches&) = delete;
 
   std::size_t samples() const { return samples_.size(); }
+  int views() const;            // per sample and epoch
+  std::size_t items() const;    // images per epoch: samples() * views()
   std::size_t batches() const;  // per epoch; the last batch may be smaller
 
-  // The order of one epoch: a permutation of the sample indices.
+  // The order of one epoch: a permutation of the items, item i being view i % views() of sample i / views().
   std::vector<std::size_t> epoch_order(int epoch) const;
 
   // Starts preparing the batches of an epoch (stopping any epoch still running).

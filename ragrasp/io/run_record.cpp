@@ -17,6 +17,7 @@ void write_run_record(const std::string& run_dir, const RunRecord& r) {
                                  {"test_limit", r.test_limit},
                                  {"augment", r.augment}};
   if (!r.precision_fallback.empty()) json["precision_fallback"] = r.precision_fallback;
+  if (!r.weights_start.empty()) json["weights_start"] = r.weights_start;
   json["validation_share"] = r.validation_share;
   json["split_seed"] = r.split_seed;
   if (r.folds > 0) json.update({{"folds", r.folds}, {"fold", r.fold}, {"fold_split", r.fold_split}});
@@ -34,6 +35,7 @@ RunRecord read_run_record(const std::string& run_dir) {
     r.test_limit = json.at("test_limit").get<std::size_t>();
     r.augment = json.at("augment").get<bool>();
     r.precision_fallback = json.value("precision_fallback", "");
+    r.weights_start = json.value("weights_start", "");
     r.folds = json.value("folds", 0);
     r.fold = json.value("fold", 0);
     r.fold_split = json.value("fold_split", "image");

@@ -8,6 +8,8 @@
 
 namespace ragrasp {
 
+inline constexpr double kPreparedValidation = -1;
+
 struct RunRecord {
   std::string data;                             // the prepared set, an absolute path
   std::size_t train_limit = 0, test_limit = 0;  // images per subset; 0: all
@@ -16,13 +18,17 @@ struct RunRecord {
   // the whole set, split by `fold_split` (image or object), and trains on the others.
   int folds = 0, fold = 0;
   std::string fold_split = "image";
-  // > 0: this share of the training images (seeded by split_seed) is held out as validation, which picks
-  // best.ckpt; 0: the test images pick it (the paper's practice; the run's results say so).
-  double validation_share = 0;
+  // What picks best.ckpt (ragrasp/io/run_split.h). kPreparedValidation: the prepared split's validation
+  // images (a set without them: kDefaultValidationShare of its training part); > 0: this share of the set's
+  // non-test images (of the fold's training part in a cross-validation), seeded by split_seed; 0: the test
+  // images (runs from before validation splits; their results say so).
+  double validation_share = kPreparedValidation;
   std::uint64_t split_seed = 42;  // of the folds and of the validation share
   // Why the run trains in another precision than its config asked for (ragrasp/runtime/mixed_precision.h:
   // precision_for); empty when it does not.
   std::string precision_fallback;
+  // How the weights started: from scratch with model.init, or model.pretrained's file and what it held.
+  std::string weights_start;
 };
 
 void write_run_record(const std::string& run_dir, const RunRecord& record);

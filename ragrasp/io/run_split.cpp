@@ -13,11 +13,28 @@ namespace {
 
 std::string sample_name(const PreparedSample& s) { return s.subset + "/" + s.stem; }
 
+// Moves a seeded share of `train` into `validation`.
+void hold_out(std::vector<PreparedSample>& train, std::vector<PreparedSample>& validation, double share,
+              std::uint64_t seed) {
+  std::vector<std::string> names;
+  for (const PreparedSample& s : train) names.push_back(sample_name(s));
+  const std::vector<std::size_t> held = pick_share(names, share, seed);
+  std::vector<PreparedSample> kept;
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < train.size(); ++i) {
+    const bool held_out = next < held.size() && held[next] == i;
+    (held_out ? validation : kept).push_back(train[i]);
+    next += held_out;
+  }
+  train = std::move(kept);
+}
+
 }  // namespace
 
 RunSplit split_for_run(const PreparedDataset& set, const RunRecord& record) {
   RunSplit out;
   std::vector<PreparedSample> train, test;
+  double carve = record.validation_share;  // > 0: the share of `train` to hold out
   if (record.folds > 0) {
     const std::vector<PreparedSample> all = set.all();
     std::vector<std::string> names, objects;
@@ -25,30 +42,39 @@ RunSplit split_for_run(const PreparedDataset& set, const RunRecord& record) {
     const std::vector<int> fold = assign_folds(
         names, objects, record.folds, parse_choice<FoldSplit>(record.fold_split, "fold split"), record.split_seed);
     for (std::size_t i = 0; i < all.size(); ++i) (fold[i] == record.fold - 1 ? test : train).push_back(all[i]);
+    if (carve < 0) carve = kDefaultValidationShare;
   } else {
     train = set.train;
     test = set.test;
+    // An explicit share is carved from all the set's non-test images.
+    if (carve > 0) train.insert(train.end(), set.validation.begin(), set.validation.end());
   }
   train = first_per_subset(train, record.train_limit);
   test = first_per_subset(test, record.test_limit);
-  if (record.validation_share > 0) {
-    std::vector<std::string> names;
-    for (const PreparedSample& s : train) names.push_back(sample_name(s));
-    const std::vector<std::size_t> held = pick_share(names, record.validation_share, record.split_seed);
-    std::size_t next = 0;
-    for (std::size_t i = 0; i < train.size(); ++i) {
-      const bool validation = next < held.size() && held[next] == i;
-      (validation ? out.validation : out.train).push_back(train[i]);
-      next += validation;
-    }
+  if (carve < 0 && !set.validation.empty()) {
+    out.train = std::move(train);
+    out.validation = set.validation;
+    out.selection =
+        fmt::format("the validation images of the prepared split ({}, a {:g} % share), never the test images",
+                    out.validation.size(), 100 * set.split.validation_share);
+  } else if (carve < 0) {
+    out.train = std::move(train);
+    hold_out(out.train, out.validation, kDefaultValidationShare, record.split_seed);
+    out.selection = fmt::format(
+        "validation images carved from the training part ({}, a {:g} % share seeded {}), never the test images: the "
+        "set's split.json is an older two-way split without validation lists",
+        out.validation.size(), 100 * kDefaultValidationShare, record.split_seed);
+  } else if (carve > 0) {
+    out.train = std::move(train);
+    hold_out(out.train, out.validation, carve, record.split_seed);
     out.selection =
         fmt::format("the validation images ({} of the training part, a {:g} % share seeded {}), never the test images",
-                    out.validation.size(), 100 * record.validation_share, record.split_seed);
+                    out.validation.size(), 100 * carve, record.split_seed);
   } else {
     out.train = std::move(train);
     out.validation = test;
     out.validation_is_test = true;
-    out.selection = "the test images themselves (no validation share): an optimistic choice";
+    out.selection = "the test images themselves (a run from before validation splits): an optimistic choice";
   }
   out.test = std::move(test);
   const std::string where =

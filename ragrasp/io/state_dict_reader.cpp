@@ -468,6 +468,11 @@ class Unpickler {
       check_view(*tensor);
       return tensor;
     }
+    // LibTorch's torch::pickle_save tags a typed dict with its TorchScript type: the dict itself.
+    if (name == "torch.jit._pickle.restore_type_tag") {
+      if (args.size() != 2) error("restore_type_tag with " + std::to_string(args.size()) + " arguments");
+      return args[0];
+    }
     if (name == "torch._utils._rebuild_parameter") {  // (data, requires_grad, backward_hooks)
       if (args.size() != 3) error("_rebuild_parameter with " + std::to_string(args.size()) + " arguments");
       auto data = std::get_if<std::shared_ptr<TensorRef>>(&args[0]);

@@ -1,4 +1,5 @@
-// Reader for state dicts saved by Python's torch.save (the zip format, default since PyTorch 1.6).
+// Reader for state dicts saved by Python's torch.save (the zip format, default since PyTorch 1.6), or by
+// LibTorch's torch::pickle_save (the same format, its dict tagged with a TorchScript type).
 //
 // LibTorch 1.13's torch::pickle_load cannot read them: it turns collections.OrderedDict into None.
 // This reader opens the archive with caffe2::serialize::PyTorchStreamReader and interprets data.pkl

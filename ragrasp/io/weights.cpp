@@ -98,20 +98,20 @@ std::string ragrasp_name_for(const std::string& key) {
 
 LoadSummary load_authors_state_dict(models::GraspNet& net, const PythonStateDict& dict, const std::string& path) {
   return load_selected(
-      net, dict, path, [](const std::string&) { return true; }, true, "the authors' model");
+      net, dict, path, [](const std::string&) { return true; }, true, kAuthorsModel);
 }
 
 LoadSummary load_backbone_state_dict(models::GraspNet& net, const PythonStateDict& dict, const std::string& path) {
   return load_selected(
       net, dict, path, [](const std::string& name) { return starts_with(name, "backbone."); }, false,
-      "an ImageNet backbone");
+      kImageNetBackbone);
 }
 
 LoadSummary load_weights(models::GraspNet& net, const std::string& path, const std::string& expected_model) {
   if (is_ragrasp_checkpoint(path)) {
     load_checkpoint(path, net, nullptr, expected_model);
     LoadSummary s;
-    s.kind = "ragrasp checkpoint";
+    s.kind = kRagraspCheckpoint;
     s.loaded = static_cast<int>(model_tensors(net).size());
     return s;
   }

@@ -9,8 +9,13 @@
 
 namespace ragrasp {
 
+// What a weights file held, as LoadSummary::kind says it.
+inline constexpr const char* kAuthorsModel = "the authors' model";
+inline constexpr const char* kImageNetBackbone = "an ImageNet backbone";
+inline constexpr const char* kRagraspCheckpoint = "a ragrasp checkpoint";
+
 struct LoadSummary {
-  std::string kind;                  // "authors' model", "ImageNet backbone" or "ragrasp checkpoint"
+  std::string kind;                  // kAuthorsModel, kImageNetBackbone or kRagraspCheckpoint
   int loaded = 0;                    // tensors copied
   std::vector<std::string> ignored;  // keys deliberately left out (classifier, a position code of another size)
 };

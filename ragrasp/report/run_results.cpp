@@ -28,6 +28,7 @@ void write_results(const std::string& run_dir, const RunResults& r) {
   std::string md = fmt::format("# Results: {}\n\n", r.model);
   md += fmt::format("Run `{}`, {} epochs. `{}` (epoch {}) was chosen on {}.\n\n", r.run_dir, r.epochs, r.checkpoint,
                     r.epoch, r.selection.empty() ? "the test images" : r.selection);
+  if (!r.weights_start.empty()) md += fmt::format("Weights: {}.\n\n", r.weights_start);
   md += nbmod ? fmt::format("Test images: SSS {}, NSS {}; the most confident grasp of each.\n\n", r.sss.images,
                             r.nss.images)
               : fmt::format("Test images: {}; the most confident grasp of each.\n\n", r.overall.images);
@@ -48,8 +49,9 @@ void write_results(const std::string& run_dir, const RunResults& r) {
   }
   write_file_atomically((fs::path(run_dir) / "results.md").string(), md);
 
-  nlohmann::ordered_json json = {{"model", r.model}, {"run", r.run_dir},   {"checkpoint", r.checkpoint},
-                                 {"epoch", r.epoch}, {"epochs", r.epochs}, {"selection", r.selection}};
+  nlohmann::ordered_json json = {
+      {"model", r.model},   {"run", r.run_dir},         {"checkpoint", r.checkpoint},      {"epoch", r.epoch},
+      {"epochs", r.epochs}, {"selection", r.selection}, {"weights_start", r.weights_start}};
   json.update(score_json(r.sss, r.nss, r.mean, r.overall));
   if (r.last) json["last"] = score_json(r.last->sss, r.last->nss, r.last->mean, r.last->overall);
   json["training"] = r.training;
@@ -69,6 +71,7 @@ RunResults read_results(const std::string& run_dir) {
     r.epoch = json.value("epoch", 0);
     r.epochs = json.value("epochs", 0);
     r.selection = json.value("selection", "");
+    r.weights_start = json.value("weights_start", "");
     r.sss = sweep_from_json(json.at("sss"));
     r.nss = sweep_from_json(json.at("nss"));
     if (json.contains("mean")) r.mean = sweep_from_json(json.at("mean"));

@@ -24,6 +24,7 @@ struct RunResults {
   SweepResult sss, nss, mean, overall;     // best.ckpt on the test images
   std::optional<TestScore> last;           // last.ckpt on the same images, when scored
   std::string selection;                   // what chose best.ckpt (validation images, or the test images)
+  std::string weights_start;               // how the weights started (from scratch, an ImageNet backbone)
   nlohmann::ordered_json training;         // anything else worth recording (anchors, speed, data)
   std::vector<std::string> notes;          // sentences results.md shows under its heading (e.g. a precision fallback)
 };

@@ -124,6 +124,7 @@ class TrainingRun {
     options.seed = config_.train.seed;
     options.workers = settings_.workers;
     if (record_.augment) options.augment = AugmentConfig{AugmentMode::online};
+    options.all_views = config_.train.epoch_views == EpochViews::kAll;
     if (group()) {
       options.shard = group()->rank();
       options.shards = group()->size();
@@ -136,14 +137,19 @@ class TrainingRun {
   // optimiser.
   void start(const std::string& dir) {
     dir_ = dir;
+    const std::string init = fmt::format("model.init {}", name_of(config_.model.init));
+    record_.weights_start = "from scratch (" + init + "), no ImageNet backbone";
+    if (!config_.model.pretrained.empty()) {
+      const LoadSummary s = load_weights(net_, config_.model.pretrained, config_.model.name);
+      record_.weights_start = s.kind == kImageNetBackbone
+                                  ? fmt::format("the backbone from ImageNet ({}), the head from scratch ({})",
+                                                config_.model.pretrained, init)
+                                  : fmt::format("{} tensors of {} ({})", s.loaded, config_.model.pretrained, s.kind);
+    }
     if (writes()) {
       write_file_atomically(path("config.yaml"), config_to_yaml(config_, kConfigComment));
       write_dataset_info(path("dataset.json"), data_.info);
       write_run_record(dir_, record_);
-    }
-    if (!config_.model.pretrained.empty()) {
-      const LoadSummary s = load_weights(net_, config_.model.pretrained, config_.model.name);
-      log_ << fmt::format("weights: {} tensors from {} ({})\n", s.loaded, config_.model.pretrained, s.kind);
     }
     make_step();
     if (average_) copy_weights(net_, average_);
@@ -187,6 +193,8 @@ class TrainingRun {
     log_ << fmt::format(
         "{}: {} training, {} validation, {} test images at {} px, batch {}, anchors w {:.2f} h {:.2f}, {}, {}{}, "
         "{} threads, {} workers{} -> {}\n"
+        "  weights: {}\n"
+        "  epoch: {} images ({}), AdamW beta ({}, {}), weight decay {}\n"
         "  best.ckpt is chosen on {}\n",
         config_.model.name, train_.size(), validation_is_test_ ? 0 : validation_.size(), test_.size(),
         config_.model.input_size, config_.train.batch_size, anchors_.anchor_w, anchors_.anchor_h,
@@ -197,12 +205,15 @@ class TrainingRun {
                               group()->c10d_group()->getBackendName(),
                               config_.train.sync_batchnorm ? ", synchronised BatchNorm" : "")
                 : "",
-        dir_, selection_);
+        dir_, record_.weights_start.empty() ? "as recorded before weights_start existed" : record_.weights_start,
+        batches_->items(), epoch_contents(), config_.train.optimizer.beta1, config_.train.optimizer.beta2,
+        config_.train.optimizer.weight_decay, selection_);
     double images = 0, seconds = 0;
     for (int epoch = done_ + 1; epoch <= config_.train.epochs; ++epoch) {
       const EpochRow row = run_epoch(epoch);
-      images += static_cast<double>(train_.size());
-      seconds += row.images_per_s > 0 ? train_.size() / row.images_per_s : 0;
+      const auto items = static_cast<double>(batches_->items());
+      images += items;
+      seconds += row.images_per_s > 0 ? items / row.images_per_s : 0;
     }
     TrainResult result = finish();
     result.images_per_s = seconds > 0 ? images / seconds : 0;
@@ -211,6 +222,15 @@ class TrainingRun {
 
  private:
   std::string path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+
+  // What an epoch is made of, for the run header and results.
+  std::string epoch_contents() const {
+    if (!record_.augment) return fmt::format("{} training images as stored, no online augmentation", train_.size());
+    if (batches_->views() > 1)
+      return fmt::format("{} training images x {} views: as stored and the authors' 7 transforms", train_.size(),
+                         batches_->views());
+    return fmt::format("{} training images, one view each drawn online", train_.size());
+  }
 
   // The weights that are scored and saved as the run's result: the average when the config keeps one.
   models::GraspNet& scored() { return average_ ? average_ : net_; }
@@ -378,6 +398,7 @@ class TrainingRun {
     r.sss = score.sss, r.nss = score.nss, r.mean = score.mean, r.overall = score.overall;
     r.last = last;
     r.selection = selection_;
+    r.weights_start = record_.weights_start;
     double speed = 0;
     for (const EpochRow& row : rows_) speed += row.images_per_s / rows_.size();
     r.training = {{"data", record_.data},
@@ -389,6 +410,8 @@ class TrainingRun {
                   {"anchor_w", anchors_.anchor_w},
                   {"anchor_h", anchors_.anchor_h},
                   {"augment", record_.augment ? "online" : "none"},
+                  {"epoch_images", batches_->items()},
+                  {"epoch", epoch_contents()},
                   {"precision", name_of(config_.train.precision)},
                   {"mean_images_per_s", speed},
                   {"device", settings_.device.str()}};

@@ -224,6 +224,33 @@ TEST(Augment, PcaLightingStaysInRangeAndMatchesItsFormula) {
   EXPECT_EQ(p[0], p[1]);
 }
 
+// Channels of different spread tell the authors' one global standard deviation from per-channel ones: with
+// the global one the colour shift follows the channels' spread (d below); per channel it would be the same in
+// every channel.
+TEST(Augment, PcaLightingStandardisesWithOneGlobalStandardDeviation) {
+  const cv::Vec3d m(110, 110, 110), d(100, 50, 25);
+  cv::Mat image(32, 32, CV_8UC3);
+  for (int r = 0; r < 32; ++r)
+    for (int c = 0; c < 32; ++c) {
+      const cv::Vec3d colour = (r + c) % 2 ? m - d : m + d;
+      image.at<cv::Vec3b>(r, c) = cv::Vec3b(colour[0], colour[1], colour[2]);
+    }
+  std::mt19937_64 rng(21), replay(21);
+  const cv::Mat lit = pca_lighting(image, rng, 0.02);
+  // Centred channels are +-d; the global variance is |d|^2 / 3, so the standardised covariance is
+  // n/(n-1) * 3 d d^T / |d|^2: one eigenvalue 3n/(n-1), eigenvector d / |d|.
+  const double n = 32 * 32, lambda = 3 * n / (n - 1);
+  const double u1 = 1.0 - static_cast<double>(replay() >> 11) * 0x1.0p-53,
+               u2 = static_cast<double>(replay() >> 11) * 0x1.0p-53;
+  const double alpha = 0.02 * std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
+  const cv::Vec3b p = lit.at<cv::Vec3b>(0, 0);  // m + d plus the shift
+  const cv::Vec3d shift(p[0] - 210.0, p[1] - 160.0, p[2] - 135.0);
+  const double expected = 255 * std::fabs(alpha) * lambda / cv::norm(d);  // per unit of d; the sign cancels
+  ASSERT_GT(expected * 100, 4);                                           // a shift well above the rounding
+  for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(std::fabs(shift[ch]), expected * d[ch], 1.0) << "channel " << ch;
+  EXPECT_GT(shift[0] * shift[2], 0);  // the same direction in every channel
+}
+
 TEST(Augment, GaussianNoiseHasSigma25AndIsClipped) {
   const cv::Mat grey(200, 200, CV_8UC3, cv::Scalar::all(128));
   std::mt19937_64 rng(9);
@@ -310,9 +337,9 @@ std::string file_bytes(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-TEST(Augment, OfflineWritesTheEightfoldTrainingSetAndKeepsTest) {
+TEST(Augment, OfflineWritesTheEightfoldTrainingSetAndKeepsValidationAndTest) {
   test::TempDir raw("aug_raw"), prepared("aug_prepared"), augmented("aug_out"), again("aug_again");
-  for (int i = 1; i <= 4; ++i)
+  for (int i = 1; i <= 5; ++i)  // 1 test, 1 validation, 3 training images
     test::write_sample(raw.str(), "single-simple", fmt::format("00000{}r", i), {{100.0 + i, 120, 80, 20, 0.5}}, 640,
                        480, i);
   PrepareOptions options;
@@ -329,10 +356,16 @@ TEST(Augment, OfflineWritesTheEightfoldTrainingSetAndKeepsTest) {
   ASSERT_EQ(after.test.size(), 1u);
   EXPECT_EQ(after.test[0].stem, before.test[0].stem);
   EXPECT_EQ(file_bytes(after.test[0].image_path), file_bytes(before.test[0].image_path));
+  ASSERT_EQ(after.validation.size(), 1u);  // scored, not trained on: copied as it is, no transformed copies
+  EXPECT_EQ(after.validation[0].stem, before.validation[0].stem);
+  EXPECT_EQ(file_bytes(after.validation[0].image_path), file_bytes(before.validation[0].image_path));
+  EXPECT_FALSE(std::filesystem::exists(
+      prepared_image_path(augmented.str(), "single-simple", before.validation[0].stem + "_rot90")));
   EXPECT_DOUBLE_EQ(after.info.anchor_w, before.info.anchor_w);
   EXPECT_DOUBLE_EQ(after.info.anchor_h, before.info.anchor_h);
   EXPECT_EQ(after.info.counts.at("single-simple").at("train").images, 24u);
   EXPECT_EQ(after.info.counts.at("single-simple").at("test").images, 1u);
+  EXPECT_EQ(after.info.counts.at("single-simple").at("validation").images, 1u);
   EXPECT_NE(after.info.augmentation.find("rot90, rot180, rot270, hflip, vflip, pca, noise"), std::string::npos);
 
   // Each augmented copy is the transform of its original, image and labels.

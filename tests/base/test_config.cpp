@@ -90,11 +90,15 @@ TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecke
   EXPECT_EQ(plain.train.ema_decay, 0);
   EXPECT_EQ(plain.train.precision, Precision::kFloat32);
   EXPECT_EQ(plain.train.fp32_epochs, 0);
-  EXPECT_EQ(plain.model.init, Initialisation::kPytorch);
+  EXPECT_EQ(plain.model.init, Initialisation::kAuthors);
   EXPECT_EQ(plain.train.assignment, LabelAssignment::kLast);
+  EXPECT_EQ(plain.train.epoch_views, EpochViews::kAll);
+  EXPECT_DOUBLE_EQ(plain.train.optimizer.beta2, 0.999);
   const auto c = load_config(write("a.yaml",
                                    "base: base.yaml\nmodel:\n  name: X\n  init: zero_residual\ntrain:\n"
-                                   "  ema_decay: 0.995\n  precision: bf16\n  fp32_epochs: 4\n  assignment: central\n"));
+                                   "  ema_decay: 0.995\n  precision: bf16\n  fp32_epochs: 4\n  assignment: central\n"
+                                   "  epoch_views: one\n"));
+  EXPECT_EQ(c.train.epoch_views, EpochViews::kOne);
   EXPECT_EQ(c.train.assignment, LabelAssignment::kCentral);
   EXPECT_EQ(c.model.init, Initialisation::kZeroResidual);
   EXPECT_EQ(c.train.ema_decay, 0.995);
@@ -106,6 +110,7 @@ TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecke
   EXPECT_EQ(again.train.fp32_epochs, 4);
   EXPECT_EQ(again.model.init, Initialisation::kZeroResidual);
   EXPECT_EQ(again.train.assignment, LabelAssignment::kCentral);
+  EXPECT_EQ(again.train.epoch_views, EpochViews::kOne);
   const auto nearest =
       load_config(write("n.yaml", "base: base.yaml\nmodel:\n  name: X\ntrain:\n  assignment: nearest\n"));
   EXPECT_EQ(nearest.train.assignment, LabelAssignment::kNearest);
@@ -114,7 +119,7 @@ TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecke
                 .find("j.yaml: key 'train.assignment' is not allowed: last, central or nearest"),
             std::string::npos);
   EXPECT_NE(error_of("i.yaml", "model:\n  name: X\n  init: kaiming\n")
-                .find("i.yaml: key 'model.init' is not allowed: pytorch or zero_residual"),
+                .find("i.yaml: key 'model.init' is not allowed: pytorch, authors or zero_residual"),
             std::string::npos);
   EXPECT_NE(error_of("g.yaml", "model:\n  name: X\ntrain:\n  fp32_epochs: -1\n")
                 .find("g.yaml: key 'train.fp32_epochs' is not allowed: a number of epochs >= 0"),

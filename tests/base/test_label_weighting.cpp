@@ -152,6 +152,7 @@ TEST_F(WeightedLabels, OffsetsSurvivePreparationAndEveryAugmentation) {
   PrepareOptions prepare;
   prepare.input_size = 128;
   prepare.test_per_subset = 1;
+  prepare.validation_share = 0;  // the five others are training images
   prepare.subsets = {"single-simple"};
   prepare_dataset(file("raw"), file("prepared"), prepare);
   const PreparedDataset set = load_prepared(file("prepared"));

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <set>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -102,11 +103,17 @@ TEST(Prepare, SplitIsSeededDeterministicAndMosIsTrainOnly) {
   EXPECT_EQ(read_whole_file(a / "split.json"), read_whole_file(b / "split.json"));
   const Split split = read_split(a / "split.json");
   EXPECT_EQ(split.seed, 42u);
+  EXPECT_EQ(split.validation_share, kDefaultValidationShare);
+  // SSS: 6 = 2 test + 1 validation (5 % of 4, at least one) + 3 train; NSS: 3 = 2 test + 1 train (one left:
+  // no validation); MOS: train only.
   EXPECT_EQ(split.subsets.at(kSss).test.size(), 2u);
-  EXPECT_EQ(split.subsets.at(kSss).train.size(), 4u);
+  EXPECT_EQ(split.subsets.at(kSss).validation.size(), 1u);
+  EXPECT_EQ(split.subsets.at(kSss).train.size(), 3u);
   EXPECT_EQ(split.subsets.at(kNss).test.size(), 2u);
+  EXPECT_TRUE(split.subsets.at(kNss).validation.empty());
   EXPECT_EQ(split.subsets.at(kNss).train.size(), 1u);
   EXPECT_TRUE(split.subsets.at(kMos).test.empty());
+  EXPECT_TRUE(split.subsets.at(kMos).validation.empty());
   EXPECT_EQ(split.subsets.at(kMos).train.size(), 2u);
   EXPECT_EQ(split.subsets.at(kSss).test, first.split.subsets.at(kSss).test);
   // Every output file is the same whatever the thread count.
@@ -123,6 +130,7 @@ TEST(Prepare, DatasetJsonAnchorsAreTrainingMeansByHand) {
   PrepareOptions options = tiny_options();
   options.subsets = {"SSS"};
   options.test_per_subset = 0;  // every SSS label is a training label
+  options.validation_share = 0;
   const PrepareResult result = prepare_dataset(raw.str(), out.str(), options);
   // Model-space (w, h), with 000002r's first grasp swapped: w = 0.65 * (80 + 90 + 60 + 50 + 70 + 40 + 100) / 7.
   const double w = 0.65 * (80 + 90 + 60 + 50 + 70 + 40 + 100) / 7.0;
@@ -139,7 +147,7 @@ TEST(Prepare, DatasetJsonAnchorsAreTrainingMeansByHand) {
   EXPECT_NEAR(result.info.anchor_w, w, 1e-9);
 }
 
-TEST(Prepare, AnchorsIgnoreTestLabels) {
+TEST(Prepare, AnchorsIgnoreTestAndValidationLabels) {
   TempDir raw("prep_anchor2_raw"), out("prep_anchor2_out");
   write_tree(raw.str());
   PrepareOptions options = tiny_options();
@@ -156,6 +164,8 @@ TEST(Prepare, AnchorsIgnoreTestLabels) {
   EXPECT_NEAR(result.info.anchor_w, sum_w / n, 1e-9);
   EXPECT_NEAR(result.info.anchor_h, sum_h / n, 1e-9);
   EXPECT_EQ(result.info.counts.at(kSss).at("test").images, 2u);
+  EXPECT_EQ(result.info.counts.at(kSss).at("validation").images, 1u);
+  EXPECT_EQ(result.info.counts.at(kSss).at("train").images, 3u);
 }
 
 TEST(Prepare, BadDataIsSkippedAndRecordedOrRefused) {
@@ -227,8 +237,11 @@ TEST(Prepare, LoadPreparedReturnsSplitSamplesAndAnchors) {
   write_tree(raw.str());
   const PrepareResult result = prepare_dataset(raw.str(), out.str(), tiny_options());
   const PreparedDataset set = load_prepared(out.str());
-  EXPECT_EQ(set.train.size(), 4u + 1u + 2u);
+  EXPECT_EQ(set.train.size(), 3u + 1u + 2u);
+  ASSERT_EQ(set.validation.size(), 1u);
+  EXPECT_EQ(set.validation[0].stem, result.split.subsets.at(kSss).validation[0]);
   EXPECT_EQ(set.test.size(), 4u);
+  EXPECT_EQ(set.all().size(), 11u);
   EXPECT_DOUBLE_EQ(set.info.anchor_w, result.info.anchor_w);
   EXPECT_DOUBLE_EQ(set.info.anchor_h, result.info.anchor_h);
   const std::vector<PreparedSample> sss_test = of_subset(set.test, kSss);
@@ -278,7 +291,21 @@ TEST(Split, SameSeedSameSplitOtherSeedOtherSplit) {
   const Split a = make_split(stems, options), b = make_split(reversed, options);
   EXPECT_EQ(a.subsets.at(kSss).test, b.subsets.at(kSss).test);  // input order does not matter
   EXPECT_EQ(a.subsets.at(kSss).test.size(), 50u);
-  EXPECT_EQ(a.subsets.at(kSss).train.size(), 150u);
+  EXPECT_EQ(a.subsets.at(kSss).validation.size(), 8u);  // round(0.05 * 150)
+  EXPECT_EQ(a.subsets.at(kSss).train.size(), 142u);
+  // Disjoint, and the test images do not depend on the validation share.
+  std::set<std::string> all;
+  for (const auto* list : {&a.subsets.at(kSss).train, &a.subsets.at(kSss).validation, &a.subsets.at(kSss).test})
+    all.insert(list->begin(), list->end());
+  EXPECT_EQ(all.size(), 200u);
+  SplitOptions two_way = options;
+  two_way.validation_share = 0;
+  const Split c = make_split(stems, two_way);
+  EXPECT_EQ(c.subsets.at(kSss).test, a.subsets.at(kSss).test);
+  EXPECT_TRUE(c.subsets.at(kSss).validation.empty());
+  EXPECT_EQ(c.subsets.at(kSss).train.size(), 150u);
+  two_way.validation_share = 1;
+  EXPECT_THROW(make_split(stems, two_way), std::invalid_argument);
   options.seed = 43;
   EXPECT_NE(make_split(stems, options).subsets.at(kSss).test, a.subsets.at(kSss).test);
   stems[kSss].push_back("000000r");
@@ -290,15 +317,26 @@ TEST(Split, FileRoundTrip) {
   Split split;
   split.seed = 7;
   split.test_per_subset = 1;
-  split.subsets[kSss] = SubsetSplit{{"000001r", "000003r"}, {"000002r"}};
-  split.subsets[kMos] = SubsetSplit{{"000009r"}, {}};
+  split.validation_share = 0.25;
+  split.subsets[kSss] = SubsetSplit{{"000001r", "000003r"}, {"000004r"}, {"000002r"}};
+  split.subsets[kMos] = SubsetSplit{{"000009r"}, {}, {}};
   write_split(dir / "split.json", split);
   const Split back = read_split(dir / "split.json");
   EXPECT_EQ(back.seed, 7u);
   EXPECT_EQ(back.test_per_subset, 1u);
   EXPECT_EQ(back.subsets.at(kSss).train, split.subsets.at(kSss).train);
+  EXPECT_EQ(back.subsets.at(kSss).validation, split.subsets.at(kSss).validation);
   EXPECT_EQ(back.subsets.at(kSss).test, split.subsets.at(kSss).test);
+  EXPECT_EQ(back.validation_share, 0.25);
   EXPECT_TRUE(back.subsets.at(kMos).test.empty());
+  // A two-way file from before validation lists reads with empty ones.
+  test::write_text(
+      dir / "old.json",
+      R"({"seed": 42, "test_per_subset": 1, "subsets": {"single-simple": {"train": ["a"], "test": ["b"]}}})");
+  const Split old = read_split(dir / "old.json");
+  EXPECT_EQ(old.validation_share, 0);
+  EXPECT_TRUE(old.subsets.at(kSss).validation.empty());
+  EXPECT_EQ(old.subsets.at(kSss).train, std::vector<std::string>{"a"});
   test::write_text(dir / "bad.json", "{\"seed\": 1}");
   EXPECT_THROW(read_split(dir / "bad.json"), std::runtime_error);
   EXPECT_THROW(read_split(dir / "missing.json"), std::runtime_error);

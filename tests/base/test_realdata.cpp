@@ -138,6 +138,7 @@ TEST(RealData, JacquardPreparesWithItsObjects) {
   PrepareOptions prepare;
   prepare.format = GraspSetFormat::kJacquard;
   prepare.test_per_subset = 0;
+  prepare.validation_share = 0;  // every image a training image
   prepare.policy = BadDataPolicy::refuse;
   prepare_dataset(kJacquard, out.str(), prepare);
   const PreparedDataset set = load_prepared(out.str());
@@ -188,6 +189,7 @@ TEST(RealData, PreparedLabelsLandOnTheirKnownCorners) {
   test::TempDir jacquard("realdata_corners_j"), cornell("realdata_corners_c");
   PrepareOptions prepare;
   prepare.test_per_subset = 0;
+  prepare.validation_share = 0;  // every image a training image
   prepare.policy = BadDataPolicy::refuse;
   prepare.format = GraspSetFormat::kJacquard;
   prepare_dataset(kJacquard, jacquard.str(), prepare);

@@ -41,16 +41,19 @@ constexpr int kSize = 160;
 
 std::string temp(const std::string& name) { return test::temp_path("robot", name); }
 
+// Untrained nets in eval mode: LibTorch's initialisation keeps their outputs at a trained net's scale, where
+// the paper configs' (kaiming-normal, gain sqrt 2) lets them grow through BatchNorms that do not normalise yet.
 Config small_config() {
   Config c = load_config(kConfigs + "/ragt-3-3.yaml");
   c.model.input_size = kSize;
+  c.model.init = Initialisation::kPytorch;
   return c;
 }
 
 std::string small_config_file() {
   const std::string path = temp("ragt-3-3_160.yaml");
   std::ofstream(path) << "base: " << fs::absolute(kConfigs + "/ragt-3-3.yaml").string()
-                      << "\nmodel:\n  input_size: " << kSize << "\n";
+                      << "\nmodel:\n  input_size: " << kSize << "\n  init: pytorch\n";
   return path;
 }
 

@@ -46,8 +46,9 @@ TEST(CliData, SynthThenPrepareThenAugment) {
   EXPECT_GT(info.at("anchor_h").get<double>(), 0.0);
   EXPECT_TRUE(info.at("skipped").empty());
   const nlohmann::json& counts = info.at("counts");
-  for (const char* subset : {"single-simple", "single-complex"}) {
-    EXPECT_EQ(counts.at(subset).at("train").at("images"), 3) << subset;
+  for (const char* subset : {"single-simple", "single-complex"}) {  // 4 each: 1 test, 1 validation, 2 train
+    EXPECT_EQ(counts.at(subset).at("train").at("images"), 2) << subset;
+    EXPECT_EQ(counts.at(subset).at("validation").at("images"), 1) << subset;
     EXPECT_EQ(counts.at(subset).at("test").at("images"), 1) << subset;
   }
   EXPECT_EQ(counts.at("multi-object").at("train").at("images"), 2);
@@ -60,12 +61,13 @@ TEST(CliData, SynthThenPrepareThenAugment) {
 
   const CliRun augment = test::run_ragrasp(fmt::format("augment {} {} --seed 3 --threads 2", prepared, augmented));
   ASSERT_EQ(augment.code, 0) << augment.output;
-  EXPECT_NE(augment.output.find("augment: 64 training images (8x"), std::string::npos) << augment.output;
+  EXPECT_NE(augment.output.find("augment: 48 training images (8x"), std::string::npos) << augment.output;
   const nlohmann::json aug = test::read_json_file(augmented + "/dataset.json");
-  EXPECT_EQ(aug.at("counts").at("single-simple").at("train").at("images"), 24);
+  EXPECT_EQ(aug.at("counts").at("single-simple").at("train").at("images"), 16);
+  EXPECT_EQ(aug.at("counts").at("single-simple").at("validation").at("images"), 1);
   EXPECT_EQ(aug.at("counts").at("single-simple").at("test").at("images"), 1);
   EXPECT_DOUBLE_EQ(aug.at("anchor_w").get<double>(), info.at("anchor_w").get<double>());
-  EXPECT_EQ(files_in(augmented + "/images/single-complex"), 3u * 8 + 1);
+  EXPECT_EQ(files_in(augmented + "/images/single-complex"), 2u * 8 + 1 + 1);
 }
 
 TEST(CliData, PrepareRefusesOrSkipsACorruptImage) {

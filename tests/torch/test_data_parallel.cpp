@@ -310,7 +310,8 @@ Batch one_of(const Batch& batch, std::size_t i) {
 }
 
 // The gradients of the first step of `ranks` ranks given `shares` against one process given `whole`, relative
-// to the largest gradient, and rank 0's BatchNorm statistics after it against the process's.
+// to the largest gradient, and rank 0's BatchNorm statistics after it against the process's, relative to the
+// largest statistic.
 struct FirstStep {
   double gradient_difference = 0, statistics_difference = 0, loss_difference = 0;
 };
@@ -350,7 +351,8 @@ FirstStep compare_first_step(const Config& config, const Batch& whole, const std
   out.loss_difference = std::abs(rank_loss - alone_loss) / alone_loss;
   out.gradient_difference =
       (grads[0] - alone_grads).abs().max().item<double>() / alone_grads.abs().max().item<double>();
-  out.statistics_difference = (stats[0] - alone_stats).abs().max().item<double>();
+  out.statistics_difference =
+      (stats[0] - alone_stats).abs().max().item<double>() / alone_stats.abs().max().item<double>();
   return out;
 }
 

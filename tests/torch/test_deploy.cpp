@@ -42,9 +42,13 @@ constexpr double kTolerance = 1e-4;
 
 std::string temp(const std::string& name) { return test::temp_path("deploy", name); }
 
+// The paths compared here are tested on untrained nets in eval mode. With the paper configs' initialisation
+// (kaiming-normal, gain sqrt 2) such a net, whose BatchNorms do not normalise yet, grows its outputs layer by
+// layer until RAST's overflow; LibTorch's initialisation keeps them at the scale of a trained net.
 Config small_config(const std::string& name, int size = 160) {
   Config c = load_config(kConfigs + "/" + name + ".yaml");
   c.model.input_size = size;
+  c.model.init = Initialisation::kPytorch;
   return c;
 }
 
@@ -52,7 +56,7 @@ Config small_config(const std::string& name, int size = 160) {
 std::string small_config_file(const std::string& name, int size = 160) {
   const std::string path = temp(name + "_" + std::to_string(size) + ".yaml");
   std::ofstream(path) << "base: " << fs::absolute(kConfigs + "/" + name + ".yaml").string()
-                      << "\nmodel:\n  input_size: " << size << "\n";
+                      << "\nmodel:\n  input_size: " << size << "\n  init: pytorch\n";
   return path;
 }
 

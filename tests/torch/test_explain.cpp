@@ -153,7 +153,7 @@ TEST(LayerProbe, UnknownLayerListsTheLayers) {
   const std::string dir = temp_dir("probe");
   const TinyModel m = tiny_model(dir);
   LayerProbe probe(load_config(m.config), m.weights);
-  EXPECT_EQ(probe.weights().kind, "ragrasp checkpoint");
+  EXPECT_EQ(probe.weights().kind, kRagraspCheckpoint);
   const auto probed = probe.run(noise_image(80, 60, 1), "head.detector.conv_input");
   EXPECT_EQ(probed.activation.sizes(), (std::vector<int64_t>{32, 2, 2}));
   EXPECT_EQ(probed.detections.detections.size(), 1u);

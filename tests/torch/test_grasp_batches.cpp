@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <map>
 
+#include <opencv2/core.hpp>
+
 #include "ragrasp/core/files.h"
 #include "ragrasp/io/grasp_batches.h"
 #include "ragrasp/io/image_tensor.h"
@@ -97,6 +99,53 @@ TEST(GraspBatches, ImagesAndLabelsAreTheSamplesAugmentation) {
     }
   }
   EXPECT_GT(changed, 0) << "online augmentation should change some samples";
+}
+
+// epoch_views: all: the authors' offline 8x set, online. Every sample appears 8 times an epoch, once in each
+// view: as stored, then each of the 7 transforms, with the images and labels that transform makes.
+TEST(GraspBatches, AllViewsListEverySampleInEachOfItsEightViews) {
+  const auto samples = training_samples();
+  BatchOptions options = augmented(2, 5);
+  options.all_views = true;
+  GraspBatches batches(samples, options);
+  ASSERT_EQ(batches.views(), 8);
+  EXPECT_EQ(batches.items(), 8 * samples.size());
+  EXPECT_EQ(batches.batches(), (8 * samples.size() + 4) / 5);
+  std::map<std::size_t, std::vector<int>> views_of;
+  for (const Batch& b : epoch(batches, 2)) {
+    ASSERT_EQ(b.views.size(), b.indices.size());
+    for (std::size_t j = 0; j < b.indices.size(); ++j) {
+      const PreparedSample& s = samples[b.indices[j]];
+      const int view = b.views[j];
+      views_of[b.indices[j]].push_back(view);
+      const cv::Mat stored = read_image(s.image_path);
+      const auto image = b.images[static_cast<int64_t>(j)];
+      if (view == 0) {
+        EXPECT_TRUE(torch::equal(image, image_to_tensor(stored))) << s.stem;
+        EXPECT_TRUE(same_labels(b.labels[j], s.grasps)) << s.stem;
+        continue;
+      }
+      const Transform t = options.augment->steps[static_cast<std::size_t>(view - 1)].transform;
+      std::vector<Grasp> moved;
+      for (const Grasp& g : s.grasps) moved.push_back(transform_grasp(g, t, stored.cols));
+      EXPECT_TRUE(same_labels(b.labels[j], moved)) << s.stem << " " << name_of(t);
+      if (t == Transform::rot90) {
+        cv::Mat rotated;
+        cv::rotate(stored, rotated, cv::ROTATE_90_CLOCKWISE);
+        EXPECT_TRUE(torch::equal(image, image_to_tensor(rotated))) << s.stem;
+      }
+      if (!is_geometric(t)) EXPECT_FALSE(torch::equal(image, image_to_tensor(stored))) << s.stem << " " << name_of(t);
+    }
+  }
+  ASSERT_EQ(views_of.size(), samples.size());
+  for (auto& [index, views] : views_of) {
+    std::sort(views.begin(), views.end());
+    EXPECT_EQ(views, (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7})) << samples[index].stem;
+  }
+  // One view per sample otherwise.
+  GraspBatches one(samples, augmented(2, 5));
+  EXPECT_EQ(one.views(), 1);
+  EXPECT_EQ(one.items(), samples.size());
 }
 
 TEST(GraspBatches, WithoutAugmentationInOrderAsStored) {

@@ -8,6 +8,7 @@
 
 #include "models/global_transformer.h"
 #include "models/initialisation.h"
+#include "models/mobilevit_transformer.h"
 #include "models/res_block.h"
 #include "ragrasp/analysis/model_info.h"
 #include "ragrasp/core/config.h"
@@ -47,11 +48,44 @@ TEST(ModelZoo, TableOneSettings) {
   EXPECT_EQ(rast9.model.name, "RAST-9");
   EXPECT_EQ(rast9.train.batch_size, 75);
   EXPECT_DOUBLE_EQ(rast9.train.loss.neg, 0.002);
-  EXPECT_DOUBLE_EQ(rast9.train.optimizer.beta2, 0.99);
   const auto ragt = load_config(kConfigs + "/ragt-3-15.yaml");
   EXPECT_EQ(ragt.train.batch_size, 75);
   EXPECT_DOUBLE_EQ(ragt.train.loss.neg, 0.006);
   EXPECT_DOUBLE_EQ(ragt.model.anchor_w, 85.72);
+}
+
+// Every paper config trains with the authors' recipe: their initialisation, dropouts, AdamW (torch's
+// defaults: the code, not the paper's printed beta2 0.99), constant lr 1e-3 and 8 views of every image.
+TEST(ModelZoo, PaperConfigsRunTheAuthorsRecipe) {
+  for (const auto& path : all_configs()) {
+    const Config c = load_config(path);
+    EXPECT_EQ(c.model.init, Initialisation::kAuthors) << path;
+    EXPECT_DOUBLE_EQ(c.model.dropout, 0.1) << path;
+    EXPECT_TRUE(c.model.pretrained.empty()) << path;
+    EXPECT_EQ(c.train.epoch_views, EpochViews::kAll) << path;
+    EXPECT_EQ(c.train.epochs, 30) << path;
+    const OptimizerConfig& o = c.train.optimizer;
+    EXPECT_DOUBLE_EQ(o.lr, 1e-3) << path;
+    EXPECT_DOUBLE_EQ(o.beta1, 0.9) << path;
+    EXPECT_DOUBLE_EQ(o.beta2, 0.999) << path;
+    EXPECT_DOUBLE_EQ(o.eps, 1e-8) << path;
+    EXPECT_DOUBLE_EQ(o.weight_decay, 0.01) << path;
+    EXPECT_EQ(o.clip_grad_norm, 0) << path;
+    EXPECT_EQ(c.train.schedule.decay, LrDecay::kConstant) << path;
+    EXPECT_EQ(c.train.ema_decay, 0) << path;
+    EXPECT_EQ(c.train.precision, Precision::kFloat32) << path;
+  }
+}
+
+// RAGT-2 keeps RAGT-3's transformer (the paper's text): d 240, ffn 480.
+TEST(ModelZoo, RagtTwoKeepsTheRagtThreeTransformer) {
+  const auto ragt2 = load_config(kConfigs + "/ragt-2-3.yaml").model;
+  EXPECT_EQ(ragt2.head.at("width"), 240);
+  EXPECT_EQ(ragt2.head.at("ffn_dim"), 480);
+  auto net = build_model(ragt2);
+  const auto params = net->named_parameters();
+  EXPECT_EQ(params["head.transformer_encoder.transformer_encoder.layers.0.linear1.weight"].sizes(),
+            (std::vector<int64_t>{480, 240}));
 }
 
 // The main job's config (scripts/main_job.sh) is RAGT-3/3 itself, with only the training recipe changed.
@@ -98,7 +132,9 @@ TEST(ModelZoo, BatchesAreIndependentInEvalMode) {
   auto x = torch::rand({3, 3, 160, 160});
   auto batched = net->forward(x);
   auto single = net->forward(x.narrow(0, 1, 1));
-  EXPECT_LT((batched.narrow(0, 1, 1) - single).abs().max().item<double>(), 1e-4);
+  // Relative to the output's scale: batched and single convolutions add in another order.
+  const double scale = std::max(1.0, single.abs().max().item<double>());
+  EXPECT_LT((batched.narrow(0, 1, 1) - single).abs().max().item<double>(), 1e-4 * scale);
 }
 
 struct SizeTarget {
@@ -168,6 +204,7 @@ TEST(Initialisation, ZeroResidualStartsAResBlockAsItsShortcut) {
 TEST(Initialisation, ZeroResidualChangesOnlyTheResidualBranchScales) {
   auto config = load_config(kConfigs + "/ragt-3-3.yaml").model;
   config.input_size = 128;
+  config.init = Initialisation::kPytorch;
   torch::manual_seed(5);
   auto plain = build_model(config);
   config.init = Initialisation::kZeroResidual;
@@ -187,6 +224,79 @@ TEST(Initialisation, ZeroResidualChangesOnlyTheResidualBranchScales) {
   for (const auto& name : changed)
     EXPECT_TRUE(ends_with(name, "res_conv_block.4.weight") || ends_with(name, "red_1x1.block.norm.weight")) << name;
   EXPECT_EQ(models::initialise(*plain, Initialisation::kPytorch), 0);
+}
+
+// PyTorch's trunc_normal_ with bounds at +-1 standard deviation: every value inside, and the truncated normal's
+// standard deviation sqrt(1 - 2 phi(1) / (2 Phi(1) - 1)) = 0.5396.
+TEST(Initialisation, TruncatedNormalHasTheTruncatedMoments) {
+  torch::manual_seed(1);
+  auto t = torch::empty({200000});
+  models::truncated_normal_(t, 3.0, 2.0, 1.0, 5.0);
+  EXPECT_GE(t.min().item<double>(), 1.0);
+  EXPECT_LE(t.max().item<double>(), 5.0);
+  EXPECT_NEAR(t.mean().item<double>(), 3.0, 0.01);
+  EXPECT_NEAR(t.std().item<double>(), 2.0 * 0.5396, 0.01);
+}
+
+// A fresh RAGT-3/3 with init: authors has the authors' layer statistics: every Conv2d kaiming-normal with
+// fan_out (std sqrt(2 / fan_out)), every Linear std 0.02, every bias 0, every norm 1 / 0; the global
+// transformer's fused input projection keeps PyTorch's xavier-uniform start, as in the authors' code.
+TEST(Initialisation, AuthorsSchemeGivesEveryLayerTheAuthorsStatistics) {
+  auto config = load_config(kConfigs + "/ragt-3-3.yaml").model;
+  config.input_size = 128;
+  ASSERT_EQ(config.init, Initialisation::kAuthors);
+  torch::manual_seed(2);
+  auto net = build_model(config);
+  int convs = 0, linears = 0, norms = 0;
+  for (const auto& item : net->named_modules()) {
+    const std::string& name = item.key();
+    const auto& module = item.value();
+    if (const auto* conv = module->as<torch::nn::Conv2dImpl>()) {
+      const auto w = conv->weight;
+      const double fan_out = static_cast<double>(w.size(0) * w.size(2) * w.size(3));
+      if (w.numel() >= 4096) {  // enough values for a sample standard deviation within 5 %
+        EXPECT_NEAR(w.std().item<double>(), std::sqrt(2 / fan_out), 0.05 * std::sqrt(2 / fan_out)) << name;
+        EXPECT_NEAR(w.mean().item<double>(), 0, 0.1 * std::sqrt(2 / fan_out)) << name;
+        ++convs;
+      }
+      if (conv->bias.defined()) EXPECT_EQ(conv->bias.abs().max().item<double>(), 0) << name;
+    } else if (const auto* linear = module->as<torch::nn::LinearImpl>()) {
+      EXPECT_NEAR(linear->weight.std().item<double>(), 0.02, 0.002) << name;
+      EXPECT_LE(linear->weight.abs().max().item<double>(), 2.0) << name;
+      EXPECT_EQ(linear->bias.abs().max().item<double>(), 0) << name;
+      ++linears;
+    } else if (const auto* norm = module->as<torch::nn::LayerNormImpl>()) {
+      EXPECT_TRUE(torch::all(norm->weight == 1).item<bool>()) << name;
+      EXPECT_TRUE(torch::all(norm->bias == 0).item<bool>()) << name;
+      ++norms;
+    }
+  }
+  EXPECT_GT(convs, 50);
+  EXPECT_EQ(linears, 9 * 4 + 5 * 3);  // MobileViT: 9 layers x (qkv, out, 2 FFN); global: 5 encoder layers x 3
+  EXPECT_GT(norms, 20);
+  // The detector's last conv: kaiming-normal with fan_out = 6k, about 9x larger than LibTorch's default.
+  const auto last = net->named_parameters()["head.detector.detector.conv2_1x1.weight"];
+  EXPECT_NEAR(last.std().item<double>(), std::sqrt(2.0 / 18), 0.1 * std::sqrt(2.0 / 18));
+  // PyTorch's MultiheadAttention input projection: a bare parameter, left xavier-uniform.
+  const auto in_proj =
+      net->named_parameters()["head.transformer_encoder.transformer_encoder.layers.0.self_attn.in_proj_weight"];
+  EXPECT_LE(in_proj.abs().max().item<double>(), std::sqrt(6.0 / (240 + 720)) + 1e-6);
+  EXPECT_GT(in_proj.std().item<double>(), 0.03);  // not 0.02: not the Linear scheme
+}
+
+// The authors' dropouts: 0.1 after attention and after the FFN, none between the MobileViT FFN's linear layers.
+TEST(Initialisation, MobileViTTransformerHasTheAuthorsDropouts) {
+  models::MobileViTTransformer layer(models::MobileViTTransformerOptions(64, 128).dropout(kAuthorsDropout));
+  std::vector<double> rates;
+  for (const auto& item : layer->named_modules())
+    if (const auto* dropout = item.value()->as<torch::nn::DropoutImpl>()) rates.push_back(dropout->options.p());
+  ASSERT_EQ(rates.size(), 3u);
+  const auto modules = layer->named_modules();
+  EXPECT_EQ(modules["pre_norm_mha.2"]->as<torch::nn::DropoutImpl>()->options.p(), 0.1);
+  EXPECT_EQ(modules["pre_norm_ffn.3"]->as<torch::nn::DropoutImpl>()->options.p(), 0.0);
+  EXPECT_EQ(modules["pre_norm_ffn.5"]->as<torch::nn::DropoutImpl>()->options.p(), 0.1);
+  // The FFN's linear layers keep the authors' indices: pre_norm_ffn.1 and .4.
+  EXPECT_EQ(layer->named_parameters()["pre_norm_ffn.4.weight"].sizes(), (std::vector<int64_t>{64, 128}));
 }
 
 }  // namespace

@@ -33,7 +33,7 @@ class Parity : public ::testing::Test {
     config_ = load_config(kData + "/../../configs/ragt-3-3.yaml").model;
     net_ = build_model(config_);
     const auto summary = load_weights(net_, test::parity_weights(), config_.name);
-    ASSERT_EQ(summary.kind, "the authors' model");
+    ASSERT_EQ(summary.kind, kAuthorsModel);
     net_->eval();
     torch::NoGradGuard no_grad;
     raw_ = net_->forward(image_to_tensor(read_image(kData + "/example_sss_000009r_416.png")).unsqueeze(0));

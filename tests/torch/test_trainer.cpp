@@ -6,14 +6,17 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <sstream>
 
 #include "cli_runner.h"
 #include "datasets/label_io.h"
+#include "imagenet_checkpoint.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/deploy/predictor.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/grasp_batches.h"
+#include "ragrasp/io/run_split.h"
 #include "ragrasp/ram/anchor_coder.h"
 #include "ragrasp/ram/grasp_loss.h"
 #include "ragrasp/ram/registry.h"
@@ -279,6 +282,106 @@ TEST(Trainer, InitAndAssignmentOptionsReachTheTraining) {
   EXPECT_EQ(load_config(central + "/config.yaml").train.assignment, LabelAssignment::kCentral);
   EXPECT_EQ(load_config(zeroed + "/config.yaml").model.init, Initialisation::kZeroResidual);
   EXPECT_EQ(load_config(plain + "/config.yaml").train.assignment, LabelAssignment::kLast);
+}
+
+// Which images choose best.ckpt: the prepared validation lists by default, a share carved from a set prepared
+// before validation lists (and said so), an explicit share of the non-test images, or (a run from before) the
+// test images.
+TEST(RunSplit, BestCheckpointIsChosenOnValidationNeverOnTheTestImages) {
+  const PreparedDataset set = load_prepared(testing::TinyTrainingSet::get().prepared);
+  ASSERT_EQ(set.validation.size(), 2u);  // one per subset
+  RunRecord record;
+  record.data = set.root;
+  const auto names = [](const std::vector<PreparedSample>& samples) {
+    std::set<std::string> out;
+    for (const PreparedSample& s : samples) out.insert(s.subset + "/" + s.stem);
+    return out;
+  };
+  const auto expect_disjoint = [&](const RunSplit& split) {
+    const auto train = names(split.train), validation = names(split.validation), test = names(split.test);
+    for (const auto& v : validation) EXPECT_TRUE(!train.count(v) && !test.count(v)) << v;
+    for (const auto& t : train) EXPECT_FALSE(test.count(t)) << t;
+  };
+  const RunSplit prepared = split_for_run(set, record);
+  EXPECT_EQ(names(prepared.validation), names(set.validation));
+  EXPECT_EQ(prepared.train.size(), set.train.size());
+  EXPECT_FALSE(prepared.validation_is_test);
+  EXPECT_NE(prepared.selection.find("validation images of the prepared split"), std::string::npos)
+      << prepared.selection;
+  expect_disjoint(prepared);
+
+  // The same set with a two-way split.json (validation folded back into train).
+  PreparedDataset old = set;
+  old.train.insert(old.train.end(), old.validation.begin(), old.validation.end());
+  old.validation.clear();
+  old.split.validation_share = 0;
+  const RunSplit carved = split_for_run(old, record);
+  EXPECT_EQ(carved.validation.size(), 1u);  // 5 % of 10, at least one
+  EXPECT_EQ(carved.train.size(), 9u);
+  EXPECT_NE(carved.selection.find("older two-way split"), std::string::npos) << carved.selection;
+  expect_disjoint(carved);
+
+  record.validation_share = 0.3;
+  const RunSplit share = split_for_run(set, record);
+  EXPECT_EQ(share.train.size() + share.validation.size(), set.train.size() + set.validation.size());
+  EXPECT_EQ(share.validation.size(), 3u);
+  EXPECT_NE(share.selection.find("30 % share"), std::string::npos) << share.selection;
+  expect_disjoint(share);
+
+  record.validation_share = 0;
+  const RunSplit test_chosen = split_for_run(set, record);
+  EXPECT_TRUE(test_chosen.validation_is_test);
+  EXPECT_NE(test_chosen.selection.find("optimistic"), std::string::npos);
+}
+
+// The run header and results say how the weights started, what an epoch holds, AdamW's settings and what
+// chose best.ckpt; the test images are scored once, at the end.
+TEST(Trainer, HeaderAndResultsSayHowTheRunStartedAndWhatChoseItsCheckpoint) {
+  const std::string root = testing::TinyTrainingSet::get().root + "/runs-header";
+  const std::string path = testing::tiny_config(root, 1);
+  std::string yaml = test::read_file(path);
+  yaml.replace(yaml.find("epoch_views: one"), 16, "epoch_views: all");
+  std::ofstream(path) << yaml;
+  std::ostringstream log;
+  const TrainResult result = train_new_run(load_config(path), tiny_record(), quiet_settings(root, log));
+  const std::string text = log.str();
+  for (const char* part : {"weights: from scratch (model.init authors), no ImageNet backbone",
+                           "epoch: 48 images (6 training images x 8 views: as stored and the authors' 7 transforms)",
+                           "AdamW beta (0.9, 0.999), weight decay 0.01",
+                           "best.ckpt is chosen on the validation images of the prepared split (2, a 5 % share)",
+                           "| validation NSS", "test (2 images): best.ckpt (epoch 1, chosen on validation)"})
+    EXPECT_NE(text.find(part), std::string::npos) << part << "\n" << text;
+  const auto json = test::read_json_file(result.run_dir + "/results.json");
+  EXPECT_EQ(json.at("weights_start"), "from scratch (model.init authors), no ImageNet backbone");
+  EXPECT_EQ(json.at("training").at("epoch_images"), 48);
+  EXPECT_EQ(json.at("training").at("validation_images"), 2);
+  EXPECT_NE(json.at("selection").get<std::string>().find("never the test images"), std::string::npos);
+  const std::string md = test::read_file(result.run_dir + "/results.md");
+  EXPECT_NE(md.find("Weights: from scratch"), std::string::npos) << md;
+}
+
+// train --pretrained: the backbone starts from the ImageNet file, and the run header, run.json and results.md
+// say so.
+TEST(Trainer, PretrainedBackboneIsLoadedAndSaidSo) {
+  const std::string root = testing::TinyTrainingSet::get().root + "/runs-pretrained";
+  const std::string config = testing::tiny_config(root, 1);
+  auto net = build_model(load_config(config).model);
+  const std::string weights = root + "/mobilevit_s.pt";
+  testing::write_imagenet_checkpoint(net, weights);
+  const test::CliRun cli = test::run_ragrasp(
+      "train '" + config + "' --data '" + testing::TinyTrainingSet::get().prepared + "' --pretrained '" + weights +
+      "' --train-limit 2 --test-limit 1 --out '" + root + "/runs' --detections 0 --threads 2");
+  ASSERT_EQ(cli.code, 0) << cli.output;
+  const std::string start = "the backbone from ImageNet (" + weights + "), the head from scratch (model.init authors)";
+  EXPECT_NE(cli.output.find("weights: " + start), std::string::npos) << cli.output;
+  const std::string run = root + "/runs/tiny-ragt-3-1";
+  EXPECT_EQ(read_run_record(run).weights_start, start);
+  EXPECT_NE(test::read_file(run + "/results.md").find("Weights: " + start), std::string::npos);
+  EXPECT_EQ(load_config(run + "/config.yaml").model.pretrained, weights);
+  const test::CliRun missing =
+      test::run_ragrasp("train '" + config + "' --pretrained '" + root + "/nothing.pt' --out '" + root + "/runs'");
+  EXPECT_NE(missing.code, 0);
+  EXPECT_NE(missing.output.find("nothing.pt"), std::string::npos) << missing.output;
 }
 
 TEST(Trainer, ResumeFromACorruptCheckpointNamesTheFile) {

@@ -46,8 +46,9 @@ TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
   EXPECT_NE(first.str().find("generating 3 SSS + 5 NSS"), std::string::npos) << first.str();
   EXPECT_EQ(files_in(dir / "synthetic/img/single-simple"), 3u);
   EXPECT_EQ(files_in(dir / "synthetic/img/single-complex"), 5u);
-  EXPECT_EQ(counts(prepared, "single-simple"), Counts(2, 1));
-  EXPECT_EQ(counts(prepared, "single-complex"), Counts(4, 1));
+  // (train, test): 3 SSS = 1 test + 1 validation + 1 train, 5 NSS = 1 test + 1 validation + 3 train.
+  EXPECT_EQ(counts(prepared, "single-simple"), Counts(1, 1));
+  EXPECT_EQ(counts(prepared, "single-complex"), Counts(3, 1));
 
   std::ostringstream again;
   EXPECT_EQ(resolve_training_data("", 64, again, synthetic), prepared);
@@ -60,7 +61,7 @@ TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
   EXPECT_EQ(resolve_training_data("", 64, changed, synthetic), prepared);
   EXPECT_NE(changed.str().find("generating 3 SSS + 4 NSS"), std::string::npos) << changed.str();
   EXPECT_EQ(files_in(dir / "synthetic/img/single-complex"), 4u);
-  EXPECT_EQ(counts(prepared, "single-complex"), Counts(3, 1));
+  EXPECT_EQ(counts(prepared, "single-complex"), Counts(2, 1));
 }
 
 // The ranks of a data-parallel job on one machine resolve the same default at once: one generates and prepares,
@@ -88,7 +89,7 @@ TEST(TrainingData, ProcessesResolvingAtOnceMakeTheSetOnce) {
   }
   EXPECT_EQ(generated, 1);
   EXPECT_EQ(files_in(dir / "synthetic/img/single-complex"), 6u);
-  EXPECT_EQ(counts(results[0], "single-complex"), Counts(5, 1));
+  EXPECT_EQ(counts(results[0], "single-complex"), Counts(4, 1));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "imagenet_checkpoint.h"
 #include "parity_weights.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/io/checkpoint.h"
@@ -95,6 +96,25 @@ TEST(Weights, ImageNetBackboneLoadsIntoAnyHead) {
   EXPECT_EQ(summary.loaded, static_cast<int>(imagenet.entries.size()) - 2);
   auto a = source->backbone()->named_parameters(), b = rara->backbone()->named_parameters();
   for (const auto& p : a) EXPECT_TRUE(torch::equal(p.value(), b[p.key()])) << p.key();
+}
+
+// A file as Apple ships it (written the way torch.save writes): load_weights tells it apart as an ImageNet
+// backbone, copies every backbone tensor, and leaves the head and the classifier alone.
+TEST(Weights, ImageNetCheckpointFileLoadsIntoTheBackbone) {
+  torch::manual_seed(1);
+  auto source = build_model(small("ragt-3-3"));
+  const std::string path = temp_path("mobilevit_s.pt");
+  testing::write_imagenet_checkpoint(source, path);
+  torch::manual_seed(2);
+  auto target = build_model(small("rast-9"));
+  const auto head_before = target->head().named_parameters().values()[0].clone();
+  const LoadSummary summary = load_weights(target, path, "RAST-9");
+  EXPECT_EQ(summary.kind, kImageNetBackbone);
+  EXPECT_EQ(summary.ignored.size(), 3u);
+  auto a = source->backbone()->named_parameters(), b = target->backbone()->named_parameters();
+  for (const auto& p : a) EXPECT_TRUE(torch::equal(p.value(), b[p.key()])) << p.key();
+  EXPECT_TRUE(torch::equal(head_before, target->head().named_parameters().values()[0]));
+  fs::remove(path);
 }
 
 TEST(Weights, CheckpointRoundTripAndRefusals) {

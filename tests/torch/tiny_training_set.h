@@ -16,7 +16,8 @@ inline constexpr int kTinyInput = 64;
 
 class TinyTrainingSet {
  public:
-  // 6 + 6 scenes at 64 px; 2 test images per subset, 4 training images per subset.
+  // 7 + 7 scenes at 64 px; per subset 2 test images, 1 validation image (the default 5 %, at least one) and 4
+  // training images.
   static const TinyTrainingSet& get() {
     static const TinyTrainingSet set;
     return set;
@@ -32,7 +33,7 @@ class TinyTrainingSet {
     std::filesystem::remove_all(root);
     SynthOptions synth;
     synth.seed = 7;
-    synth.sss = synth.nss = 6;
+    synth.sss = synth.nss = 7;
     generate_synthetic_nbmod(root + "/raw", synth);
     PrepareOptions options;
     options.input_size = kTinyInput;
@@ -42,7 +43,8 @@ class TinyTrainingSet {
   }
 };
 
-// RAGT-3/3 with a slim head (the backbone is the real MobileViT-S), so that steps and checkpoints are quick.
+// RAGT-3/3 with a slim head (the backbone is the real MobileViT-S), so that steps and checkpoints are quick;
+// one view per image and epoch (not the paper configs' eight), so that an epoch is a few steps.
 // `model_keys`: more lines of the model section, e.g. "  init: zero_residual\n".
 inline std::string tiny_config(const std::string& dir, int epochs, const std::string& model_keys = "") {
   std::filesystem::create_directories(dir);
@@ -53,7 +55,7 @@ inline std::string tiny_config(const std::string& dir, int epochs, const std::st
                       << model_keys
                       << "  head:\n    downsample1_hidden: 32\n    downsample1_out: 32\n    convset1_out: 32\n"
                       << "    downsample2_hidden: 32\n    downsample2_out: 32\n    width: 32\n    ffn_dim: 64\n"
-                      << "train:\n  batch_size: 4\n  epochs: " << epochs << "\n  seed: 5\n";
+                      << "train:\n  batch_size: 4\n  epochs: " << epochs << "\n  seed: 5\n  epoch_views: one\n";
   return path;
 }
 

@@ -57,7 +57,17 @@ bin=${RAGRASP_BIN:-build/ragrasp}
 for c in "${configs[@]}"; do [ -f "$c" ] || { echo "sweep.sh: $c: no such config" >&2; exit 2; }; done
 mkdir -p "$out/runs" "$out/logs"
 
-model_name() { sed -n 's/^  name: *//p' "$1" | head -n 1 | tr -d "\"'"; }
+# A config's model.name, or its base file's when it has none (configs/quick/ragt-3-3.yaml).
+model_name() {
+  local name base
+  name=$(sed -n 's/^  name: *//p' "$1" | head -n 1 | tr -d "\"'")
+  base=$(sed -n 's/^base: *//p' "$1" | head -n 1 | tr -d "\"'")
+  if [ -z "$name" ] && [ -n "$base" ]; then
+    case "$base" in /*) ;; *) base="$(dirname "$1")/$base" ;; esac
+    name=$(model_name "$base")
+  fi
+  echo "$name"
+}
 slug() { basename "$1" .yaml; }
 
 # models.tsv is rewritten whole after every model (a temporary file, then a rename), so that a killed

@@ -268,7 +268,7 @@ class TrainingRun {
     std::vector<PreparedSample> mine;
     std::set<std::string> names;
     for (std::size_t i = 0; i < samples.size(); ++i) {
-      names.insert(samples[i].subset);
+      names.insert(subset_code(samples[i].subset));  // the metric's names (SSS, NSS), not the folders
       if (static_cast<int>(i % group()->size()) == group()->rank()) mine.push_back(samples[i]);
     }
     const std::vector<std::string> subsets(names.begin(), names.end());

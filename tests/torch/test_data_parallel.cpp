@@ -414,7 +414,13 @@ TEST(DataParallelCli, TwoRanksWriteOneRunFolder) {
   ASSERT_EQ(runs.size(), 1u);
   for (const char* file : {"config.yaml", "epochs.csv", "last.ckpt", "best.ckpt", "results.md", "results.json"})
     EXPECT_TRUE(fs::is_regular_file(runs[0] / file)) << file;
-  EXPECT_EQ(test::read_json_file((runs[0] / "results.json").string())["training"]["ranks"], 2);
+  const auto results = test::read_json_file((runs[0] / "results.json").string());
+  EXPECT_EQ(results["training"]["ranks"], 2);
+  // The pooled scores keep their subsets: the mean row is SSS's and NSS's, as in one process.
+  EXPECT_NE(run.output.find("| validation NSS"), std::string::npos) << run.output;
+  EXPECT_EQ(results["sss"]["images"].get<int>() + results["nss"]["images"].get<int>(),
+            results["overall"]["images"].get<int>());
+  EXPECT_GT(results["sss"]["images"].get<int>(), 0);
 }
 
 TEST(DataParallelCli, AnOutsideLauncherAndNprocPerNodeDoNotMix) {

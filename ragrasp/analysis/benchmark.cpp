@@ -9,11 +9,13 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <ostream>
 
 #include "datasets/prepare.h"
 #include "ragrasp/analysis/model_info.h"
 #include "ragrasp/deploy/batchnorm_folding.h"
+#include "ragrasp/deploy/int8_quantization.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/grasp_batches.h"
 #include "ragrasp/io/image_tensor.h"
@@ -165,6 +167,15 @@ std::vector<double> training_step_ms(const Config& config, models::GraspNet& wei
 
 }  // namespace
 
+BenchPath parse_bench_path(const std::string& name) {
+  const auto colon = name.find(':');
+  BenchPath out{name.substr(0, colon), std::nullopt};
+  if (out.path != "eager-default") parse_choice<InferencePath>(out.path, "inference path");
+  if (colon != std::string::npos)
+    out.precision = parse_choice<Precision>(name.substr(colon + 1), "precision of " + name);
+  return out;
+}
+
 BenchReport run_benchmark(const Config& config, const std::string& weights, const BenchOptions& o, std::ostream& log) {
   BenchReport report;
   report.model = config.model.name;
@@ -212,10 +223,35 @@ BenchReport run_benchmark(const Config& config, const std::string& weights, cons
   std::vector<std::unique_ptr<InferenceEngine>> engines;
   std::vector<std::string> names;
   std::vector<int> threads;
+  std::unique_ptr<BenchData> calibration_data;  // random weights: int8 calibrates on synthetic scenes
   for (const std::string& name : o.paths) {
     InferenceOptions options = o.inference;
-    const bool plain = name == "eager-default";
-    options.path = plain ? InferencePath::kEager : parse_choice<InferencePath>(name, "inference path");
+    const BenchPath parsed = parse_bench_path(name);
+    const bool plain = parsed.path == "eager-default";
+    options.path = plain ? InferencePath::kEager : parse_choice<InferencePath>(parsed.path, "inference path");
+    if (parsed.precision) {
+      options.precision = *parsed.precision;
+      std::string why;
+      try {
+        const PrecisionChoice choice = precision_for(options.precision, device);
+        if (choice.precision != options.precision) why = choice.fallback;
+      } catch (const std::invalid_argument& e) {
+        why = e.what();
+      }
+      if (options.precision == Precision::kInt8 && why.empty()) select_int8_engine(&why);
+      if (!why.empty()) {
+        log << fmt::format("  {}: not measured: {}\n", name, why);
+        continue;
+      }
+    }
+    if (options.precision == Precision::kInt8 && options.calibration.images.empty()) {
+      if (!calibration_data) calibration_data = std::make_unique<BenchData>(config, o, log);
+      for (const PreparedSample& s : calibration_data->samples(kCalibrationImages))
+        options.calibration.images.push_back(s.image_path);
+      options.calibration.source =
+          fmt::format("{} training images of {} (the ranges do not change the speed)", kCalibrationImages,
+                      o.data.empty() ? "synthetic scenes" : calibration_data->root());
+    }
     const auto built = Clock::now();
     engines.push_back(std::make_unique<InferenceEngine>(config.model, net, anchors, options));
     names.push_back(name);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,12 +22,17 @@ namespace ragrasp {
 struct BenchOptions {
   std::vector<int> batches = {1, 8};
   // "eager", "eager-optimized", "torchscript", and "eager-default": the eager model at LibTorch's own thread
-  // count (what a program that sets none gets; 1 with Debian's LibTorch on a 2-core machine).
-  std::vector<std::string> paths = {"eager-default", "eager", "eager-optimized", "torchscript"};
-  InferenceOptions inference;  // device, precision, channels-last (the path is each of `paths`)
-  int threads = 0;             // torch's intra-op threads; 0: one per hardware thread
-  double min_seconds = 3.0;    // each row runs about this long and at least min_iterations, after warm-up
-                               // (the paths of one batch size take turns, one pass each)
+  // count (what a program that sets none gets; 1 with Debian's LibTorch on a 2-core machine). "PATH:PRECISION"
+  // runs that path in another precision than `inference.precision` ("torchscript:int8"); a precision the device
+  // cannot run (bf16 on a CPU without bf16 instructions, int8 on a GPU) is left out with a line saying why.
+  std::vector<std::string> paths = {"eager-default",    "eager",           "eager-optimized", "torchscript",
+                                    "torchscript:bf16", "torchscript:int8"};
+  // Device, precision, channels-last (the path is each of `paths`). int8 calibrates on `inference.calibration`,
+  // or on the benchmark's synthetic training scenes when it names no image (random weights).
+  InferenceOptions inference;
+  int threads = 0;           // torch's intra-op threads; 0: one per hardware thread
+  double min_seconds = 3.0;  // each row runs about this long and at least min_iterations, after warm-up
+                             // (the paths of one batch size take turns, one pass each)
   int min_iterations = 3;
   int max_iterations = 200;
   int warmup = 1;
@@ -67,6 +73,14 @@ struct BenchReport {
   int peak_size = 0;
   std::map<std::string, std::vector<OperatorTime>> profiles;  // path -> operators by self time
 };
+
+// A name of BenchOptions::paths: "torchscript:int8" -> {"torchscript", int8}; "eager" -> {"eager", none}.
+// Throws std::invalid_argument naming an unknown path or precision.
+struct BenchPath {
+  std::string path;
+  std::optional<Precision> precision;
+};
+BenchPath parse_bench_path(const std::string& name);
 
 // `weights`: any file load_weights takes; empty: random weights (seeded; BatchNorm statistics randomised
 // too, so that folding does real work). Progress goes to `log`.

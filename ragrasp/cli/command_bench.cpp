@@ -21,7 +21,7 @@ namespace {
 struct BenchArgs {
   std::string config, weights, json, data;
   std::vector<int> batches{1, 8};
-  std::vector<std::string> paths{"eager-default", "eager", "eager-optimized", "torchscript"};
+  std::vector<std::string> paths = BenchOptions{}.paths;
   InferenceFlags flags;
   BenchOptions options;
   bool no_train = false;
@@ -32,12 +32,16 @@ void run(BenchArgs& args) {
                      {{"config", args.config}, {"--weights", args.weights}, {"--data", args.data}});
   const Config config = load_config(args.config);
   BenchOptions o = args.options;
-  o.inference = args.flags.options();
+  bool int8 = args.flags.precision == name_of(Precision::kInt8);
+  for (const std::string& p : args.paths)  // names a bad path before any work
+    int8 = int8 || parse_bench_path(p).precision == Precision::kInt8;
+  // Random weights without --calibrate: the benchmark calibrates on its own synthetic scenes.
+  const bool calibrate = int8 && (!args.weights.empty() || !args.flags.calibrate.empty());
+  o.inference = args.flags.options(args.weights, /*with_calibration=*/false);
+  if (calibrate) o.inference.calibration = calibration_for(args.weights, args.flags.calibrate);
   o.threads = args.flags.runtime.threads;
   o.batches = args.batches;
   o.paths = args.paths;
-  for (const std::string& p : o.paths)
-    if (p != "eager-default") parse_choice<InferencePath>(p, "inference path");  // names a bad path before any work
   for (int b : o.batches)
     if (b < 1 || b > 1024) throw std::invalid_argument(fmt::format("--batches: {} is not a batch size (1 to 1024)", b));
   if (o.max_iterations < o.min_iterations)
@@ -62,7 +66,8 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--weights", args->weights, "Weights to run (default: random; speed does not depend on them)");
   cmd->add_option("--batches", args->batches, "Inference batch sizes")->delimiter(',')->capture_default_str();
   cmd->add_option("--paths", args->paths,
-                  "Inference paths: eager-default (LibTorch's own thread count), eager, eager-optimized, torchscript")
+                  "Inference paths: eager-default (LibTorch's own thread count), eager, eager-optimized, torchscript; "
+                  "PATH:PRECISION in another precision than --precision (torchscript:int8, torchscript:bf16)")
       ->delimiter(',')
       ->capture_default_str();
   cmd->add_option("--seconds", args->options.min_seconds, "Least time per row, after warm-up (>= 0)")

@@ -79,6 +79,41 @@ std::string sweeps_markdown(const MetricAccumulator& metric) {
       sweep_table(metric, ious, &SweepResult::iou_accuracy));
 }
 
+// A precision against fp32 on the same images.
+struct PrecisionCost {
+  SweepResult mean, fp32_mean;     // the subsets' mean (the overall result with one subset)
+  int images = 0, same_box = 0;    // images whose most confident grasp is the same anchor box in both
+  double max_confidence_diff = 0;  // largest |confidence of that grasp - fp32's| over the images
+};
+
+SweepResult headline(const MetricAccumulator& m) { return m.subsets().size() > 1 ? m.subset_mean() : m.overall(); }
+
+PrecisionCost precision_cost(const CheckpointEvaluation& e, const CheckpointEvaluation& fp32) {
+  PrecisionCost c;
+  c.mean = headline(e.metric), c.fp32_mean = headline(fp32.metric);
+  c.images = static_cast<int>(e.best.size());
+  for (std::size_t i = 0; i < e.best.size(); ++i) {
+    c.same_box += e.best[i].row == fp32.best[i].row;
+    c.max_confidence_diff = std::max(c.max_confidence_diff, std::abs(e.best[i].confidence - fp32.best[i].confidence));
+  }
+  return c;
+}
+
+std::string precision_cost_markdown(const PrecisionCost& c, const std::string& precision) {
+  return fmt::format(
+      "## {0} against fp32 (the same images, the fp32 torchscript path)\n\n"
+      "| Precision | Accuracy % | Same top-1 box | Largest confidence difference |\n|---|---|---|---|\n"
+      "| fp32 | {1:.1f} | | |\n| {0} | {2:.1f} ({3:+.1f} points) | {4} of {5} ({6:.1f} %) | {7:.4f} |\n\n",
+      precision, 100 * c.fp32_mean.accuracy(), 100 * c.mean.accuracy(),
+      100 * (c.mean.accuracy() - c.fp32_mean.accuracy()), c.same_box, c.images,
+      c.images ? 100.0 * c.same_box / c.images : 0.0, c.max_confidence_diff);
+}
+
+nlohmann::ordered_json precision_cost_json(const PrecisionCost& c, const std::string& precision) {
+  return {{"precision", precision}, {"accuracy", c.mean.accuracy()}, {"fp32_accuracy", c.fp32_mean.accuracy()},
+          {"images", c.images},     {"same_top1_box", c.same_box},   {"max_confidence_diff", c.max_confidence_diff}};
+}
+
 // The tables on screen and in --markdown; in --json the overall sweeps and `extra`.
 void report(const MetricAccumulator& metric, const EvaluateArgs& args, const std::string& source,
             const std::string& notes = "", const nlohmann::ordered_json& extra = nlohmann::ordered_json::object()) {
@@ -120,7 +155,7 @@ std::string multi_object_markdown(const MultiObjectResult& r) {
 
 void run_multi_object_mode(const EvaluateArgs& args) {
   const MultiObjectEvaluation e =
-      evaluate_multi_object(args.checkpoint, args.multi_object, args.nms, args.flags.options());
+      evaluate_multi_object(args.checkpoint, args.multi_object, args.nms, args.flags.options(args.checkpoint));
   const MultiObjectResult& r = e.result;
   std::cout << "inference: " << e.engine << "\n";
   const std::string source =
@@ -208,15 +243,29 @@ void add_evaluate_command(CLI::App& app) {
     if (!args->checkpoint.empty()) {
       if (!args->predictions.empty()) throw CLI::ValidationError("give --predictions or --checkpoint, not both");
       EvalOptions options;
-      options.inference = args->flags.options();
+      options.inference = args->flags.options(args->checkpoint);
       options.device = options.inference.device;
       if (args->images == "all" && args->data.empty())
         throw CLI::ValidationError(
             "--images all needs --data (every image of a run's own set includes its training images)");
-      const CheckpointEvaluation e = evaluate_checkpoint(args->checkpoint, args->data, options, args->images == "all");
+      const bool whole_set = args->images == "all";
+      const CheckpointEvaluation e = evaluate_checkpoint(args->checkpoint, args->data, options, whole_set);
       std::cout << "inference: " << e.engine << "\n";
+      std::string notes;
+      nlohmann::ordered_json extra = nlohmann::ordered_json::object();
+      if (e.precision != Precision::kFloat32) {
+        // The cost of the narrower numbers: the same images through the fp32 torchscript path.
+        EvalOptions reference = options;
+        reference.inference.path = InferencePath::kTorchScript;
+        reference.inference.precision = Precision::kFloat32;
+        const CheckpointEvaluation fp32 = evaluate_checkpoint(args->checkpoint, args->data, reference, whole_set);
+        const PrecisionCost cost = precision_cost(e, fp32);
+        notes = precision_cost_markdown(cost, name_of(e.precision));
+        extra["precision_cost"] = precision_cost_json(cost, name_of(e.precision));
+      }
       report(e.metric, *args,
-             fmt::format("{} ({}, epoch {}) on {} of {}", e.checkpoint, e.model, e.epoch, e.images, e.data));
+             fmt::format("{} ({}, epoch {}) on {} of {}", e.checkpoint, e.model, e.epoch, e.images, e.data), notes,
+             extra);
       return;
     }
     if (args->predictions.empty() || args->labels.empty())

@@ -1,6 +1,8 @@
-// ragrasp export CONFIG --weights W --out FILE.pt [--decode | --nms]: a TorchScript archive of the model in
-// eval mode, frozen (BatchNorm folded), loadable by torch::jit::load and torch.jit.load without ragrasp, checked
-// against the eager model (and with --nms against the library's NMS) before it is reported done.
+// ragrasp export CONFIG --weights W --out FILE.pt [--decode | --nms] [--precision int8]: a TorchScript archive of
+// the model in eval mode, frozen (BatchNorm folded), loadable by torch::jit::load and torch.jit.load without
+// ragrasp, checked against the eager model (and with --nms against the library's NMS) before it is reported
+// done. An int8 archive (ragrasp/deploy/int8_quantization.h) is calibrated first; its difference from the
+// eager model is reported, not held to fp32's tolerance.
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -31,6 +33,8 @@ struct ExportArgs {
   GraspFlags grasps;
   bool no_freeze = false;
   bool no_check = false;
+  std::string precision = "fp32";
+  std::string calibrate;
 };
 
 // The archive, loaded back as a user would, against the eager model on two random images. An archive with NMS
@@ -68,18 +72,32 @@ void run(const ExportArgs& args) {
   options.decode = args.decode;
   options.freeze = !args.no_freeze;
   if (args.nms) options.selection = args.grasps.options().nms;
+  options.precision = parse_choice<Precision>(args.precision, "--precision");
+  const bool int8 = options.precision == Precision::kInt8;
+  if (int8 && args.no_freeze) throw std::invalid_argument("--no-freeze: an int8 archive is always frozen");
+  if (int8) {
+    options.calibration = calibration_for(args.weights, args.calibrate);
+    std::cout << "calibrating on " << options.calibration.source << "\n";
+  }
   const ArchiveInfo info = export_archive(config, args.weights, args.out, options);
-  std::cout << fmt::format("export: {} ({}) -> {} ({:.1f} MB): forward(images [N, 3, {}, {}]) returns {}\n", info.model,
-                           info.frozen ? "frozen, BatchNorm folded" : "weights as attributes", args.out,
-                           static_cast<double>(std::filesystem::file_size(args.out)) / 1e6, info.input_size,
-                           info.input_size,
-                           info.selection ? fmt::format("[N, {}, 6] grasps after NMS (confidence, cx, cy, w, h, "
-                                                        "theta_deg), rows of zeros after the last",
-                                                        info.selection->max_grasps)
-                           : info.decoded ? "[N, Hg*Wg*k, 6] boxes (confidence, cx, cy, w, h, theta_deg)"
-                                          : "the raw head output [N, 6k, Hg, Wg]");
+  std::cout << fmt::format(
+      "export: {} ({}{}) -> {} ({:.1f} MB): forward(images [N, 3, {}, {}]) returns {}\n", info.model,
+      info.frozen ? "frozen, BatchNorm folded" : "weights as attributes", int8 ? ", int8" : "", args.out,
+      static_cast<double>(std::filesystem::file_size(args.out)) / 1e6, info.input_size, info.input_size,
+      info.selection ? fmt::format("[N, {}, 6] grasps after NMS (confidence, cx, cy, w, h, "
+                                   "theta_deg), rows of zeros after the last",
+                                   info.selection->max_grasps)
+      : info.decoded ? "[N, Hg*Wg*k, 6] boxes (confidence, cx, cy, w, h, theta_deg)"
+                     : "the raw head output [N, 6k, Hg, Wg]");
   if (args.no_check) return;
   const double diff = check_against_eager(config, info, args.weights, args.out);
+  if (int8) {
+    std::cout << fmt::format(
+        "check: the loaded int8 archive against the eager fp32 model on 2 random images: max {} difference {:.3f} "
+        "(`ragrasp evaluate --precision int8` measures what it costs in accuracy)\n",
+        info.decoded ? "relative" : "absolute", diff);
+    return;
+  }
   std::cout << fmt::format(
       "check: the loaded archive against the eager model on 2 random images: max {} difference {:.2e}\n",
       info.decoded ? "relative" : "absolute", diff);
@@ -105,6 +123,10 @@ void add_export_command(CLI::App& app) {
   args->grasps.add_to(cmd, /*with_no_nms=*/false);
   cmd->add_flag("--no-freeze", args->no_freeze,
                 "Keep the weights as attributes under the eager names (BatchNorm unfolded)");
+  cmd->add_option("--precision", args->precision, "fp32, or int8 (quantised after calibration)")
+      ->check(CLI::IsMember({"fp32", "int8"}))
+      ->capture_default_str();
+  cmd->add_option("--calibrate", args->calibrate, kCalibrateHelp);
   cmd->add_flag("--no-check", args->no_check, "Skip loading the archive back and comparing it with the eager model");
   cmd->callback([args] { run(*args); });
 }

@@ -44,7 +44,7 @@ void run(ServeArgs args) {
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  Predictor predictor(load_config(args.config), args.weights, args.flags.options());
+  Predictor predictor(load_config(args.config), args.weights, args.flags.options(args.weights));
   GraspServer server(predictor, args.server);
   const int port = server.bind();
   std::cout << fmt::format(

@@ -77,10 +77,15 @@ struct DeviceFlags {
   }
 };
 
+inline constexpr const char* kCalibrateHelp =
+    "int8: calibrate on these images (a folder, or a prepared set's training images); default: the training "
+    "images of the checkpoint's run";
+
 struct InferenceFlags {
   std::string path = "torchscript";
   std::string precision = "fp32";
   std::string channels_last = "auto";
+  std::string calibrate;  // int8: a folder of images or a prepared set; empty: the run's training images
   DeviceFlags runtime;
 
   // Registers the flags on `cmd`; with_path false leaves out --path (bench measures every path).
@@ -88,19 +93,25 @@ struct InferenceFlags {
     if (with_path)
       cmd->add_option("--path", path, "Inference path: " + choice_list<InferencePath>())->capture_default_str();
     runtime.add_to(cmd);
-    cmd->add_option("--precision", precision, "fp32, or on a GPU fp16 / bf16 (mixed precision)")->capture_default_str();
+    cmd->add_option("--precision", precision,
+                    "fp32; bf16 (a GPU, or a CPU with AVX512-BF16 / AMX); fp16 (GPU); int8 (CPU, torchscript path)")
+        ->capture_default_str();
+    cmd->add_option("--calibrate", calibrate, kCalibrateHelp);
     cmd->add_option("--channels-last", channels_last, "auto (GPU, and eager-optimized on the CPU), on, off")
         ->check(CLI::IsMember({"auto", "on", "off"}))
         ->capture_default_str();
   }
 
-  // Parses the flags (std::invalid_argument names a bad value) and sets torch's thread count.
-  InferenceOptions options() const {
+  // Parses the flags (std::invalid_argument names a bad value) and sets torch's thread count. `weights` (a
+  // checkpoint or run folder; empty: random weights) is what int8 calibrates for; without_calibration leaves
+  // the calibration for the caller to choose.
+  InferenceOptions options(const std::string& weights = "", bool with_calibration = true) const {
     InferenceOptions o;
     o.path = parse_choice<InferencePath>(path, "inference path");
     o.device = runtime.apply();
     o.precision = parse_choice<Precision>(precision, "precision");
     o.channels_last = channels_last == "auto" ? -1 : channels_last == "on" ? 1 : 0;
+    if (o.precision == Precision::kInt8 && with_calibration) o.calibration = calibration_for(weights, calibrate);
     return o;
   }
 };

@@ -183,6 +183,10 @@ Config config_of(const YAML::Node& root, const std::string& origin) {
   top.finish();
   const ModelConfig& m = config.model;
   if (m.name.empty()) top.fail("model.name", "is missing: every config names its model");
+  if (config.train.precision == Precision::kInt8)
+    top.fail("train.precision",
+             "is int8, an inference precision (detect, evaluate, bench, serve, export --precision int8): "
+             "training runs in fp32, bf16 or fp16");
   if (m.head.count("width") && m.head.at("width") % 4 != 0)
     top.fail("model.head.width", "must be a multiple of the 4 attention heads");
   if (!m.pretrained.empty() && !fs::is_regular_file(m.pretrained))

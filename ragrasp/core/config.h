@@ -65,10 +65,14 @@ constexpr std::array<Choice<LabelAssignment>, 3> choice_names(LabelAssignment) {
            {LabelAssignment::kNearest, "nearest"}}};
 }
 
-// The floating-point type a forward pass computes in (ragrasp/runtime/mixed_precision.h).
-enum class Precision { kFloat32, kFloat16, kBFloat16 };
-constexpr std::array<Choice<Precision>, 3> choice_names(Precision) {
-  return {{{Precision::kFloat32, "fp32"}, {Precision::kFloat16, "fp16"}, {Precision::kBFloat16, "bf16"}}};
+// The number type a forward pass computes in (ragrasp/runtime/mixed_precision.h). int8 is for inference only
+// (ragrasp/deploy/int8_quantization.h): a training config refuses it.
+enum class Precision { kFloat32, kFloat16, kBFloat16, kInt8 };
+constexpr std::array<Choice<Precision>, 4> choice_names(Precision) {
+  return {{{Precision::kFloat32, "fp32"},
+           {Precision::kFloat16, "fp16"},
+           {Precision::kBFloat16, "bf16"},
+           {Precision::kInt8, "int8"}}};
 }
 
 // The paper's model input: 416 x 416 (docs/method.md §2).

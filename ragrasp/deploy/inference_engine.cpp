@@ -16,6 +16,7 @@
 
 #include "ragrasp/deploy/batchnorm_folding.h"
 #include "ragrasp/deploy/fused_attention.h"
+#include "ragrasp/deploy/int8_quantization.h"
 #include "ragrasp/deploy/torchscript_export.h"
 #include "ragrasp/ram/registry.h"
 #include "ragrasp/runtime/device.h"
@@ -107,14 +108,19 @@ InferenceEngine::InferenceEngine(const ModelConfig& config, models::GraspNet net
                                  const InferenceOptions& options)
     : options_(options), anchors_(anchors), input_size_(config.input_size) {
   const torch::Device& device = options_.device;
-  // LibTorch 1.13's CPU autocast fails inside some bf16 kernels of this model, and Half has few CPU kernels.
-  if (options_.precision != Precision::kFloat32 && !device.is_cuda())
+  const PrecisionChoice precision = precision_for(options_.precision, device);
+  options_.precision = precision.precision;
+  precision_fallback_ = precision.fallback;
+  const bool int8 = options_.precision == Precision::kInt8;
+  if (int8 && options_.path != InferencePath::kTorchScript)
     throw std::invalid_argument(
-        fmt::format("{} needs a GPU (--device cuda); the CPU paths run fp32", name_of(options_.precision)));
+        fmt::format("int8 runs on the torchscript path, not {} (--path torchscript)", name_of(options_.path)));
   // Where it pays: on a GPU (cuDNN's NHWC kernels), and on the CPU for the optimised eager copy (ATen's oneDNN
   // convolutions skip their layout reorders). The torchscript path's oneDNN groups use a blocked layout of
   // their own, and the plain eager path stays the baseline.
-  channels_last_ = options_.channels_last < 0 ? device.is_cuda() || options_.path == InferencePath::kEagerOptimized
+  channels_last_ = options_.channels_last < 0 ? device.is_cuda() || options_.path == InferencePath::kEagerOptimized ||
+                                                    (options_.path == InferencePath::kTorchScript &&
+                                                     options_.precision == Precision::kBFloat16)
                                               : options_.channels_last == 1;
   std::string layout = channels_last_ ? ", channels-last" : "";
   if (options_.path != InferencePath::kEager && device.is_cpu()) layout += ", denormals flushed";
@@ -136,16 +142,43 @@ InferenceEngine::InferenceEngine(const ModelConfig& config, models::GraspNet net
       break;
     }
     case InferencePath::kTorchScript: {
+      if (int8) {
+        bool kept = false;
+        torch::jit::Module quantised = calibrated_int8(config, net, anchors_, options_.calibration, &kept);
+        const Int8Summary summary = summarise_int8(quantised);
+        const Int8InProcess fused = optimise_int8_for_this_process(quantised);
+        what_ = fmt::format(
+            "torchscript int8: {} convolutions and {} linear layers quantised, calibrated on {} ({}); in float: {}",
+            summary.convolutions, summary.linears, options_.calibration.source,
+            kept ? "kept in " + options_.calibration.cache : "calibrated now", summary.float_list());
+        what_ += fmt::format("; {} attentions fused, {} quantize / dequantize / SiLU operators on ragrasp's kernels",
+                             fused.attentions, fused.kernels);
+        script_ = std::make_unique<torch::jit::Module>(std::move(quantised));
+        const auto warm = torch::zeros({1, 3, input_size_, input_size_});
+        for (int i = 0; i < 2; ++i) raw(warm);
+        break;
+      }
       models::GraspNet model = clone_model(config, net);
       model->to(device);
-      const auto dtype = scalar_type_of(options_.precision);
-      if (dtype != torch::kFloat) model->to(dtype);
+      // On a GPU the whole model in fp16 / bf16. On the CPU, bf16 as autocast runs it (convolutions and matrix
+      // products in bf16, LayerNorm, SiLU and the rest in fp32), its casts recorded into the trace: LibTorch
+      // 1.13's CPU kernels of the other operators are slower in bf16 than in fp32, and optimize_for_inference
+      // is written for float graphs.
+      const bool cpu_bf16 = device.is_cpu() && options_.precision == Precision::kBFloat16;
+      const bool float_graph = options_.precision == Precision::kFloat32;
+      if (!float_graph && !cpu_bf16) model->to(scalar_type_of(options_.precision));
       if (channels_last_) to_channels_last(*model);
-      torch::jit::Module frozen = freeze_grasp_module(trace_grasp_net(model, anchors_, /*decode=*/false));
+      torch::jit::Module traced;
+      {
+        const AutocastScope autocast(cpu_bf16 ? Precision::kBFloat16 : Precision::kFloat32, device);
+        traced = trace_grasp_net(model, anchors_, /*decode=*/false);
+      }
+      torch::jit::Module frozen = freeze_grasp_module(traced);
       what_ = "torchscript: traced, frozen (BatchNorm folded)";
-      if (device.is_cpu() && dtype == torch::kFloat) what_ += ", oneDNN layouts with prepacked weights";
-      frozen = torch::jit::optimize_for_inference(frozen);
-      if (device.is_cpu() && dtype == torch::kFloat) {
+      if (cpu_bf16) what_ += ", convolutions and matrix products in bf16 (autocast's casts traced)";
+      if (float_graph) frozen = torch::jit::optimize_for_inference(frozen);
+      if (device.is_cpu() && float_graph) {
+        what_ += ", oneDNN layouts with prepacked weights";
         auto graph = frozen.get_method("forward").graph();
         linear_through_onednn(graph);
         what_ += ", linear layers in oneDNN";
@@ -164,8 +197,9 @@ InferenceEngine::InferenceEngine(const ModelConfig& config, models::GraspNet net
 InferenceEngine::~InferenceEngine() = default;
 
 std::string InferenceEngine::description() const {
-  return fmt::format("{}; {}; {}; {} threads", what_, name_of(options_.precision), options_.device.str(),
-                     torch::get_num_threads());
+  std::string precision = name_of(options_.precision);
+  if (!precision_fallback_.empty()) precision += " (" + precision_fallback_ + ")";
+  return fmt::format("{}; {}; {}; {} threads", what_, precision, options_.device.str(), torch::get_num_threads());
 }
 
 torch::Tensor InferenceEngine::prepare_input(const torch::Tensor& images) const {
@@ -174,7 +208,9 @@ torch::Tensor InferenceEngine::prepare_input(const torch::Tensor& images) const 
     throw std::invalid_argument(fmt::format("the torchscript path was traced at {0}x{0}; got {1}x{2} images",
                                             input_size_, images.size(2), images.size(3)));
   auto x = images.to(options_.device);
-  if (script_ && options_.precision != Precision::kFloat32) x = x.to(scalar_type_of(options_.precision));
+  // The GPU's fp16 / bf16 graphs take their own type (the CPU's bf16 graph casts where autocast would).
+  if (script_ && options_.device.is_cuda() && options_.precision != Precision::kFloat32)
+    x = x.to(scalar_type_of(options_.precision));
   if (channels_last_) x = x.contiguous(torch::MemoryFormat::ChannelsLast);
   return x;
 }

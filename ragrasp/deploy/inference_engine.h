@@ -7,7 +7,8 @@
 //   torchscript      traced and frozen (ragrasp/deploy/torchscript_export.h), then torch::jit::optimize_for_inference:
 //                    on the CPU the convolutions, linear layers and the elementwise ops between them run in
 //                    oneDNN's blocked layout with prepacked weights (SiLU is rewritten as x * sigmoid(x)
-//                    first, which oneDNN groups can hold, so that a conv-BN-SiLU chain stays in one group)
+//                    first, which oneDNN groups can hold, so that a conv-BN-SiLU chain stays in one group).
+//                    In int8 (CPU only) the graph is quantised instead (ragrasp/deploy/int8_quantization.h).
 // The torchscript path is the default of detect, evaluate and the example deployment; `ragrasp bench`
 // measures all three.
 #include <torch/csrc/jit/api/module.h>
@@ -20,6 +21,7 @@
 #include "models/grasp_net.h"
 #include "ragrasp/core/choices.h"
 #include "ragrasp/core/config.h"
+#include "ragrasp/deploy/int8_calibration.h"
 #include "ragrasp/ram/anchor_coder.h"
 
 namespace ragrasp {
@@ -34,11 +36,14 @@ constexpr std::array<Choice<InferencePath>, 3> choice_names(InferencePath) {
 struct InferenceOptions {
   InferencePath path = InferencePath::kTorchScript;
   torch::Device device = torch::kCPU;
-  // fp16 / bf16 (GPU only): autocast on the eager paths; the whole traced model in that type on the
-  // torchscript path. Outputs are float32 either way.
+  // fp16 (GPU) / bf16 (GPU, or a CPU with bf16 instructions: ragrasp/runtime/mixed_precision.h precision_for
+  // says why another CPU stays in fp32): autocast on the eager paths; the whole traced model in that type on
+  // the torchscript path. int8: the quantised torchscript path on the CPU, calibrated on `calibration`.
+  // Outputs are float32 in every case.
   Precision precision = Precision::kFloat32;
-  // -1: where it pays (on a GPU; on the CPU for eager-optimized only, since the torchscript path's oneDNN
-  // groups have a blocked layout of their own), 0: off, 1: on.
+  Int8Calibration calibration;
+  // -1: where it pays (on a GPU; on the CPU for eager-optimized and bf16, since the fp32 torchscript path's
+  // oneDNN groups have a blocked layout of their own), 0: off, 1: on.
   int channels_last = -1;
 };
 
@@ -46,7 +51,7 @@ class InferenceEngine {
  public:
   // `net` holds the weights (any device). The eager path runs it as it is (put in eval mode, moved to the
   // device); the other paths work on copies and leave it unchanged. Throws std::invalid_argument on an
-  // option the device cannot run (fp16 on the CPU).
+  // option the device cannot run (fp16 on the CPU, int8 on a GPU or off the torchscript path).
   InferenceEngine(const ModelConfig& config, models::GraspNet net, const AnchorConfig& anchors,
                   const InferenceOptions& options = {});
   ~InferenceEngine();
@@ -59,10 +64,11 @@ class InferenceEngine {
   // decode(raw(images)): [N, Hg*Wg*k, 6].
   torch::Tensor decoded(const torch::Tensor& images);
 
+  // The options as they run: `precision` is what precision_for chose.
   const InferenceOptions& options() const { return options_; }
   const torch::Device& device() const { return options_.device; }
   bool channels_last() const { return channels_last_; }
-  // One line: path, what it does, precision, device, threads.
+  // One line: path, what it does, precision (and why it is not the one asked for), device, threads.
   std::string description() const;
 
  private:
@@ -75,6 +81,7 @@ class InferenceEngine {
   models::GraspNet net_{nullptr};  // eager paths
   std::unique_ptr<torch::jit::Module> script_;
   std::string what_;
+  std::string precision_fallback_;
 };
 
 }  // namespace ragrasp

@@ -15,6 +15,7 @@
 #include <torch/csrc/jit/serialization/import.h>
 
 #include "ragrasp/core/files.h"
+#include "ragrasp/deploy/int8_quantization.h"
 #include "ragrasp/deploy/torchscript_nms.h"
 #include "ragrasp/deploy/tracing_guard.h"
 #include "ragrasp/io/checkpoint.h"
@@ -109,6 +110,9 @@ std::string archive_info_json(const ArchiveInfo& info) {
       {"decoded", info.decoded},
       {"frozen", info.frozen},
       {"weights", info.weights},
+      {"precision", info.precision},
+      {"calibration", info.calibration},
+      {"int8_key", info.int8_key},
       {"selection", info.selection ? nlohmann::ordered_json{{"max_grasps", info.selection->max_grasps},
                                                             {"min_confidence", info.selection->min_confidence},
                                                             {"nms_iou", info.selection->iou},
@@ -141,6 +145,9 @@ ArchiveInfo parse_archive_info(const std::string& json, const std::string& path)
     info.decoded = j.at("decoded").get<bool>();
     info.frozen = j.value("frozen", false);
     info.weights = j.value("weights", "");
+    info.precision = j.value("precision", "fp32");
+    info.calibration = j.value("calibration", "");
+    info.int8_key = j.value("int8_key", "");
     if (j.contains("selection") && !j["selection"].is_null()) {
       const auto& sel = j["selection"];
       NmsOptions nms;
@@ -183,26 +190,43 @@ torch::jit::Module load_archive(const std::string& path, ArchiveInfo* info, std:
   return m;
 }
 
-ArchiveInfo export_archive(const Config& config, const std::string& weights, const std::string& out,
-                           const ExportOptions& options) {
-  if (!fs::is_regular_file(weights)) throw std::runtime_error(fmt::format("{}: no such weights file", weights));
-  models::GraspNet net = build_model(config.model);
-  load_weights(net, weights, config.model.name);
-  net->eval();
-  const AnchorConfig anchors = anchors_of_weights(config.model, weights);
-  const bool decode = options.decode || options.selection.has_value();
-  torch::jit::Module traced = trace_grasp_net(net, anchors, decode);
-  if (options.freeze) traced = freeze_grasp_module(traced);
-  if (options.selection) traced = with_grasp_selection(traced, *options.selection);
+ArchiveInfo archive_info_of(const std::string& model, const AnchorConfig& anchors) {
   ArchiveInfo info;
-  info.model = config.model.name;
+  info.model = model;
   info.input_size = anchors.input_size;
   info.anchors = anchors.anchors;
   info.stride = anchors.stride;
   info.anchor_w = anchors.anchor_w;
   info.anchor_h = anchors.anchor_h;
+  return info;
+}
+
+ArchiveInfo export_archive(const Config& config, const std::string& weights, const std::string& out,
+                           const ExportOptions& options) {
+  if (!fs::is_regular_file(weights)) throw std::runtime_error(fmt::format("{}: no such weights file", weights));
+  const bool int8 = options.precision == Precision::kInt8;
+  if (options.precision != Precision::kFloat32 && !int8)
+    throw std::invalid_argument(fmt::format("export writes fp32 or int8 archives, not {}", name_of(options.precision)));
+  models::GraspNet net = build_model(config.model);
+  load_weights(net, weights, config.model.name);
+  net->eval();
+  const AnchorConfig anchors = anchors_of_weights(config.model, weights);
+  const bool decode = options.decode || options.selection.has_value();
+  ArchiveInfo info = archive_info_of(config.model.name, anchors);
+  torch::jit::Module traced;
+  if (int8) {
+    traced = quantise_int8(config.model, net, anchors, calibration_tensors(options.calibration, anchors.input_size));
+    info.int8_key = int8_key(net, options.calibration.images);
+    info.calibration = options.calibration.source;
+    info.precision = "int8";
+    if (decode) traced = with_decoding(traced, anchors);
+  } else {
+    traced = trace_grasp_net(net, anchors, decode);
+    if (options.freeze) traced = freeze_grasp_module(traced);
+  }
+  if (options.selection) traced = with_grasp_selection(traced, *options.selection);
   info.decoded = decode;
-  info.frozen = options.freeze;
+  info.frozen = options.freeze || int8;
   info.selection = options.selection;
   info.weights = weights;
   save_archive(traced, info, out);

@@ -16,6 +16,7 @@
 #include "models/grasp_net.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/core/grasp_nms.h"
+#include "ragrasp/deploy/int8_calibration.h"
 #include "ragrasp/ram/anchor_coder.h"
 
 namespace ragrasp {
@@ -28,8 +29,11 @@ struct ArchiveInfo {
   double anchor_w = 0, anchor_h = 0;
   bool decoded =
       false;  // forward returns [N, Hg*Wg*k, 6] (confidence, cx, cy, w, h, theta_deg); else raw [N, 6k, Hg, Wg]
-  bool frozen = false;  // weights are constants (BatchNorm folded); else attributes under the eager names
-  std::string weights;  // the file the weights came from
+  bool frozen = false;             // weights are constants (BatchNorm folded); else attributes under the eager names
+  std::string weights;             // the file the weights came from
+  std::string precision = "fp32";  // "int8": quantised (ragrasp/deploy/int8_quantization.h)
+  std::string calibration;         // int8: the images its activation ranges came from
+  std::string int8_key;            // int8: int8_key of the weights and images it was calibrated from
   // Set when forward returns the selected grasps [N, max_grasps, 6] (ragrasp/deploy/torchscript_nms.h).
   std::optional<NmsOptions> selection;
 };
@@ -60,6 +64,8 @@ torch::jit::Module load_archive(const std::string& path, ArchiveInfo* info = nul
                                 std::optional<torch::Device> device = std::nullopt);
 
 std::string archive_info_json(const ArchiveInfo& info);
+// An archive's description of a model and its anchors (the other fields at their defaults).
+ArchiveInfo archive_info_of(const std::string& model, const AnchorConfig& anchors);
 
 // How far `got` is from `want`, for decoded boxes (pixels up to the input size, degrees): the largest absolute
 // difference over max(|want|, 1), so that large coordinates are compared relative to their size.
@@ -71,6 +77,10 @@ struct ExportOptions {
   bool freeze = true;   // false: weights stay attributes under the eager names, BatchNorms unfolded
   // forward returns each image's grasps after confidence filtering and rotated NMS (implies decode).
   std::optional<NmsOptions> selection;
+  // int8: the graph quantised (ragrasp/deploy/int8_quantization.h) after calibration on `calibration`'s images
+  // (always frozen). fp32 otherwise; fp16 / bf16 archives are not written (InferenceEngine casts at load).
+  Precision precision = Precision::kFloat32;
+  Int8Calibration calibration;
 };
 
 // `ragrasp export`: builds the config's model, loads `weights` (any kind load_weights takes), traces,

@@ -150,11 +150,13 @@ CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const s
   inference.device = options.device;
   InferenceEngine engine(config.model, net, anchors, inference);
   out.engine = engine.description();
+  out.precision = engine.options().precision;
   const std::vector<PreparedSample> images = whole_set ? set.all()
                                              : record  ? split_for_run(set, *record).test
                                                        : set.test;
   out.images = whole_set ? "every image" : record ? "the run's test images" : "the test images";
-  out.metric = evaluate_model(engine, images, anchors, options);
+  out.best = best_detections([&](const torch::Tensor& x) { return engine.raw(x); }, images, anchors, options);
+  out.metric = score(out.best, images);
   return out;
 }
 

@@ -55,6 +55,8 @@ struct CheckpointEvaluation {
   std::string images;  // which images of `data` were scored
   int epoch = 0;
   MetricAccumulator metric;
+  std::vector<Detection> best;                // each scored image's most confident grasp, in the order of the images
+  Precision precision = Precision::kFloat32;  // what the engine ran in
 };
 // The checkpoint a run folder (its best.ckpt) or a file names; throws std::runtime_error when there is none.
 std::string checkpoint_of_run(const std::string& run_or_file);

@@ -177,10 +177,12 @@ std::vector<Detection> select_detections(const torch::Tensor& decoded, int top_k
   }
   const auto picked = rows.index_select(0, order).to(torch::kCPU, torch::kDouble).contiguous();
   const auto p = picked.accessor<double, 2>();
+  const torch::Tensor rows_of = order.to(torch::kCPU, torch::kLong).contiguous();
+  const auto row = rows_of.accessor<int64_t, 1>();
   std::vector<Detection> out;
   out.reserve(picked.size(0));
   for (int64_t r = 0; r < picked.size(0); ++r) {
-    out.push_back({p[r][0], Grasp{p[r][1], p[r][2], p[r][3], p[r][4], wrap_pi(p[r][5] * kPi / 180.0)}});
+    out.push_back({p[r][0], Grasp{p[r][1], p[r][2], p[r][3], p[r][4], wrap_pi(p[r][5] * kPi / 180.0)}, row[r]});
   }
   return out;
 }

@@ -58,6 +58,8 @@ torch::Tensor decode(const torch::Tensor& raw, const AnchorConfig& config);
 struct Detection {
   double confidence = 0;
   Grasp grasp;  // model-input pixels, theta in radians [0, pi)
+  // The row of the decoded tensor it came from ((i*Wg + j)*k + a: which anchor box); -1 when from none.
+  int64_t row = -1;
 };
 
 // The most confident rows of one image's decoded [M, 6] tensor: the top_k best (top_k > 0), or all with

@@ -43,6 +43,7 @@ c10::ScalarType scalar_type_of(Precision precision) {
     case Precision::kFloat32: return c10::ScalarType::Float;
     case Precision::kFloat16: return c10::ScalarType::Half;
     case Precision::kBFloat16: return c10::ScalarType::BFloat16;
+    case Precision::kInt8: throw std::invalid_argument("int8 is not a floating-point type");
   }
   throw std::logic_error("scalar_type_of: unknown precision");
 }
@@ -56,7 +57,11 @@ bool cpu_has_fast_bf16() {
 }
 
 PrecisionChoice precision_for(Precision requested, const c10::Device& device, bool cpu_bf16) {
-  if (device.is_cuda()) return {requested, ""};
+  if (device.is_cuda()) {
+    if (requested == Precision::kInt8)
+      throw std::invalid_argument("int8 runs on the CPU (LibTorch's quantised kernels); on a GPU, fp16 or bf16");
+    return {requested, ""};
+  }
   if (requested == Precision::kFloat16)
     throw std::invalid_argument("fp16 needs a GPU; on the CPU, bf16 is the mixed precision");
   if (requested == Precision::kBFloat16 && !cpu_bf16)
@@ -67,7 +72,7 @@ PrecisionChoice precision_for(Precision requested, const c10::Device& device, bo
 }
 
 AutocastScope::AutocastScope(Precision precision, const c10::Device& device)
-    : active_(precision != Precision::kFloat32), cuda_(device.is_cuda()) {
+    : active_(precision == Precision::kFloat16 || precision == Precision::kBFloat16), cuda_(device.is_cuda()) {
   if (!active_) return;
   const auto dtype = scalar_type_of(precision);
   if (cuda_) {

@@ -12,7 +12,8 @@
 
 namespace ragrasp {
 
-// The tensor type of a precision: float, half or bfloat16.
+// The tensor type of a floating-point precision: float, half or bfloat16. int8 has none (its tensors are
+// quantised per layer): std::invalid_argument.
 c10::ScalarType scalar_type_of(Precision precision);
 
 // Whether this CPU computes bf16 products in hardware (AVX512-BF16 or AMX-BF16). Without them oneDNN's bf16
@@ -25,11 +26,11 @@ struct PrecisionChoice {
   std::string fallback;  // empty when it is `requested`; else one sentence saying why it is not
 };
 // bf16 on a CPU without bf16 instructions (`cpu_bf16` false) falls back to fp32 (emulated bf16 runs slower
-// than fp32); fp16 on a CPU is refused (std::invalid_argument: LibTorch has few fp16 CPU kernels). Every other
-// choice stands.
+// than fp32); fp16 on a CPU is refused (std::invalid_argument: LibTorch has few fp16 CPU kernels), and so is
+// int8 on a GPU (LibTorch's quantised kernels are the CPU's). Every other choice stands.
 PrecisionChoice precision_for(Precision requested, const c10::Device& device, bool cpu_bf16 = cpu_has_fast_bf16());
 
-// Autocast to `precision` on `device` for the scope's lifetime (nothing for fp32); restores the previous
+// Autocast to `precision` on `device` for the scope's lifetime (nothing for fp32 and int8); restores the previous
 // state. CPU autocast in LibTorch 1.13 passes bf16 input with fp32 weights to layer_norm, whose kernel
 // cannot mix them, and its bf16 SiLU is slow: while this library is linked, both run in fp32 under CPU
 // autocast (the next convolution or linear layer casts their output down again).

@@ -128,8 +128,13 @@ TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecke
                 .find("e.yaml: key 'train.ema_decay' is not allowed: in [0, 1) (0: no average)"),
             std::string::npos);
   EXPECT_NE(error_of("f.yaml", "model:\n  name: X\ntrain:\n  precision: fp64\n")
-                .find("f.yaml: key 'train.precision' is not allowed: fp32, fp16 or bf16"),
+                .find("f.yaml: key 'train.precision' is not allowed: fp32, fp16, bf16 or int8"),
             std::string::npos);
+  // int8 is a precision of inference only.
+  EXPECT_NE(error_of("i.yaml", "model:\n  name: X\ntrain:\n  precision: int8\n")
+                .find("i.yaml: key 'train.precision' is int8, an inference precision"),
+            std::string::npos)
+      << error_of("i.yaml", "model:\n  name: X\ntrain:\n  precision: int8\n");
 }
 
 TEST_F(ConfigFiles, ScheduleIsThePapersByDefaultAndChecked) {

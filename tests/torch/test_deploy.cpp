@@ -27,6 +27,7 @@
 #include "ragrasp/io/image_tensor.h"
 #include "ragrasp/ram/registry.h"
 #include "ragrasp/runtime/device.h"
+#include "ragrasp/runtime/mixed_precision.h"
 #include "test_support.h"
 
 namespace ragrasp {
@@ -217,13 +218,27 @@ TEST(InferenceEngine, OptionsAreCheckedAndNamed) {
   const Config config = small_config("rast-9");
   InferenceOptions options;
   options.precision = Precision::kFloat16;
-  for (auto precision : {Precision::kFloat16, Precision::kBFloat16}) {
-    options.precision = precision;
-    try {
-      InferenceEngine(config.model, random_net(config.model), anchor_config_of(config.model), options);
-      FAIL() << name_of(precision) << " ran on the CPU";
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("needs a GPU"), std::string::npos) << e.what();
+  try {
+    InferenceEngine(config.model, random_net(config.model), anchor_config_of(config.model), options);
+    FAIL() << "fp16 ran on the CPU";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("needs a GPU"), std::string::npos) << e.what();
+  }
+  // bf16 on the CPU: where it has bf16 instructions, else fp32 and a sentence saying why.
+  options.precision = Precision::kBFloat16;
+  for (const InferencePath path : {InferencePath::kEagerOptimized, InferencePath::kTorchScript}) {
+    options.path = path;
+    models::GraspNet net = random_net(config.model);
+    InferenceEngine engine(config.model, net, anchor_config_of(config.model), options);
+    if (cpu_has_fast_bf16()) {
+      EXPECT_EQ(engine.options().precision, Precision::kBFloat16);
+      const auto x = torch::rand({1, 3, 160, 160});
+      const torch::Tensor want = eager_raw(net, x), got = engine.raw(x);
+      EXPECT_EQ(got.scalar_type(), torch::kFloat);
+      EXPECT_LT((got - want).abs().max().item<double>(), 0.1 * want.abs().max().item<double>() + 0.05);
+    } else {
+      EXPECT_EQ(engine.options().precision, Precision::kFloat32);
+      EXPECT_NE(engine.description().find("no bf16 instructions"), std::string::npos) << engine.description();
     }
   }
   EXPECT_EQ(parse_choice<InferencePath>("eager-optimized", "inference path"), InferencePath::kEagerOptimized);
@@ -425,15 +440,20 @@ TEST(CliBench, PrintsEveryPathAndWritesTheJson) {
   const auto report = read_json_file(json);
   EXPECT_EQ(report["model"], "RAGT-2/3");
   EXPECT_EQ(report["input"], 160);
-  ASSERT_EQ(report["rows"].size(), 8u);
+  // The fp32 paths, int8, and bf16 where this CPU has bf16 instructions (else a line says why not).
+  ASSERT_EQ(report["rows"].size(), cpu_has_fast_bf16() ? 12u : 10u);
+  if (!cpu_has_fast_bf16())
+    EXPECT_NE(run.output.find("torchscript:bf16: not measured"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("| torchscript:int8 | 1 |"), std::string::npos) << run.output;
   std::set<std::pair<std::string, int>> seen;
   for (const auto& row : report["rows"]) {
-    seen.insert({row["path"].get<std::string>(), row["batch"].get<int>()});
+    const std::string path = row["path"].get<std::string>();
+    seen.insert({path, row["batch"].get<int>()});
     EXPECT_GT(row["images_per_s"].get<double>(), 0);
     EXPECT_LE(row["latency_ms_p50"].get<double>(), row["latency_ms_p95"].get<double>());
-    EXPECT_LT(row["max_abs_diff"].get<double>(), kTolerance) << row.dump();
+    if (path.find(':') == std::string::npos) EXPECT_LT(row["max_abs_diff"].get<double>(), kTolerance) << row.dump();
   }
-  for (const char* path : {"eager-default", "eager", "eager-optimized", "torchscript"})
+  for (const char* path : {"eager-default", "eager", "eager-optimized", "torchscript", "torchscript:int8"})
     for (int batch : {1, 2}) EXPECT_TRUE(seen.count({path, batch})) << path << " " << batch;
   EXPECT_GE(report["libtorch_default_threads"].get<int>(), 1);
   EXPECT_GT(report["train_images_per_s"].get<double>(), 0);

@@ -18,7 +18,8 @@ TEST(MixedPrecision, NamesRoundTripAndUnknownOnesAreRefused) {
     parse_choice<Precision>("fp64", "precision");
     FAIL() << "fp64 accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown precision 'fp64' (allowed: fp32, fp16 or bf16)"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("unknown precision 'fp64' (allowed: fp32, fp16, bf16 or int8)"),
+              std::string::npos)
         << e.what();
   }
 }

@@ -23,12 +23,17 @@ bool per_tensor_uint8(const torch::Tensor& q) {
          q.qscheme() == torch::kPerTensorAffine;
 }
 
-// The SiLU table of an input and an output quantisation, made once per pair: quantized::mul builds a oneDNN
-// primitive per call, which would cost more than the lookups.
-torch::Tensor silu_table(const torch::Tensor& q, double scale, int64_t zero_point) {
+// ATen's quantized::mul (it has no C++ function of its own).
+torch::Tensor quantized_mul(const torch::Tensor& a, const torch::Tensor& b, double scale, int64_t zero_point) {
   static const auto mul = c10::Dispatcher::singleton()
                               .findSchemaOrThrow("quantized::mul", "")
                               .typed<at::Tensor(at::Tensor, at::Tensor, double, int64_t)>();
+  return mul.call(a, b, scale, zero_point);
+}
+
+// The SiLU table of an input and an output quantisation, made once per pair: quantized::mul builds a oneDNN
+// primitive per call, which would cost more than the lookups.
+torch::Tensor silu_table(const torch::Tensor& q, double scale, int64_t zero_point) {
   static std::mutex mutex;
   static std::map<std::tuple<double, int64_t, double, int64_t>, torch::Tensor> tables;
   const auto key = std::make_tuple(q.q_scale(), q.q_zero_point(), scale, zero_point);
@@ -37,7 +42,8 @@ torch::Tensor silu_table(const torch::Tensor& q, double scale, int64_t zero_poin
   if (it == tables.end()) {
     const torch::Tensor levels =
         at::_make_per_tensor_quantized_tensor(torch::arange(256, torch::kUInt8), q.q_scale(), q.q_zero_point());
-    it = tables.emplace(key, mul.call(levels, at::sigmoid(levels), scale, zero_point).int_repr().contiguous()).first;
+    it = tables.emplace(key, quantized_mul(levels, at::sigmoid(levels), scale, zero_point).int_repr().contiguous())
+             .first;
   }
   return it->second;
 }
@@ -87,12 +93,7 @@ torch::Tensor dequantize_uint8(const torch::Tensor& strided) {
 }
 
 torch::Tensor quantized_silu(const torch::Tensor& strided, double scale, int64_t zero_point) {
-  if (!per_tensor_uint8(strided)) {
-    static const auto mul = c10::Dispatcher::singleton()
-                                .findSchemaOrThrow("quantized::mul", "")
-                                .typed<at::Tensor(at::Tensor, at::Tensor, double, int64_t)>();
-    return mul.call(strided, at::sigmoid(strided), scale, zero_point);
-  }
+  if (!per_tensor_uint8(strided)) return quantized_mul(strided, at::sigmoid(strided), scale, zero_point);
   const torch::Tensor q = strided.contiguous(strided.suggest_memory_format());
   const torch::Tensor table = silu_table(q, scale, zero_point);
   const uint8_t* lut = table.data_ptr<uint8_t>();

@@ -28,6 +28,7 @@
 #include "ragrasp/ram/registry.h"
 #include "ragrasp/runtime/device.h"
 #include "ragrasp/runtime/mixed_precision.h"
+#include "random_net.h"
 #include "test_support.h"
 
 namespace ragrasp {
@@ -61,13 +62,7 @@ std::string small_config_file(const std::string& name, int size = 160) {
   return path;
 }
 
-models::GraspNet random_net(const ModelConfig& config, std::uint64_t seed = 1) {
-  torch::manual_seed(seed);
-  models::GraspNet net = build_model(config);
-  randomize_batchnorms(*net, seed + 100);
-  net->eval();
-  return net;
-}
+using test::random_net;
 
 // Random weights saved as a ragrasp checkpoint.
 std::string random_checkpoint(const Config& config, const std::string& name, std::uint64_t seed = 1) {

@@ -27,6 +27,7 @@
 #include "ragrasp/io/weights.h"
 #include "ragrasp/ram/registry.h"
 #include "ragrasp/runtime/mixed_precision.h"
+#include "random_net.h"
 #include "test_support.h"
 #include "tiny_training_set.h"
 
@@ -47,13 +48,7 @@ Config small_config(const std::string& name = "ragt-3-3") {
   return c;
 }
 
-models::GraspNet random_net(const ModelConfig& config, std::uint64_t seed = 1) {
-  torch::manual_seed(seed);
-  models::GraspNet net = build_model(config);
-  randomize_batchnorms(*net, seed + 100);
-  net->eval();
-  return net;
-}
+using test::random_net;
 
 std::vector<torch::Tensor> random_images(int n, int size, std::uint64_t seed = 3) {
   torch::manual_seed(seed);

@@ -148,8 +148,9 @@ InferenceEngine::InferenceEngine(const ModelConfig& config, models::GraspNet net
         const Int8Summary summary = summarise_int8(quantised);
         const Int8InProcess fused = optimise_int8_for_this_process(quantised);
         what_ = fmt::format(
-            "torchscript int8: {} convolutions and {} linear layers quantised, calibrated on {} ({}); in float: {}",
-            summary.convolutions, summary.linears, options_.calibration.source,
+            "torchscript int8: {} convolutions and {} linear layers quantised, {}-bit activations, calibrated on {} "
+            "({}); in float: {}",
+            summary.convolutions, summary.linears, int8_activation_levels() == 256 ? 8 : 7, options_.calibration.source,
             kept ? "kept in " + options_.calibration.cache : "calibrated now", summary.float_list());
         what_ += fmt::format("; {} attentions fused, {} quantize / dequantize / SiLU operators on ragrasp's kernels",
                              fused.attentions, fused.kernels);

@@ -57,14 +57,15 @@ def calculate_qparams(self):
     scale = (torch.max(-self.min_val, self.max_val) / 127.5).clamp_min(1e-8)
     return scale, torch.zeros_like(scale).long()
 )"
-                                      : R"(
+                                      : fmt::format(R"(
 def calculate_qparams(self):
     lo = torch.clamp_max(self.min_val, 0.0)
     hi = torch.clamp_min(self.max_val, 0.0)
-    scale = ((hi - lo) / 255.0).clamp_min(1e-8)
-    zero_point = torch.clamp(0 - torch.round(lo / scale), 0, 255).long()
+    scale = ((hi - lo) / {0}.0).clamp_min(1e-8)
+    zero_point = torch.clamp(0 - torch.round(lo / scale), 0, {0}).long()
     return scale.reshape([1]), zero_point.reshape([1])
-)";
+)",
+                                                    int8_activation_levels() - 1);
   m.define(record + R"(    if self.min_val.numel() == 0:
         self.min_val = lo
         self.max_val = hi
@@ -181,6 +182,13 @@ def forward(self, images):
 }
 
 }  // namespace
+
+int int8_activation_levels() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (!__builtin_cpu_supports("avx512vnni") && !__builtin_cpu_supports("avxvnni")) return 128;
+#endif
+  return 256;
+}
 
 bool select_int8_engine(std::string* why) {
   const auto supported = at::globalContext().supportedQEngines();
@@ -309,6 +317,8 @@ std::string int8_key(models::GraspNet& net, const std::vector<std::string>& cali
   tensors(net->named_parameters());
   tensors(net->named_buffers());
   for (const std::string& f : calibration_files) add(f.data(), f.size() + 1);
+  const int levels = int8_activation_levels();  // a calibration made for 7-bit activations is another one
+  add(&levels, sizeof levels);
   return fmt::format("{:016x}", h);
 }
 

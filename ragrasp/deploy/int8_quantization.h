@@ -3,10 +3,10 @@
 // traced graph with LibTorch's own graph-mode passes (the C++ side of Python's torch.ao.quantization
 // quantize_jit), so that the result is a plain TorchScript archive: convolutions and linear layers in int8 with
 // per-channel symmetric weight scales, activations uint8 with per-tensor ranges observed (min / max) on the
-// calibration images, the additions and LayerNorms quantised too. What stays in float is what LibTorch has no
-// quantised kernel for, and Int8Summary names it: the attention products and softmax, and the SiLUs that feed
-// them. Every other SiLU (between two quantised layers) runs as x * sigmoid(x) on quantised tensors, which
-// saves the dequantise / quantise pair around it.
+// calibration images (7 bits of it without VNNI: int8_activation_levels), the additions and LayerNorms quantised too.
+// What stays in float is what LibTorch has no quantised kernel for, and Int8Summary names it: the attention products
+// and softmax, and the SiLUs that feed them. Every other SiLU (between two quantised layers) runs as x * sigmoid(x) on
+// quantised tensors, which saves the dequantise / quantise pair around it.
 //
 // Kernels: oneDNN (VNNI where the CPU has it) in Debian's LibTorch, FBGEMM in the official builds. oneDNN's
 // quantised convolutions in LibTorch 1.13 pack their weights for one batch shape and fail on another, so the
@@ -23,6 +23,11 @@
 #include "ragrasp/ram/anchor_coder.h"
 
 namespace ragrasp {
+
+// The levels of an activation: 256 (uint8), or 128 on an x86 CPU without VNNI (AVX512-VNNI or AVX-VNNI),
+// whose int8 kernels add pairs of uint8 x int8 products in 16 bits, which saturate over the full range (what
+// PyTorch's reduce_range is for).
+int int8_activation_levels();
 
 // Whether this LibTorch has quantised CPU kernels; selects them (FBGEMM / x86 first, else oneDNN) when it
 // does, else sets `why`.

@@ -96,12 +96,6 @@ graph(%x, %w, %b, %alpha):
   torch::jit::ConstantPropagation(graph);
 }
 
-void to_channels_last(torch::nn::Module& module) {
-  torch::NoGradGuard no_grad;
-  for (auto& p : module.parameters())
-    if (p.dim() == 4) p.set_data(p.contiguous(torch::MemoryFormat::ChannelsLast));
-}
-
 }  // namespace
 
 InferenceEngine::InferenceEngine(const ModelConfig& config, models::GraspNet net, const AnchorConfig& anchors,

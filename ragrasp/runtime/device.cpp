@@ -60,4 +60,16 @@ int configure_torch_threads(int threads) {
   return torch::get_num_threads();
 }
 
+void to_channels_last(torch::nn::Module& module) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : module.parameters()) {
+    if (p.dim() != 4) continue;
+    // Not p.contiguous(ChannelsLast): a depthwise weight [C, 1, k, k] counts as channels-last already and keeps
+    // its strides, while its gradients come with the channels-last ones, which c10d's Reducer takes for a
+    // layout mismatch (a warning, and a copy per step).
+    torch::Tensor strided = torch::empty(p.sizes(), p.options().memory_format(torch::MemoryFormat::ChannelsLast));
+    p.set_data(strided.copy_(p));
+  }
+}
+
 }  // namespace ragrasp

@@ -1,6 +1,7 @@
 #pragma once
-// Where and on how many threads torch runs: one spelling of --device for every verb, and one rule for the
-// thread count.
+// Where and on how many threads torch runs: one spelling of --device for every verb, one rule for the
+// thread count, and the layout convolutions run fastest in.
+#include <torch/nn/module.h>
 #include <torch/types.h>
 
 #include <string>
@@ -25,5 +26,10 @@ int configure_torch_threads(int threads = 0);
 // LibTorch's own intra-op thread count, as it was before configure_torch_threads first changed it (what a
 // program that sets none runs with).
 int libtorch_default_threads();
+
+// Puts the module's 4-D parameters (convolution weights) in channels-last layout, in place (the same tensors, so an
+// optimiser holding them keeps them). oneDNN's and cuDNN's convolutions then run in NHWC without reordering
+// their inputs and outputs at every layer, and their outputs stay channels-last.
+void to_channels_last(torch::nn::Module& module);
 
 }  // namespace ragrasp

@@ -8,6 +8,7 @@
 #include "ragrasp/core/label_weighting.h"
 #include "ragrasp/core/lr_schedule.h"
 #include "ragrasp/ram/grasp_loss.h"
+#include "ragrasp/runtime/device.h"
 #include "ragrasp/runtime/mixed_precision.h"
 #include "ragrasp/train/weight_average.h"
 
@@ -22,8 +23,7 @@ TrainStep::TrainStep(const Config& config, models::GraspNet net, models::GraspNe
       device_(device),
       total_steps_(steps_per_epoch * config.train.epochs) {
   anchors_.assignment = train_.assignment;
-  net_->to(device_);
-  if (average_) average_->to(device_);
+  place_net();
   if (group) parallel_ = std::make_unique<DataParallel>(std::move(group), net_, train_.sync_batchnorm);
   const OptimizerConfig& o = train_.optimizer;
   optimizer_ = std::make_unique<torch::optim::AdamW>(
@@ -35,7 +35,17 @@ Precision TrainStep::precision(int epoch) const {
   return epoch <= train_.fp32_epochs ? Precision::kFloat32 : train_.precision;
 }
 
-void TrainStep::move_optimizer_state() {
+void TrainStep::place_net() {
+  net_->to(device_);
+  to_channels_last(*net_);
+  if (average_) {
+    average_->to(device_);
+    to_channels_last(*average_);
+  }
+}
+
+void TrainStep::place_loaded_state() {
+  place_net();
   for (auto& [key, state] : optimizer_->state()) {
     auto& s = static_cast<torch::optim::AdamWParamState&>(*state);
     s.exp_avg(s.exp_avg().to(device_));
@@ -65,7 +75,7 @@ StepLosses TrainStep::run(const Batch& batch, int epoch, std::int64_t step) {
   torch::Tensor raw;
   {
     AutocastScope autocast(precision(epoch), device_);
-    raw = net_->forward(batch.images.to(device_));
+    raw = net_->forward(batch.images.to(device_).contiguous(torch::MemoryFormat::ChannelsLast));
   }
   const LossTerms terms = grasp_loss(raw.to(torch::kFloat), targets, train_.loss, parallel_ ? &counts : nullptr);
   StepLosses out;

@@ -5,6 +5,10 @@
 // scheduled learning rate, and the update of the weight average (train.ema_decay). The trainer runs it for
 // every batch; `ragrasp bench` times the same step.
 //
+// The net, its average and the images are channels-last (ragrasp/runtime/device.h) on every device: on the CPU
+// oneDNN's training convolutions run faster so (docs/speed.md), and the arithmetic is the same up to
+// rounding.
+//
 // Data-parallel (a process group given): each rank runs its share of the global batch; the loss's means divide by
 // the counts of the whole global batch and the Reducer's averaged gradients are scaled back to their sum, so
 // every rank takes the step one process would take on the whole batch, and the reported losses are the batch's.
@@ -45,13 +49,17 @@ class TrainStep {
   Precision precision(int epoch) const;
 
   torch::optim::AdamW& optimizer() { return *optimizer_; }
-  // After loading optimiser state (read onto the CPU): moves it to the parameters' device.
-  void move_optimizer_state();
+  // After loading a checkpoint into the net, its average and the optimiser (read onto the CPU, in the layout
+  // they were saved in): puts them back on the device, in the training layout.
+  void place_loaded_state();
 
   // The data-parallel engine, or null in a process of its own.
   DataParallel* data_parallel() { return parallel_.get(); }
 
  private:
+  // The net and its average on the device, channels-last.
+  void place_net();
+
   TrainConfig train_;
   AnchorConfig anchors_;
   models::GraspNet net_, average_;

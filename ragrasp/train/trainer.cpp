@@ -172,9 +172,7 @@ class TrainingRun {
     torch::optim::Optimizer* optimizer = &step_->optimizer();
     const CheckpointMeta meta = average_ ? load_checkpoint(last, average_, optimizer, config_.model.name, &net_)
                                          : load_checkpoint(last, net_, optimizer, config_.model.name);
-    net_->to(settings_.device);
-    if (average_) average_->to(settings_.device);
-    step_->move_optimizer_state();
+    step_->place_loaded_state();
     done_ = meta.epoch;
     best_accuracy_ = meta.best_accuracy;
     best_epoch_ = read_checkpoint_meta(path("best.ckpt")).epoch;

@@ -10,29 +10,38 @@
 # --data /data/NBMOD --input-size 416 --epochs 30 --batch-size 0 --train-limit 0 --test-limit 0):
 #   --arch A            ragt-2, ragt-3, rast or rara (the configs named configs/<A>-*.yaml)
 #   --data DIR          raw NBMOD tree or prepared set; default: the built-in synthetic scenes
-#   --epochs N          epochs per model (default 4)
-#   --input-size S      model input (default 128)
+#   --recipe FILE       a config whose keys (all but its base) are laid over every model's config: e.g.
+#                       configs/quick/ragt-3-3.yaml, the main job's short-run recipe (its input size and
+#                       epochs too, unless --input-size / --epochs are given)
+#   --seeds "S..."      train every model once per seed (train.seed), e.g. "42 7"; the report gives each
+#                       model's mean over its seeds and their range (default: the configs' own seed, once)
+#   --epochs N          epochs per model (default 4; with --recipe, the recipe's)
+#   --input-size S      model input (default 128; with --recipe, the recipe's)
 #   --batch-size B      batch size; 0: each config's own (default 8)
 #   --train-limit N     training images per subset; 0: all (default 0)
 #   --test-limit N      test images per subset; 0: all (default 0)
 #   --threads T         torch threads (default: all cores)
 #   --sensitivity NAME  also write the sensitivity tables of this model (repeatable; default: the first)
-#   --out DIR           the sweep folder (default experiments/sweeps/<arch>-<input size>)
+#   --out DIR           the sweep folder (default experiments/sweeps/<arch>-<input size>, or
+#                       experiments/sweeps/<arch>-<recipe's file name> with --recipe)
 # The sweep folder holds runs/<model>/ (each model's run folder), logs/<model>.log, models.tsv (one line per
-# model: status done/failed/pending, its run folder or the reason it failed, seconds), run-info.md (command,
-# data, machine, wall time) and report.md with accuracy_vs_anchors.png (ragrasp report sweep).
+# model and seed: status done/failed/pending, its run folder or the reason it failed, seconds), configs/ (with
+# --recipe or --seeds: the config each run trained, the recipe and seed laid over the model's), run-info.md
+# (command, data, machine, wall time) and report.md with accuracy_vs_anchors.png (ragrasp report sweep).
 # A failed model is recorded and the sweep goes on; a rerun skips finished models and resumes a model
 # whose run was stopped. RAGRASP_BIN names the executable (default build/ragrasp).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 invocation="bash experiments/sweep.sh${*:+ $*}"
-arch=ragt-3 data="" epochs=4 size=128 batch=8 train_limit=0 test_limit=0 threads="" out=""
+arch=ragt-3 data="" recipe="" seeds="" epochs="" size="" batch=8 train_limit=0 test_limit=0 threads="" out=""
 sensitivity=() configs=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --arch) arch=$2; shift 2 ;;
     --data) data=$2; shift 2 ;;
+    --recipe) recipe=$2; shift 2 ;;
+    --seeds) seeds=$2; shift 2 ;;
     --epochs) epochs=$2; shift 2 ;;
     --input-size) size=$2; shift 2 ;;
     --batch-size) batch=$2; shift 2 ;;
@@ -51,11 +60,55 @@ if [ ${#configs[@]} -eq 0 ]; then
   mapfile -t configs < <(ls configs/"$arch"-*.yaml 2>/dev/null | sort -t- -k3,3n -k4,4n)
   [ ${#configs[@]} -gt 0 ] || { echo "sweep.sh: no configs/$arch-*.yaml" >&2; exit 2; }
 fi
+if [ -n "$recipe" ]; then
+  [ -f "$recipe" ] || { echo "sweep.sh: --recipe $recipe: no such config" >&2; exit 2; }
+  out=${out:-experiments/sweeps/$arch-$(basename "$recipe" .yaml)}
+else
+  epochs=${epochs:-4} size=${size:-128}
+fi
 out=${out:-experiments/sweeps/$arch-$size}
 bin=${RAGRASP_BIN:-build/ragrasp}
 [ -x "$bin" ] || { echo "sweep.sh: $bin is not built (bash scripts/setup.sh)" >&2; exit 1; }
 for c in "${configs[@]}"; do [ -f "$c" ] || { echo "sweep.sh: $c: no such config" >&2; exit 2; }; done
+for seed in $seeds; do
+  [[ $seed =~ ^[0-9]+$ ]] || { echo "sweep.sh: --seeds: '$seed' is not a seed (a number >= 0)" >&2; exit 2; }
+done
 mkdir -p "$out/runs" "$out/logs"
+
+# With a recipe or seeds, each run trains a config of its own in $out/configs: <model>.yaml, the model's config as
+# base with the recipe's keys over it (the recipe's own base is left out: the model's config takes its place),
+# and <model>-seed<S>.yaml, that one as base with train.seed S.
+write_config() {  # FILE, then its lines
+  local file=$1; shift
+  printf '%s\n' "$@" > "$file.tmp"
+  mv "$file.tmp" "$file"
+}
+# Seed by seed, so that a sweep run in parts has every model of the first seed before the second's.
+if [ -n "$recipe" ] || [ -n "$seeds" ]; then
+  mkdir -p "$out/configs"
+  models=()
+  for c in "${configs[@]}"; do
+    model=$c
+    if [ -n "$recipe" ]; then
+      model="$out/configs/$(basename "$c" .yaml).yaml"
+      mapfile -t body < <(sed '/^base:/d' "$recipe")
+      write_config "$model" "# $(basename "$c") with the recipe of $recipe (experiments/sweep.sh)" \
+        "base: $(realpath "$c")" "${body[@]}"
+    fi
+    models+=("$model")
+  done
+  configs=()
+  [ -n "$seeds" ] || configs=("${models[@]}")
+  for seed in $seeds; do
+    for model in "${models[@]}"; do
+      made="${model%.yaml}-seed$seed.yaml"
+      [ -n "$recipe" ] || made="$out/configs/$(basename "$made")"
+      write_config "$made" "# $(basename "$model") with seed $seed (experiments/sweep.sh)" \
+        "base: $(realpath "$model")" "train:" "  seed: $seed"
+      configs+=("$made")
+    done
+  done
+fi
 
 # A config's model.name, or its base file's when it has none (configs/quick/ragt-3-3.yaml).
 model_name() {
@@ -93,7 +146,9 @@ write_tsv() {
 write_tsv
 
 started=$(date +%s)
-flags=(--epochs "$epochs" --input-size "$size" --train-limit "$train_limit" --test-limit "$test_limit")
+flags=(--train-limit "$train_limit" --test-limit "$test_limit")
+[ -n "$epochs" ] && flags+=(--epochs "$epochs")
+[ -n "$size" ] && flags+=(--input-size "$size")
 [ "$batch" != 0 ] && flags+=(--batch-size "$batch")
 [ -n "$data" ] && flags+=(--data "$data")
 [ -n "$threads" ] && flags+=(--threads "$threads")
@@ -107,7 +162,8 @@ for c in "${configs[@]}"; do
   echo "sweep.sh: $name ($c) -> $run"
   t0=$(date +%s)
   if [ -f "$run/last.ckpt" ]; then
-    cmd=("$bin" train "$c" --resume "$run" --epochs "$epochs")
+    cmd=("$bin" train "$c" --resume "$run")
+    [ -n "$epochs" ] && cmd+=(--epochs "$epochs")
     [ -n "$threads" ] && cmd+=(--threads "$threads")
   else
     rm -rf "$out/runs/$s"
@@ -117,7 +173,7 @@ for c in "${configs[@]}"; do
     status[$c]=done where[$c]=$run
   else
     status[$c]=failed
-    where[$c]=$(grep -v '^epoch ' "$out/logs/$s.log" | tail -n 1 | tr '\t' ' ' | cut -c1-300)
+    where[$c]=$({ grep -v '^epoch ' "$out/logs/$s.log" || echo 'no output'; } | tail -n 1 | tr '\t' ' ' | cut -c1-300)
     echo "sweep.sh: $name failed: ${where[$c]}" >&2
   fi
   seconds[$c]=$(( ${seconds[$c]:-0} + $(date +%s) - t0 ))
@@ -128,7 +184,8 @@ wall=$(( $(date +%s) - started ))
 {
   echo "# Sweep: $(for c in "${configs[@]}"; do model_name "$c"; done | paste -sd, - | sed 's/,/, /g')"
   echo
-  echo "- Command: \`$invocation\` (epochs $epochs, input $size px, batch ${batch/#0/per config}," \
+  echo "- Command: \`$invocation\` (epochs ${epochs:-of the recipe}, input ${size:-of the recipe} px," \
+       "batch ${batch/#0/per config}, recipe ${recipe:-none}, seeds ${seeds:-the configs'}," \
        "train limit $train_limit, test limit $test_limit per subset; 0 = all)"
   echo "- Data: ${data:-the built-in synthetic scenes (data/synthetic, made by ragrasp synth)}"
   echo "- Machine: $(nproc) cores, $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -n 1)," \

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -81,15 +82,97 @@ void read_run_results(SweepModel& m, const fs::path& run_dir) {
   }
 }
 
-std::string accuracy_rows(const std::vector<SweepModel>& models) {
-  std::string table = "| Model | SSS (%) | NSS (%) | Mean (%) |\n|---|---|---|---|\n";
+// The runs of one model: the lines of the tsv under its name (one per seed, say), in the tsv's order.
+struct ModelRuns {
+  std::string model;
+  std::vector<const SweepModel*> runs;
+  std::vector<const SweepModel*> done() const {
+    std::vector<const SweepModel*> out;
+    for (const SweepModel* m : runs)
+      if (m->results) out.push_back(m);
+    return out;
+  }
+};
+
+std::vector<ModelRuns> group_by_model(const std::vector<SweepModel>& models) {
+  std::vector<ModelRuns> groups;
   for (const SweepModel& m : models) {
-    const std::string name = cell(m.line.model);
-    if (m.results) {
-      const auto& r = *m.results;
-      table += fmt::format("| {} | {} | {} | {} |\n", name, percent(r.sss.accuracy()), percent(r.nss.accuracy()),
-                           percent(mean_of_subsets({r.sss, r.nss}).accuracy()));
-    } else if (m.status == SweepStatus::kFailed) {
+    const auto it =
+        std::find_if(groups.begin(), groups.end(), [&](const ModelRuns& g) { return g.model == m.line.model; });
+    if (it == groups.end())
+      groups.push_back({m.line.model, {&m}});
+    else
+      it->runs.push_back(&m);
+  }
+  return groups;
+}
+
+// The runs' test images as one set: counts added up, accuracies of the sums (with as many images in every run,
+// each accuracy is the mean of the runs').
+SweepResult pooled(const std::vector<SweepResult>& runs) {
+  SweepResult out;
+  for (const SweepResult& r : runs) {
+    out.images += r.images;
+    for (std::size_t i = 0; i < out.angle_correct.size(); ++i) {
+      out.angle_correct[i] += r.angle_correct[i];
+      out.iou_correct[i] += r.iou_correct[i];
+    }
+  }
+  for (std::size_t i = 0; i < out.angle_correct.size() && out.images > 0; ++i) {
+    out.angle_accuracy[i] = static_cast<double>(out.angle_correct[i]) / out.images;
+    out.iou_accuracy[i] = static_cast<double>(out.iou_correct[i]) / out.images;
+  }
+  return out;
+}
+
+// The model's results over its done runs (the one run's own when it has one); none when no run is done.
+std::optional<ModelResults> pooled_results(const ModelRuns& g) {
+  const auto done = g.done();
+  if (done.empty()) return std::nullopt;
+  if (done.size() == 1) return done.front()->results;
+  std::vector<SweepResult> sss, nss;
+  for (const SweepModel* m : done) sss.push_back(m->results->sss), nss.push_back(m->results->nss);
+  return ModelResults{g.model, pooled(sss), pooled(nss)};
+}
+
+// "RAGT-3/3", or with several runs "RAGT-3/3 (2 runs)", "RAGT-3/3 (1 of 2 runs: 1 pending)".
+std::string group_name(const ModelRuns& g) {
+  if (g.runs.size() == 1) return g.model;
+  int failed = 0, pending = 0;
+  for (const SweepModel* m : g.runs) {
+    if (m->results) continue;
+    ++(m->status == SweepStatus::kFailed ? failed : pending);
+  }
+  const std::size_t done = g.runs.size() - failed - pending;
+  if (done == g.runs.size()) return fmt::format("{} ({} runs)", g.model, done);
+  std::string missing;
+  if (failed > 0) missing += fmt::format("{} failed", failed);
+  if (pending > 0) missing += fmt::format("{}{} pending", missing.empty() ? "" : ", ", pending);
+  return fmt::format("{} ({} of {} runs: {})", g.model, done, g.runs.size(), missing);
+}
+
+// An accuracy of the model: its one run's, or the mean over its runs with their lowest and highest.
+std::string accuracy_cell(const ModelRuns& g, double pooled_fraction,
+                          const std::function<double(const ModelResults&)>& of_run) {
+  const auto done = g.done();
+  if (done.size() < 2) return percent(pooled_fraction);
+  double low = 1, high = 0;
+  for (const SweepModel* m : done) low = std::min(low, of_run(*m->results)), high = std::max(high, of_run(*m->results));
+  return fmt::format("{} ({}-{})", percent(pooled_fraction), percent(low), percent(high));
+}
+
+double mean_accuracy(const ModelResults& r) { return mean_of_subsets({r.sss, r.nss}).accuracy(); }
+
+std::string accuracy_rows(const std::vector<ModelRuns>& groups) {
+  std::string table = "| Model | SSS (%) | NSS (%) | Mean (%) |\n|---|---|---|---|\n";
+  for (const ModelRuns& g : groups) {
+    const std::string name = cell(group_name(g));
+    if (const auto r = pooled_results(g)) {
+      table += fmt::format("| {} | {} | {} | {} |\n", name,
+                           accuracy_cell(g, r->sss.accuracy(), [](const ModelResults& m) { return m.sss.accuracy(); }),
+                           accuracy_cell(g, r->nss.accuracy(), [](const ModelResults& m) { return m.nss.accuracy(); }),
+                           accuracy_cell(g, mean_accuracy(*r), mean_accuracy));
+    } else if (const SweepModel& m = *g.runs.front(); m.status == SweepStatus::kFailed) {
       table += fmt::format("| {} | failed: {} | | |\n", name, cell(m.failure));
     } else {
       table += fmt::format("| {} | pending | | |\n", name);
@@ -98,10 +181,10 @@ std::string accuracy_rows(const std::vector<SweepModel>& models) {
   return table;
 }
 
-std::string paper_rows(const std::vector<SweepModel>& models) {
+std::string paper_rows(const std::vector<ModelRuns>& groups) {
   std::string rows;
-  for (const SweepModel& m : models)
-    if (const PaperAccuracy* p = paper_entry(kPaperTable3, m.line.model))
+  for (const ModelRuns& g : groups)
+    if (const PaperAccuracy* p = paper_entry(kPaperTable3, g.model))
       rows += fmt::format("| {} | {:.1f} | {:.1f} | {:.1f} |\n", p->model, p->sss, p->nss, p->mean);
   return rows.empty() ? rows : "| Model | SSS (%) | NSS (%) | Mean (%) |\n|---|---|---|---|\n" + rows;
 }
@@ -127,25 +210,30 @@ std::string paper_sweep_row(const std::array<double, 5>& means) {
   return row + "\n";
 }
 
-std::string sensitivity_sections(const std::vector<SweepModel>& models, const std::vector<std::string>& names) {
+std::string sensitivity_sections(const std::vector<ModelRuns>& groups, const std::vector<std::string>& names) {
   std::vector<ModelResults> tables;
   std::vector<std::string> notes;
-  bool paper_model = false;
+  bool paper_model = false, several_runs = false;
   for (const std::string& name : names) {
     const auto it =
-        std::find_if(models.begin(), models.end(), [&](const SweepModel& m) { return same_model(m.line.model, name); });
-    if (it == models.end()) {
+        std::find_if(groups.begin(), groups.end(), [&](const ModelRuns& g) { return same_model(g.model, name); });
+    if (it == groups.end()) {
       std::string known;
-      for (const SweepModel& m : models) known += (known.empty() ? "" : ", ") + m.line.model;
+      for (const ModelRuns& g : groups) known += (known.empty() ? "" : ", ") + g.model;
       throw std::runtime_error(fmt::format("--sensitivity {}: no such model in the sweep (models: {})", name, known));
     }
-    if (it->results) {
-      tables.push_back(*it->results);
-      paper_model = paper_model || same_model(it->line.model, kPaperSweepModel);
+    if (auto r = pooled_results(*it)) {
+      r->model = group_name(*it);
+      tables.push_back(*r);
+      paper_model = paper_model || same_model(it->model, kPaperSweepModel);
+      several_runs = several_runs || it->done().size() > 1;
     } else {
-      notes.push_back(fmt::format("{}: {}, not in these tables.\n", it->line.model, name_of(it->status)));
+      notes.push_back(fmt::format("{}: {}, not in these tables.\n", it->model, name_of(it->runs.front()->status)));
     }
   }
+  if (several_runs)
+    notes.push_back(
+        "A model of several runs: the test images of its runs pooled (the mean of the runs' accuracies).\n");
   std::string md = "## Sensitivity to the angle threshold (IoU >= 0.25; the paper's Tables 4 to 7)\n\n";
   if (!tables.empty())
     md += angle_sweep_markdown(tables) + (paper_model ? paper_sweep_row(kPaperAngleSweepMean) : "") + "\n";
@@ -225,28 +313,36 @@ std::string sweep_report_markdown(const std::string& title, const std::vector<Sw
   int done = 0, failed = 0, pending = 0;
   for (const SweepModel& m : models)
     ++(m.status == SweepStatus::kDone ? done : m.status == SweepStatus::kFailed ? failed : pending);
+  const std::vector<ModelRuns> groups = group_by_model(models);
   std::string md = fmt::format("# Sweep report: {}\n\n", title);
+  const std::string counted = groups.size() == models.size()
+                                  ? fmt::format("{} models", models.size())
+                                  : fmt::format("{} runs of {} models", models.size(), groups.size());
   md += fmt::format(
-      "{} models: {} done, {} failed, {} pending. Accuracy of the most confident grasp of each test image, "
-      "correct within 30 deg and at IoU >= 0.25 of some label (docs/method.md §5).\n\n",
-      models.size(), done, failed, pending);
-  md += "## Accuracy (the paper's Table 3)\n\n" + accuracy_rows(models) + "\n";
-  const std::string paper = paper_rows(models);
+      "{}: {} done, {} failed, {} pending. Accuracy of the most confident grasp of each test image, "
+      "correct within 30 deg and at IoU >= 0.25 of some label (docs/method.md §5).{}\n\n",
+      counted, done, failed, pending,
+      groups.size() == models.size()
+          ? ""
+          : " A model of several runs (seeds): the mean over its done runs, their lowest and highest in brackets.");
+  md += "## Accuracy (the paper's Table 3)\n\n" + accuracy_rows(groups) + "\n";
+  const std::string paper = paper_rows(groups);
   if (!paper.empty()) md += "The paper's Table 3 for the models of this sweep that it reports:\n\n" + paper + "\n";
   md += fmt::format("## Accuracy against the number of anchors\n\n![Accuracy against the number of anchors]({})\n\n",
                     kChartFile);
   md += "## Runs\n\n" + runs_table(models);
-  if (!sensitivity.empty()) md += "\n" + sensitivity_sections(models, sensitivity);
+  if (!sensitivity.empty()) md += "\n" + sensitivity_sections(groups, sensitivity);
   return md;
 }
 
 cv::Mat accuracy_vs_anchors_chart(const std::vector<SweepModel>& models) {
   std::map<Architecture, std::vector<AnchorPoint>> points;
-  for (const SweepModel& m : models) {
-    if (!m.results || !m.architecture || m.anchors <= 0) continue;
-    const auto& r = *m.results;
+  for (const ModelRuns& g : group_by_model(models)) {
+    const SweepModel& m = *g.runs.front();
+    const auto r = pooled_results(g);
+    if (!r || !m.architecture || m.anchors <= 0) continue;
     points[*m.architecture].push_back(
-        {m.anchors, 100 * r.sss.accuracy(), 100 * r.nss.accuracy(), 100 * mean_of_subsets({r.sss, r.nss}).accuracy()});
+        {m.anchors, 100 * r->sss.accuracy(), 100 * r->nss.accuracy(), 100 * mean_accuracy(*r)});
   }
   for (auto& [architecture, list] : points)
     std::stable_sort(list.begin(), list.end(),

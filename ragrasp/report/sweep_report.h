@@ -1,7 +1,8 @@
 #pragma once
 // The report of a sweep of trained models. An experiments script writes SWEEP_DIR/models.tsv: the header
 // `model\tconfig\tstatus\trun\tseconds`, then one line per model with status done, failed or pending;
-// `run` is the run folder (holding results.json) of a done model and the reason of a failed one. The
+// `run` is the run folder (holding results.json) of a done model and the reason of a failed one. Lines
+// under one model name are runs of that model (seeds): the report gives their mean and range. The
 // report is SWEEP_DIR/report.md, with the paper's Table 3, accuracy against the number of anchors
 // (SWEEP_DIR/accuracy_vs_anchors.png) and, for the models asked for, the sensitivity tables of the
 // paper's Tables 4 to 7.

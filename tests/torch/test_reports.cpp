@@ -185,6 +185,40 @@ TEST(SweepReport, SensitivityTablesOfSeveralModels) {
   fs::remove_all(dir);
 }
 
+// Lines of the tsv under one name are runs (seeds) of one model: Table 3 gives their mean with the lowest and
+// highest, the sensitivity tables and the chart pool their test images, and a run not done yet is counted.
+TEST(SweepReport, RunsOfOneModelAreAveraged) {
+  const std::string dir = temp_dir("seeds");
+  write_run(fs::path(dir) / "runs/a", "ragt-3-3.yaml", kRagt33Sss, kRagt33Nss, true);
+  write_run(fs::path(dir) / "runs/b", "ragt-3-3.yaml", kRagt39Sss, kRagt39Nss, true);
+  write_run(fs::path(dir) / "runs/c", "ragt-3-9.yaml", kRast9Sss, kRast9Nss, true);
+  std::ofstream(fs::path(dir) / "models.tsv") << "model\tconfig\tstatus\trun\tseconds\n"
+                                              << "RAGT-3/3\tseed42.yaml\tdone\truns/a\t100\n"
+                                              << "RAGT-3/3\tseed7.yaml\tdone\truns/b\t100\n"
+                                              << "RAGT-3/9\tseed42.yaml\tdone\truns/c\t100\n"
+                                              << "RAGT-3/9\tseed7.yaml\tpending\t\t\n";
+  write_sweep_report(dir, {"RAGT-3/3"});
+  const std::string md = test::read_file(dir + "/report.md");
+  EXPECT_NE(md.find("4 runs of 2 models: 3 done, 0 failed, 1 pending."), std::string::npos) << md;
+  // SSS (497 + 490) / 1000, NSS (493 + 480) / 1000; the runs' means 99.0 and 97.0.
+  EXPECT_NE(md.find("| Model | SSS (%) | NSS (%) | Mean (%) |\n"
+                    "|---|---|---|---|\n"
+                    "| RAGT-3/3 (2 runs) | 98.7 (98.0-99.4) | 97.3 (96.0-98.6) | 98.0 (97.0-99.0) |\n"
+                    "| RAGT-3/9 (1 of 2 runs: 1 pending) | 97.6 | 97.2 | 97.4 |\n"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| RAGT-3/3 (2 runs) | SSS | 98.7 | 98.1 | 97.6 | 95.8 | 82.0 |\n"
+                    "| | NSS | 97.3 | 96.7 | 96.2 | 94.2 | 77.4 |\n"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("A model of several runs: the test images of its runs pooled"), std::string::npos) << md;
+  // Both runs of each model are listed.
+  EXPECT_TRUE(has_line(md, "| RAGT-3/3 | seed7.yaml | 3 | done | runs/b | 30 (12) | 500 / 500 | 0.03 |")) << md;
+  EXPECT_TRUE(has_line(md, "| RAGT-3/9 | seed7.yaml | - | pending |  |  |  | - |")) << md;
+  EXPECT_FALSE(cv::imread(dir + "/accuracy_vs_anchors.png").empty());
+  fs::remove_all(dir);
+}
+
 TEST(SweepReport, OneArchitectureIsOnePanel) {
   const std::string dir = temp_dir("one");
   write_run(fs::path(dir) / "a", "ragt-3-3.yaml", kRagt33Sss, kRagt33Nss, true);

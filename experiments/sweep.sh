@@ -24,7 +24,7 @@
 #   --sensitivity NAME  also write the sensitivity tables of this model (repeatable; default: the first)
 #   --out DIR           the sweep folder (default experiments/sweeps/<arch>-<input size>, or
 #                       experiments/sweeps/<arch>-<recipe's file name> with --recipe)
-# The sweep folder holds runs/<model>/ (each model's run folder), logs/<model>.log, models.tsv (one line per
+# The sweep folder holds runs/<config>/ (the run folder train made for it), logs/<config>.log, models.tsv (one line per
 # model and seed: status done/failed/pending, its run folder or the reason it failed, seconds), configs/ (with
 # --recipe or --seeds: the config each run trained, the recipe and seed laid over the model's), run-info.md
 # (command, data, machine, wall time) and report.md with accuracy_vs_anchors.png (ragrasp report sweep).
@@ -77,7 +77,8 @@ mkdir -p "$out/runs" "$out/logs"
 
 # With a recipe or seeds, each run trains a config of its own in $out/configs: <model>.yaml, the model's config as
 # base with the recipe's keys over it (the recipe's own base is left out: the model's config takes its place),
-# and <model>-seed<S>.yaml, that one as base with train.seed S.
+# and <model>-seed<S>.yaml, that one as base with train.seed S. Bases are relative, so that a committed sweep
+# folder reads on any checkout.
 write_config() {  # FILE, then its lines
   local file=$1; shift
   printf '%s\n' "$@" > "$file.tmp"
@@ -93,7 +94,7 @@ if [ -n "$recipe" ] || [ -n "$seeds" ]; then
       model="$out/configs/$(basename "$c" .yaml).yaml"
       mapfile -t body < <(sed '/^base:/d' "$recipe")
       write_config "$model" "# $(basename "$c") with the recipe of $recipe (experiments/sweep.sh)" \
-        "base: $(realpath "$c")" "${body[@]}"
+        "base: $(realpath --relative-to="$out/configs" "$c")" "${body[@]}"
     fi
     models+=("$model")
   done
@@ -104,7 +105,7 @@ if [ -n "$recipe" ] || [ -n "$seeds" ]; then
       made="${model%.yaml}-seed$seed.yaml"
       [ -n "$recipe" ] || made="$out/configs/$(basename "$made")"
       write_config "$made" "# $(basename "$model") with seed $seed (experiments/sweep.sh)" \
-        "base: $(realpath "$model")" "train:" "  seed: $seed"
+        "base: $(realpath --relative-to="$out/configs" "$model")" "train:" "  seed: $seed"
       configs+=("$made")
     done
   done
@@ -122,6 +123,8 @@ model_name() {
   echo "$name"
 }
 slug() { basename "$1" .yaml; }
+# The one run folder that train makes in runs/<config slug>/ (named after the model: ragt-3-9-1), or nothing.
+run_folder() { { find "$out/runs/$1" -mindepth 1 -maxdepth 1 -type d 2>/dev/null || true; } | sort | head -n 1; }
 
 # models.tsv is rewritten whole after every model (a temporary file, then a rename), so that a killed
 # sweep leaves a readable table.
@@ -154,14 +157,14 @@ flags=(--train-limit "$train_limit" --test-limit "$test_limit")
 [ -n "$threads" ] && flags+=(--threads "$threads")
 for c in "${configs[@]}"; do
   name=$(model_name "$c") s=$(slug "$c")
-  run="$out/runs/$s/$s-1"
-  if [ "${status[$c]:-}" = done ] && [ -f "$run/results.json" ]; then
+  run=$(run_folder "$s")
+  if [ "${status[$c]:-}" = done ] && [ -n "$run" ] && [ -f "$run/results.json" ]; then
     echo "sweep.sh: $name done before, skipped"
     continue
   fi
-  echo "sweep.sh: $name ($c) -> $run"
+  echo "sweep.sh: $name ($c) -> $out/runs/$s"
   t0=$(date +%s)
-  if [ -f "$run/last.ckpt" ]; then
+  if [ -n "$run" ] && [ -f "$run/last.ckpt" ]; then
     cmd=("$bin" train "$c" --resume "$run")
     [ -n "$epochs" ] && cmd+=(--epochs "$epochs")
     [ -n "$threads" ] && cmd+=(--threads "$threads")
@@ -169,7 +172,10 @@ for c in "${configs[@]}"; do
     rm -rf "$out/runs/$s"
     cmd=("$bin" train "$c" --out "$out/runs/$s" "${flags[@]}")
   fi
-  if "${cmd[@]}" 2>&1 | tee "$out/logs/$s.log" && [ -f "$run/results.json" ]; then
+  ok=0
+  "${cmd[@]}" 2>&1 | tee -a "$out/logs/$s.log" && ok=1
+  run=$(run_folder "$s")
+  if [ "$ok" = 1 ] && [ -n "$run" ] && [ -f "$run/results.json" ]; then
     status[$c]=done where[$c]=$run
   else
     status[$c]=failed

@@ -315,9 +315,10 @@ std::string sweep_report_markdown(const std::string& title, const std::vector<Sw
     ++(m.status == SweepStatus::kDone ? done : m.status == SweepStatus::kFailed ? failed : pending);
   const std::vector<ModelRuns> groups = group_by_model(models);
   std::string md = fmt::format("# Sweep report: {}\n\n", title);
-  const std::string counted = groups.size() == models.size()
-                                  ? fmt::format("{} models", models.size())
-                                  : fmt::format("{} runs of {} models", models.size(), groups.size());
+  const std::string counted =
+      groups.size() == models.size()
+          ? fmt::format("{} models", models.size())
+          : fmt::format("{} runs of {} model{}", models.size(), groups.size(), groups.size() == 1 ? "" : "s");
   md += fmt::format(
       "{}: {} done, {} failed, {} pending. Accuracy of the most confident grasp of each test image, "
       "correct within 30 deg and at IoU >= 0.25 of some label (docs/method.md §5).{}\n\n",

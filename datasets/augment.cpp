@@ -254,22 +254,21 @@ OfflineAugmentResult augment_offline(const std::string& prepared_root, const std
     create_folder(fs::path(out_root) / "images" / subset);
     create_folder(fs::path(out_root) / "labels" / subset);
   }
-  // Validation and test images are copied as they are: they are scored, not trained on.
-  std::vector<PreparedSample> scored = source.validation;
-  scored.insert(scored.end(), source.test.begin(), source.test.end());
-  for (const PreparedSample& s : source.all())
+  const std::vector<PreparedSample> all = source.all();  // train, then validation and test
+  for (const PreparedSample& s : all)
     if (!s.depth_path.empty()) create_folder(fs::path(out_root) / "depth" / s.subset);
 
-  const long n_train = static_cast<long>(source.train.size()), n_test = static_cast<long>(scored.size());
-  std::vector<std::string> errors(n_train + n_test);
+  const long n_train = static_cast<long>(source.train.size()), n_all = static_cast<long>(all.size());
+  std::vector<std::string> errors(n_all);
   const int n_threads = threads > 0 ? threads : omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 2) num_threads(n_threads)
-  for (long i = 0; i < n_train + n_test; ++i) {
+  for (long i = 0; i < n_all; ++i) {
     try {
+      // Validation and test images are copied as they are: they are scored, not trained on.
       if (i < n_train)
-        augment_sample(source.train[i], out_root, config);
+        augment_sample(all[i], out_root, config);
       else
-        copy_sample(scored[i - n_train], out_root);
+        copy_sample(all[i], out_root);
     } catch (const std::exception& e) {
       errors[i] = e.what();
     }

@@ -35,10 +35,8 @@ int initialise_as_authors(torch::nn::Module& net) {
       set += 1 + fill_if_defined(linear->bias, 0);
     } else if (auto* norm = module->as<torch::nn::LayerNormImpl>()) {
       set += fill_if_defined(norm->weight, 1) + fill_if_defined(norm->bias, 0);
-    } else if (auto* bn = module->as<torch::nn::BatchNorm2dImpl>()) {
+    } else if (auto* bn = module->as<SyncableBatchNorm2dImpl>()) {  // every block's BatchNorm (batch_norm.h)
       set += fill_if_defined(bn->weight, 1) + fill_if_defined(bn->bias, 0);
-    } else if (auto* sync_bn = module->as<SyncableBatchNorm2dImpl>()) {
-      set += fill_if_defined(sync_bn->weight, 1) + fill_if_defined(sync_bn->bias, 0);
     }
   }
   return set;

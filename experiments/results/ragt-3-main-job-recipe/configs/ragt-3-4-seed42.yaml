@@ -1,0 +1,4 @@
+# ragt-3-4.yaml with seed 42 (experiments/sweep.sh)
+base: ragt-3-4.yaml
+train:
+  seed: 42

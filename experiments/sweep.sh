@@ -87,12 +87,13 @@ write_config() {  # FILE, then its lines
 # Seed by seed, so that a sweep run in parts has every model of the first seed before the second's.
 if [ -n "$recipe" ] || [ -n "$seeds" ]; then
   mkdir -p "$out/configs"
+  body=()
+  [ -z "$recipe" ] || mapfile -t body < <(sed '/^base:/d' "$recipe")
   models=()
   for c in "${configs[@]}"; do
     model=$c
     if [ -n "$recipe" ]; then
       model="$out/configs/$(basename "$c" .yaml).yaml"
-      mapfile -t body < <(sed '/^base:/d' "$recipe")
       write_config "$model" "# $(basename "$c") with the recipe of $recipe (experiments/sweep.sh)" \
         "base: $(realpath --relative-to="$out/configs" "$c")" "${body[@]}"
     fi

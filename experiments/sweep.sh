@@ -29,7 +29,8 @@
 # --recipe or --seeds: the config each run trained, the recipe and seed laid over the model's), run-info.md
 # (command, data, machine, wall time) and report.md with accuracy_vs_anchors.png (ragrasp report sweep).
 # A failed model is recorded and the sweep goes on; a rerun skips finished models and resumes a model
-# whose run was stopped. RAGRASP_BIN names the executable (default build/ragrasp).
+# whose run was stopped, and a rerun that names only some configs keeps the other lines of models.tsv.
+# RAGRASP_BIN names the executable (default build/ragrasp).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -94,6 +95,10 @@ if [ -n "$recipe" ] || [ -n "$seeds" ]; then
     model=$c
     if [ -n "$recipe" ]; then
       model="$out/configs/$(basename "$c" .yaml).yaml"
+      if [ "$(realpath -m "$model")" = "$(realpath "$c")" ]; then
+        echo "sweep.sh: $c is where --recipe writes its config for it; give configs outside $out/configs" >&2
+        exit 2
+      fi
       write_config "$model" "# $(basename "$c") with the recipe of $recipe (experiments/sweep.sh)" \
         "base: $(realpath --relative-to="$out/configs" "$c")" "${body[@]}"
     fi
@@ -128,21 +133,25 @@ slug() { basename "$1" .yaml; }
 run_folder() { { find "$out/runs/$1" -mindepth 1 -maxdepth 1 -type d 2>/dev/null || true; } | sort | head -n 1; }
 
 # models.tsv is rewritten whole after every model (a temporary file, then a rename), so that a killed
-# sweep leaves a readable table.
-declare -A status where seconds
-tsv="$out/models.tsv"
+# sweep leaves a readable table. Its lines are the earlier invocations' (in their order, kept when this one
+# names fewer configs), then this one's new configs.
+declare -A status where seconds names
+tsv="$out/models.tsv" lines=()
 if [ -f "$tsv" ]; then
   while IFS=$'\t' read -r name config st run secs; do
     [ "$name" = model ] && continue
-    status[$config]=$st where[$config]=$run seconds[$config]=$secs
+    lines+=("$config") names[$config]=$name status[$config]=$st where[$config]=$run seconds[$config]=$secs
   done < "$tsv"
 fi
+for c in "${configs[@]}"; do
+  [ -n "${names[$c]+known}" ] || lines+=("$c")
+  names[$c]=$(model_name "$c")
+done
 write_tsv() {
   {
     printf 'model\tconfig\tstatus\trun\tseconds\n'
-    for c in "${configs[@]}"; do
-      printf '%s\t%s\t%s\t%s\t%s\n' "$(model_name "$c")" "$c" "${status[$c]:-pending}" "${where[$c]:-}" \
-        "${seconds[$c]:-0}"
+    for c in "${lines[@]}"; do
+      printf '%s\t%s\t%s\t%s\t%s\n' "${names[$c]}" "$c" "${status[$c]:-pending}" "${where[$c]:-}" "${seconds[$c]:-0}"
     done
   } > "$tsv.tmp"
   mv "$tsv.tmp" "$tsv"
@@ -157,7 +166,7 @@ flags=(--train-limit "$train_limit" --test-limit "$test_limit")
 [ -n "$data" ] && flags+=(--data "$data")
 [ -n "$threads" ] && flags+=(--threads "$threads")
 for c in "${configs[@]}"; do
-  name=$(model_name "$c") s=$(slug "$c")
+  name=${names[$c]} s=$(slug "$c")
   run=$(run_folder "$s")
   if [ "${status[$c]:-}" = done ] && [ -n "$run" ] && [ -f "$run/results.json" ]; then
     echo "sweep.sh: $name done before, skipped"
@@ -187,20 +196,21 @@ for c in "${configs[@]}"; do
   write_tsv
 done
 wall=$(( $(date +%s) - started ))
+seeds_used=${seeds:-"the configs' own"}  # a quote inside "${...:-...}" would open a string there
 
 {
-  echo "# Sweep: $(for c in "${configs[@]}"; do model_name "$c"; done | paste -sd, - | sed 's/,/, /g')"
+  echo "# Sweep: $(for c in "${lines[@]}"; do echo "${names[$c]}"; done | awk '!seen[$0]++' | paste -sd, - | sed 's/,/, /g')"
   echo
-  echo "- Command: \`$invocation\` (epochs ${epochs:-of the recipe}, input ${size:-of the recipe} px," \
-       "batch ${batch/#0/per config}, recipe ${recipe:-none}, seeds ${seeds:-the configs'}," \
+  echo "- Command: \`$invocation\` (epochs ${epochs:-of the recipe}, input ${size:+$size px}${size:-of the recipe}," \
+       "batch ${batch/#0/per config}, recipe ${recipe:-none}, seeds $seeds_used," \
        "train limit $train_limit, test limit $test_limit per subset; 0 = all)"
   echo "- Data: ${data:-the built-in synthetic scenes (data/synthetic, made by ragrasp synth)}"
   echo "- Machine: $(nproc) cores, $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -n 1)," \
        "$(awk '/MemTotal/ {printf "%.0f GiB", $2 / 1048576}' /proc/meminfo);" \
        "ragrasp at commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
   echo "- Wall time of this invocation: $((wall / 60)) min $((wall % 60)) s; per model (all invocations):"
-  for c in "${configs[@]}"; do
-    echo "  - $(model_name "$c"): ${status[$c]:-pending}, $(( ${seconds[$c]:-0} / 60 )) min $(( ${seconds[$c]:-0} % 60 )) s"
+  for c in "${lines[@]}"; do
+    echo "  - ${names[$c]} ($(slug "$c")): ${status[$c]:-pending}, $(( ${seconds[$c]:-0} / 60 )) min $(( ${seconds[$c]:-0} % 60 )) s"
   done
   echo "- Finished: $(date -u '+%Y-%m-%d %H:%M UTC')"
 } > "$out/run-info.md"

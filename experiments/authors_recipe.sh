@@ -15,6 +15,7 @@
 # stopped one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source experiments/config_files.sh
 
 out=experiments/sweeps/authors-recipe-192 pass=()
 while [ $# -gt 0 ]; do
@@ -26,7 +27,7 @@ while [ $# -gt 0 ]; do
 done
 mkdir -p "$out/configs"
 authors="$out/configs/ragt-3-3-authors.yaml"
-printf 'base: %s\nmodel:\n  name: RAGT-3/3 authors\ntrain:\n  epoch_views: one\n' \
-  "$(realpath configs/ragt-3-3.yaml)" > "$authors"
+write_config "$authors" "# ragt-3-3.yaml with one view per image (experiments/authors_recipe.sh)" \
+  "$(base_line configs/ragt-3-3.yaml "$out/configs")" "model:" "  name: RAGT-3/3 authors" "train:" "  epoch_views: one"
 bash experiments/sweep.sh --out "$out" --input-size 192 --epochs 7 --batch-size 8 "${pass[@]}" \
   --sensitivity RAGT-3/3 --sensitivity "RAGT-3/3 authors" configs/quick/ragt-3-3.yaml "$authors"

@@ -78,13 +78,8 @@ mkdir -p "$out/runs" "$out/logs"
 
 # With a recipe or seeds, each run trains a config of its own in $out/configs: <model>.yaml, the model's config as
 # base with the recipe's keys over it (the recipe's own base is left out: the model's config takes its place),
-# and <model>-seed<S>.yaml, that one as base with train.seed S. Bases are relative, so that a committed sweep
-# folder reads on any checkout.
-write_config() {  # FILE, then its lines
-  local file=$1; shift
-  printf '%s\n' "$@" > "$file.tmp"
-  mv "$file.tmp" "$file"
-}
+# and <model>-seed<S>.yaml, that one as base with train.seed S.
+source experiments/config_files.sh
 # Seed by seed, so that a sweep run in parts has every model of the first seed before the second's.
 if [ -n "$recipe" ] || [ -n "$seeds" ]; then
   mkdir -p "$out/configs"
@@ -100,7 +95,7 @@ if [ -n "$recipe" ] || [ -n "$seeds" ]; then
         exit 2
       fi
       write_config "$model" "# $(basename "$c") with the recipe of $recipe (experiments/sweep.sh)" \
-        "base: $(realpath --relative-to="$out/configs" "$c")" "${body[@]}"
+        "$(base_line "$c" "$out/configs")" "${body[@]}"
     fi
     models+=("$model")
   done
@@ -111,7 +106,7 @@ if [ -n "$recipe" ] || [ -n "$seeds" ]; then
       made="${model%.yaml}-seed$seed.yaml"
       [ -n "$recipe" ] || made="$out/configs/$(basename "$made")"
       write_config "$made" "# $(basename "$model") with seed $seed (experiments/sweep.sh)" \
-        "base: $(realpath --relative-to="$out/configs" "$model")" "train:" "  seed: $seed"
+        "$(base_line "$model" "$out/configs")" "train:" "  seed: $seed"
       configs+=("$made")
     done
   done

@@ -9,6 +9,7 @@
 # RAGRASP_BENCH_ARGS adds bench flags (e.g. "--no-train --seconds 1"); RAGRASP_BIN names the executable.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source experiments/config_files.sh
 size=${1:-416}
 out=${2:-experiments/table2-$size}
 bin=${RAGRASP_BIN:-build/ragrasp}
@@ -18,7 +19,7 @@ for config in configs/*.yaml; do
   # The file name is the sanitised model name (configs/ragt-3-3.yaml holds RAGT-3/3), as report expects.
   model=$(basename "$config" .yaml)
   sized="$out/configs/$model.yaml"
-  printf 'base: %s\nmodel:\n  input_size: %s\n' "$(realpath "$config")" "$size" > "$sized"
+  write_config "$sized" "$(base_line "$config" "$out/configs")" "model:" "  input_size: $size"
   json="$out/$model.json"
   if [ -s "$json" ]; then
     echo "table2.sh: $json exists, not measured again"

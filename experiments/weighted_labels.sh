@@ -5,19 +5,22 @@
 #   bash experiments/weighted_labels.sh [--config CONFIG] [--outer-weight W] [--centre-zone Z] [sweep options]
 #
 # CONFIG defaults to configs/ragt-3-3.yaml, W to 0.6 and Z to 0.5 (ragrasp/core/label_weighting.h). The other
-# options go to experiments/sweep.sh (--data, --epochs, --input-size, ...); the data must carry centre
-# offsets, which the built-in synthetic scenes do. Output: experiments/sweeps/weighted-<model>-<size>/
-# with report.md (plain and weighted side by side, with both sensitivity sweeps) and run-info.md.
+# options go to experiments/sweep.sh (--recipe, --seeds, --data, --epochs, --input-size, ...); the data must
+# carry centre offsets, which the built-in synthetic scenes do. Output: experiments/sweeps/weighted-<model>-<size>/
+# (weighted-<model>-<recipe's file name>/ with --recipe) with arms/ (the plain and the weighted config),
+# report.md (plain and weighted side by side, with both sensitivity sweeps) and run-info.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source experiments/config_files.sh
 
-config=configs/ragt-3-3.yaml outer=0.6 zone=0.5 size=128 out="" pass=()
+config=configs/ragt-3-3.yaml outer=0.6 zone=0.5 size=128 recipe="" out="" pass=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) config=$2; shift 2 ;;
     --outer-weight) outer=$2; shift 2 ;;
     --centre-zone) zone=$2; shift 2 ;;
     --input-size) size=$2; pass+=("$1" "$2"); shift 2 ;;
+    --recipe) recipe=$2; pass+=("$1" "$2"); shift 2 ;;
     --out) out=$2; shift 2 ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) pass+=("$1"); shift ;;
@@ -26,14 +29,18 @@ done
 [ -f "$config" ] || { echo "weighted_labels.sh: $config: no such config" >&2; exit 2; }
 slug=$(basename "$config" .yaml)
 name=$(sed -n 's/^  name: *//p' "$config" | head -n 1 | tr -d "\"'")
-out=${out:-experiments/sweeps/weighted-$slug-$size}
-mkdir -p "$out/configs"
+tag=$size
+[ -z "$recipe" ] || tag=$(basename "$recipe" .yaml)
+out=${out:-experiments/sweeps/weighted-$slug-$tag}
+mkdir -p "$out/arms"
 
 # Two configs on the given one: the plain labels under their own name, and the weighted ones.
-plain="$out/configs/$slug-plain.yaml" weighted="$out/configs/$slug-weighted.yaml"
-printf 'base: %s\nmodel:\n  name: %s plain\n' "$(realpath "$config")" "$name" > "$plain"
-printf 'base: %s\nmodel:\n  name: %s weighted\ntrain:\n  label_weights:\n    enabled: true\n    centre_zone: %s\n    outer_weight: %s\n' \
-  "$(realpath "$config")" "$name" "$zone" "$outer" > "$weighted"
+plain="$out/arms/$slug-plain.yaml" weighted="$out/arms/$slug-weighted.yaml"
+write_config "$plain" "# $slug.yaml with plain labels (experiments/weighted_labels.sh)" "$(base_line "$config" "$out/arms")" \
+  "model:" "  name: $name plain"
+write_config "$weighted" "# $slug.yaml with weighted labels (experiments/weighted_labels.sh)" \
+  "$(base_line "$config" "$out/arms")" "model:" "  name: $name weighted" "train:" "  label_weights:" \
+  "    enabled: true" "    centre_zone: $zone" "    outer_weight: $outer"
 
 bash experiments/sweep.sh --out "$out" "${pass[@]}" --sensitivity "$name plain" --sensitivity "$name weighted" \
   "$plain" "$weighted"

@@ -1,3 +1,3 @@
-base: /work/main/configs/ragt-2-15.yaml
+base: ../../../../configs/ragt-2-15.yaml
 model:
   input_size: 416

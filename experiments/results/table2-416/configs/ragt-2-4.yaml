@@ -1,3 +1,3 @@
-base: /work/main/configs/ragt-2-4.yaml
+base: ../../../../configs/ragt-2-4.yaml
 model:
   input_size: 416

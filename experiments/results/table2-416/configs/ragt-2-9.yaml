@@ -1,3 +1,3 @@
-base: /work/main/configs/ragt-2-9.yaml
+base: ../../../../configs/ragt-2-9.yaml
 model:
   input_size: 416

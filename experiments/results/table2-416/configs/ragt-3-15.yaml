@@ -1,3 +1,3 @@
-base: /work/main/configs/ragt-3-15.yaml
+base: ../../../../configs/ragt-3-15.yaml
 model:
   input_size: 416

@@ -1,3 +1,3 @@
-base: /work/main/configs/rara-1.yaml
+base: ../../../../configs/rara-1.yaml
 model:
   input_size: 416

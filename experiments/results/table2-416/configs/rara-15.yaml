@@ -1,3 +1,3 @@
-base: /work/main/configs/rara-15.yaml
+base: ../../../../configs/rara-15.yaml
 model:
   input_size: 416

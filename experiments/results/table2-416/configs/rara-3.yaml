@@ -1,3 +1,3 @@
-base: /work/main/configs/rara-3.yaml
+base: ../../../../configs/rara-3.yaml
 model:
   input_size: 416

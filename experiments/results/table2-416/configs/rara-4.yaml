@@ -1,3 +1,3 @@
-base: /work/main/configs/rara-4.yaml
+base: ../../../../configs/rara-4.yaml
 model:
   input_size: 416

@@ -1,3 +1,3 @@
-base: /work/main/configs/rara-9.yaml
+base: ../../../../configs/rara-9.yaml
 model:
   input_size: 416

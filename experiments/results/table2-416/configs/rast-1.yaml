@@ -1,3 +1,3 @@
-base: /work/main/configs/rast-1.yaml
+base: ../../../../configs/rast-1.yaml
 model:
   input_size: 416

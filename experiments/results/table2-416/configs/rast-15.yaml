@@ -1,3 +1,3 @@
-base: /work/main/configs/rast-15.yaml
+base: ../../../../configs/rast-15.yaml
 model:
   input_size: 416

@@ -1,3 +1,3 @@
-base: /work/main/configs/rast-2.yaml
+base: ../../../../configs/rast-2.yaml
 model:
   input_size: 416

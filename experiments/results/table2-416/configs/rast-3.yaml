@@ -1,3 +1,3 @@
-base: /work/main/configs/rast-3.yaml
+base: ../../../../configs/rast-3.yaml
 model:
   input_size: 416

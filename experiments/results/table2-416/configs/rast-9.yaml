@@ -1,3 +1,3 @@
-base: /work/main/configs/rast-9.yaml
+base: ../../../../configs/rast-9.yaml
 model:
   input_size: 416

@@ -73,6 +73,16 @@ SweepResult mean_of_subsets(const std::vector<SweepResult>& subsets) {
   return mean;
 }
 
+SweepResult pooled(const std::vector<SweepResult>& sets) {
+  SweepResult sum;
+  for (const SweepResult& s : sets) {
+    sum.images += s.images;
+    for (size_t i = 0; i < sum.angle_correct.size(); ++i) sum.angle_correct[i] += s.angle_correct[i];
+    for (size_t i = 0; i < sum.iou_correct.size(); ++i) sum.iou_correct[i] += s.iou_correct[i];
+  }
+  return with_accuracies(sum);
+}
+
 void MetricAccumulator::add(const Grasp& prediction, const std::vector<Grasp>& labels, const std::string& subset) {
   const ImageScore score = score_image(prediction, labels);
   add_score(overall_, score);

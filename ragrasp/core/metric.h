@@ -35,6 +35,10 @@ struct SweepResult {
 // are summed. Throws std::invalid_argument when given no subsets.
 SweepResult mean_of_subsets(const std::vector<SweepResult>& subsets);
 
+// Several sets of images as one: counts and images summed, accuracies of the sums (for runs of one model on the
+// same test images, each accuracy is the mean of the runs'). No sets: an empty result.
+SweepResult pooled(const std::vector<SweepResult>& sets);
+
 // Collects images one at a time, overall and per named subset (e.g. "SSS", "NSS").
 class MetricAccumulator {
  public:

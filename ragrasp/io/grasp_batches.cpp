@@ -46,8 +46,8 @@ std::mt19937_64 sample_rng(std::uint64_t seed, int epoch, std::size_t index) {
 
 AugmentSample load_sample(const PreparedSample& sample, const AugmentConfig* augment, std::mt19937_64& rng, int view) {
   AugmentSample s{read_image(sample.image_path), cv::Mat(), sample.grasps, sample.centre_offsets};
-  if (!augment) return s;
-  if (view == 0) return augment_online(s, *augment, rng);
+  if (!augment || view == 0) return s;
+  if (view == kDrawnView) return augment_online(s, *augment, rng);
   return apply_transform(s, augment->steps.at(static_cast<std::size_t>(view - 1)).transform, rng, *augment);
 }
 
@@ -118,12 +118,9 @@ Batch GraspBatches::build(std::size_t batch, int epoch, const std::vector<std::s
   const auto views = static_cast<std::size_t>(this->views());
   for (std::size_t i = begin; i < end; ++i) {
     const std::size_t item = order[i], index = item / views;
-    // With all views, view 0 is the image as stored (no online draw).
-    const int view = static_cast<int>(item % views);
+    const int view = views > 1 ? static_cast<int>(item % views) : kDrawnView;
     auto rng = sample_rng(options_.seed, epoch, item);
-    AugmentSample s = views > 1 && view == 0
-                          ? load_sample(samples_[index], nullptr, rng)
-                          : load_sample(samples_[index], options_.augment ? &*options_.augment : nullptr, rng, view);
+    AugmentSample s = load_sample(samples_[index], options_.augment ? &*options_.augment : nullptr, rng, view);
     if (!out.images.defined()) {
       if (s.image.rows != s.image.cols)
         throw std::runtime_error(fmt::format("{}: {}x{} image, expected a square model input",

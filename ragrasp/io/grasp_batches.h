@@ -22,12 +22,15 @@
 
 namespace ragrasp {
 
+// The view of a sample that one augmentation step drawn online makes (an epoch of one view per sample).
+inline constexpr int kDrawnView = -1;
+
 struct Batch {
   torch::Tensor images;                             // [B, 3, S, S] float, CPU
   std::vector<std::vector<Grasp>> labels;           // per image, model-input pixels
   std::vector<std::vector<double>> centre_offsets;  // per image: one per label, or empty when the set has none
   std::vector<std::size_t> indices;                 // each image's index among the pipeline's samples
-  std::vector<int> views;                           // each image's view: 0 as stored, v the v-th step's transform
+  std::vector<int> views;  // each image's view: kDrawnView, or with all views 0 as stored, v the v-th step's transform
   // False for a data-parallel rank whose share of a short last batch is empty: it holds a stand-in image (the
   // batch's first) so that the rank runs the step with the others, and its loss must count zero.
   bool counted = true;
@@ -58,10 +61,10 @@ std::uint64_t epoch_seed(std::uint64_t seed, int epoch);
 // The generator of one sample's augmentation in one epoch.
 std::mt19937_64 sample_rng(std::uint64_t seed, int epoch, std::size_t index);
 
-// Decodes one sample's image (8-bit BGR) and labels, then augments them when `augment` is given: view 0 by
-// one step drawn online, view v > 0 by the v-th step's transform.
+// Decodes one sample's image (8-bit BGR) and labels, then, when `augment` is given, makes the view asked for:
+// kDrawnView one step drawn online, 0 the image as stored, v > 0 the v-th step's transform.
 AugmentSample load_sample(const PreparedSample& sample, const AugmentConfig* augment, std::mt19937_64& rng,
-                          int view = 0);
+                          int view = kDrawnView);
 
 class GraspBatches {
  public:

@@ -107,24 +107,6 @@ std::vector<ModelRuns> group_by_model(const std::vector<SweepModel>& models) {
   return groups;
 }
 
-// The runs' test images as one set: counts added up, accuracies of the sums (with as many images in every run,
-// each accuracy is the mean of the runs').
-SweepResult pooled(const std::vector<SweepResult>& runs) {
-  SweepResult out;
-  for (const SweepResult& r : runs) {
-    out.images += r.images;
-    for (std::size_t i = 0; i < out.angle_correct.size(); ++i) {
-      out.angle_correct[i] += r.angle_correct[i];
-      out.iou_correct[i] += r.iou_correct[i];
-    }
-  }
-  for (std::size_t i = 0; i < out.angle_correct.size() && out.images > 0; ++i) {
-    out.angle_accuracy[i] = static_cast<double>(out.angle_correct[i]) / out.images;
-    out.iou_accuracy[i] = static_cast<double>(out.iou_correct[i]) / out.images;
-  }
-  return out;
-}
-
 // The model's results over its done runs (the one run's own when it has one); none when no run is done.
 std::optional<ModelResults> pooled_results(const ModelRuns& g) {
   const auto done = g.done();
@@ -138,13 +120,12 @@ std::optional<ModelResults> pooled_results(const ModelRuns& g) {
 // "RAGT-3/3", or with several runs "RAGT-3/3 (2 runs)", "RAGT-3/3 (1 of 2 runs: 1 pending)".
 std::string group_name(const ModelRuns& g) {
   if (g.runs.size() == 1) return g.model;
-  int failed = 0, pending = 0;
-  for (const SweepModel* m : g.runs) {
-    if (m->results) continue;
-    ++(m->status == SweepStatus::kFailed ? failed : pending);
-  }
-  const std::size_t done = g.runs.size() - failed - pending;
+  const std::size_t done = g.done().size();
   if (done == g.runs.size()) return fmt::format("{} ({} runs)", g.model, done);
+  const auto failed = static_cast<std::size_t>(std::count_if(g.runs.begin(), g.runs.end(), [](const SweepModel* m) {
+    return !m->results && m->status == SweepStatus::kFailed;
+  }));
+  const std::size_t pending = g.runs.size() - done - failed;
   std::string missing;
   if (failed > 0) missing += fmt::format("{} failed", failed);
   if (pending > 0) missing += fmt::format("{}{} pending", missing.empty() ? "" : ", ", pending);

@@ -120,6 +120,22 @@ TEST(Metric, SubsetsAndTheirMean) {
   EXPECT_EQ(MetricAccumulator().overall().accuracy(), 0.0);
 }
 
+// Two runs' test sets as one: counts summed, accuracies of the sums (not the mean of unequal runs' accuracies).
+TEST(Metric, PooledSetsSumTheCountsAndTakeTheAccuraciesOfTheSums) {
+  const SweepResult a = test::sweep_counts(100, {90, 80, 70, 60, 50}, {90, 85, 80, 75, 70});
+  const SweepResult b = test::sweep_counts(300, {150, 120, 90, 60, 30}, {150, 140, 130, 120, 110});
+  const SweepResult p = pooled({a, b});
+  EXPECT_EQ(p.images, 400);
+  EXPECT_EQ(p.angle_correct, (std::array<int, 5>{240, 200, 160, 120, 80}));
+  EXPECT_EQ(p.iou_correct, (std::array<int, 5>{240, 225, 210, 195, 180}));
+  EXPECT_DOUBLE_EQ(p.accuracy(), 0.6);
+  EXPECT_DOUBLE_EQ(p.angle_accuracy[4], 0.2);
+  EXPECT_DOUBLE_EQ(p.iou_accuracy[4], 0.45);
+  const SweepResult none = pooled({});
+  EXPECT_EQ(none.images, 0);
+  EXPECT_EQ(none.accuracy(), 0.0);
+}
+
 // Shards scored apart and pooled through their counts give the accumulator of all images (data-parallel ranks).
 TEST(Metric, CountsOfShardsAddUpToTheWhole) {
   const std::vector<std::pair<Grasp, std::string>> images{{kSquare, "SSS"},

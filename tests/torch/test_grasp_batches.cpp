@@ -89,6 +89,7 @@ TEST(GraspBatches, ImagesAndLabelsAreTheSamplesAugmentation) {
   for (const Batch& b : epoch(batches, 4)) {
     for (std::size_t j = 0; j < b.indices.size(); ++j) {
       const PreparedSample& s = samples[b.indices[j]];
+      EXPECT_EQ(b.views[j], kDrawnView) << s.stem;
       auto rng = sample_rng(options.seed, 4, b.indices[j]);
       const AugmentSample expected =
           augment_online({read_image(s.image_path), cv::Mat(), s.grasps}, *options.augment, rng);

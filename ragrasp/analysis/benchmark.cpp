@@ -134,7 +134,8 @@ double data_ms_per_image(const BenchData& data, const BenchOptions& o, int input
 }
 
 // The training step that `ragrasp train` runs with this config (ragrasp/train/train_step.h), timed at one
-// batch size on one batch of the data, in the configured precision (the one after train.fp32_epochs).
+// batch size on one batch of the data, in the configured precision at the model's input size (an epoch after
+// train.fp32_epochs and train.progressive's).
 std::vector<double> training_step_ms(const Config& config, models::GraspNet& weights, const BenchData& data,
                                      const BenchOptions& o, const torch::Device& device, std::ostream& log) {
   models::GraspNet net = clone_model(config.model, weights);
@@ -150,7 +151,7 @@ std::vector<double> training_step_ms(const Config& config, models::GraspNet& wei
   Batch batch = *batches.next();
   batch.images = batch.images.to(device);
   TrainStep step(config, net, average, device, /*steps_per_epoch=*/1);
-  const int epoch = config.train.fp32_epochs + 1;
+  const int epoch = std::max(config.train.fp32_epochs, config.train.progressive.epochs) + 1;
   std::vector<double> ms;
   // The first steps grow autograd's and the optimiser's buffers (and fault them in): they do not count.
   constexpr int kWarmup = 2;

@@ -58,6 +58,11 @@ void visit_train(V& v, TrainConfig& t) {
   v.value("ema_decay", t.ema_decay, in_unit_interval(), "in [0, 1) (0: no average)");
   v.choice("precision", t.precision);
   v.value("fp32_epochs", t.fp32_epochs, non_negative<int>(), "a number of epochs >= 0");
+  v.section("progressive", [&](V& p) {
+    p.value("input_size", t.progressive.input_size, Check<int>([](const int& s) { return valid_input_size(s); }),
+            kInputSizeRule);
+    p.value("epochs", t.progressive.epochs, non_negative<int>(), "a number of epochs >= 0 (0: off)");
+  });
   v.choice("assignment", t.assignment);
   v.choice("epoch_views", t.epoch_views);
   v.value("sync_batchnorm", t.sync_batchnorm, Check<bool>(), "");
@@ -187,6 +192,11 @@ Config config_of(const YAML::Node& root, const std::string& origin) {
     top.fail("train.precision",
              "is int8, an inference precision (detect, evaluate, bench, serve, export --precision int8): "
              "training runs in fp32, bf16 or fp16");
+  const ProgressiveResize& p = config.train.progressive;
+  if (p.epochs > 0 && p.input_size >= m.input_size)
+    top.fail("train.progressive.input_size",
+             fmt::format("is {} px: the first epochs' size must be below model.input_size ({} px)", p.input_size,
+                         m.input_size));
   if (m.head.count("width") && m.head.at("width") % 4 != 0)
     top.fail("model.head.width", "must be a multiple of the 4 attention heads");
   if (!m.pretrained.empty() && !fs::is_regular_file(m.pretrained))

@@ -128,6 +128,14 @@ struct OptimizerConfig {
   double clip_grad_norm = 0;  // > 0: the gradients' global L2 norm is clipped to this before each step
 };
 
+// Progressive resizing: the first `epochs` epochs train at `input_size`, below the model's (images resized,
+// labels and anchors scaled alike), so that they take less time; validation, the test scores and the later
+// epochs run at the model's size (docs/recipes.md). 0 epochs: every epoch at the model's size.
+struct ProgressiveResize {
+  int input_size = 128;
+  int epochs = 0;
+};
+
 struct TrainConfig {
   int batch_size = 80;
   int epochs = 30;
@@ -143,6 +151,7 @@ struct TrainConfig {
   Precision precision = Precision::kFloat32;
   // The first fp32_epochs epochs run in fp32 whatever `precision` says (docs/recipes.md).
   int fp32_epochs = 0;
+  ProgressiveResize progressive;
   LabelWeighting label_weights;  // off unless the config turns it on
   LabelAssignment assignment = LabelAssignment::kLast;
   EpochViews epoch_views = EpochViews::kAll;  // with online augmentation

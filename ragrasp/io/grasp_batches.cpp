@@ -40,6 +40,23 @@ std::vector<PreparedSample> first_per_subset(const std::vector<PreparedSample>& 
   return out;
 }
 
+Batch resized(const Batch& batch, int size) {
+  const int64_t from = batch.images.size(3);
+  if (size < 1) throw std::invalid_argument(fmt::format("resized: size {}", size));
+  Batch out = batch;
+  namespace F = torch::nn::functional;
+  auto options = F::InterpolateFuncOptions().size(std::vector<int64_t>{size, size});
+  if (size < from)
+    options.mode(torch::kArea);
+  else
+    options.mode(torch::kBilinear).align_corners(false);
+  out.images = F::interpolate(batch.images, options);
+  const double scale = static_cast<double>(size) / static_cast<double>(from);
+  for (std::vector<Grasp>& labels : out.labels)
+    for (Grasp& g : labels) g.cx *= scale, g.cy *= scale, g.w *= scale, g.h *= scale;
+  return out;
+}
+
 std::mt19937_64 sample_rng(std::uint64_t seed, int epoch, std::size_t index) {
   return std::mt19937_64(mix(epoch_seed(seed, epoch) ^ mix(static_cast<std::uint64_t>(index) + 1)));
 }

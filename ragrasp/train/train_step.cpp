@@ -35,6 +35,10 @@ Precision TrainStep::precision(int epoch) const {
   return epoch <= train_.fp32_epochs ? Precision::kFloat32 : train_.precision;
 }
 
+int TrainStep::input_size(int epoch) const {
+  return epoch <= train_.progressive.epochs ? train_.progressive.input_size : anchors_.input_size;
+}
+
 void TrainStep::place_net() {
   net_->to(device_);
   to_channels_last(*net_);
@@ -54,14 +58,26 @@ void TrainStep::place_loaded_state() {
   }
 }
 
-StepLosses TrainStep::run(const Batch& batch, int epoch, std::int64_t step) {
+StepLosses TrainStep::run(const Batch& model_size_batch, int epoch, std::int64_t step) {
+  // A smaller epoch: the images, labels and anchor sizes scaled alike, so that the regression targets mean what
+  // they mean at the model's size.
+  const int size = input_size(epoch);
+  const bool smaller = size != anchors_.input_size;
+  Batch scaled;
+  AnchorConfig anchors = anchors_;
+  if (smaller) {
+    scaled = resized(model_size_batch, size);
+    const double scale = static_cast<double>(size) / anchors_.input_size;
+    anchors.anchor_w *= scale, anchors.anchor_h *= scale, anchors.input_size = size;
+  }
+  const Batch& batch = smaller ? scaled : model_size_batch;
   std::vector<std::vector<float>> weights;
   if (train_.label_weights.enabled)
     for (std::size_t b = 0; b < batch.labels.size(); ++b)
       weights.push_back(label_weights(batch.centre_offsets[b], batch.labels[b].size(), train_.label_weights,
                                       fmt::format("training image {} of the batch", b + 1)));
   const AnchorTargets targets =
-      encode_targets(batch.labels, anchors_, train_.label_weights.enabled ? &weights : nullptr);
+      encode_targets(batch.labels, anchors, train_.label_weights.enabled ? &weights : nullptr);
   // A rank's stand-in image (a short last batch) counts nothing.
   const double share = batch.counted ? 1.0 : 0.0;
   LossCounts counts;

@@ -1,9 +1,9 @@
 #pragma once
-// One optimisation step of a training run, as its config describes it: the anchor targets of the batch's
-// labels (train.assignment, train.label_weights), the forward pass under the configured precision (fp32 for
-// the first train.fp32_epochs epochs), the three-term loss, backward, gradient clipping, AdamW at the
-// scheduled learning rate, and the update of the weight average (train.ema_decay). The trainer runs it for
-// every batch; `ragrasp bench` times the same step.
+// One optimisation step of a training run, as its config describes it: the batch at the epoch's input size
+// (train.progressive), the anchor targets of its labels (train.assignment, train.label_weights), the forward pass under
+// the configured precision (fp32 for the first train.fp32_epochs epochs), the three-term loss, backward, gradient
+// clipping, AdamW at the scheduled learning rate, and the update of the weight average (train.ema_decay). The trainer
+// runs it for every batch; `ragrasp bench` times the same step.
 //
 // The net, its average and the images are channels-last (ragrasp/runtime/device.h) on every device: on the CPU
 // oneDNN's training convolutions run faster so (docs/speed.md), and the arithmetic is the same up to
@@ -47,6 +47,8 @@ class TrainStep {
 
   // The precision of epoch `epoch`'s forward passes.
   Precision precision(int epoch) const;
+  // The input size epoch `epoch` trains at: train.progressive's for its first epochs, else the model's.
+  int input_size(int epoch) const;
 
   torch::optim::AdamW& optimizer() { return *optimizer_; }
   // After loading a checkpoint into the net, its average and the optimiser (read onto the CPU, in the layout

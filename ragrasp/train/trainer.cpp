@@ -189,14 +189,14 @@ class TrainingRun {
 
   TrainResult run() {
     log_ << fmt::format(
-        "{}: {} training, {} validation, {} test images at {} px, batch {}, anchors w {:.2f} h {:.2f}, {}, {}{}, "
+        "{}: {} training, {} validation, {} test images at {}, batch {}, anchors w {:.2f} h {:.2f}, {}, {}{}, "
         "{} threads, {} workers{} -> {}\n"
         "  weights: {}\n"
         "  epoch: {} images ({}), AdamW beta ({}, {}), weight decay {}\n"
         "  best.ckpt is chosen on {}\n",
-        config_.model.name, train_.size(), validation_is_test_ ? 0 : validation_.size(), test_.size(),
-        config_.model.input_size, config_.train.batch_size, anchors_.anchor_w, anchors_.anchor_h,
-        settings_.device.str(), name_of(config_.train.precision),
+        config_.model.name, train_.size(), validation_is_test_ ? 0 : validation_.size(), test_.size(), input_sizes(),
+        config_.train.batch_size, anchors_.anchor_w, anchors_.anchor_h, settings_.device.str(),
+        name_of(config_.train.precision),
         record_.precision_fallback.empty() ? "" : " (" + record_.precision_fallback + ")", torch::get_num_threads(),
         settings_.workers,
         group() ? fmt::format(" per rank, {} data-parallel ranks (c10d {}{})", group()->size(),
@@ -220,6 +220,20 @@ class TrainingRun {
 
  private:
   std::string path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+
+  // With progressive resizing, "epochs 1-3 trained at 128 px"; else empty.
+  std::string smaller_epochs() const {
+    const ProgressiveResize& p = config_.train.progressive;
+    if (p.epochs == 0) return "";
+    return fmt::format("{} trained at {} px", p.epochs == 1 ? "epoch 1" : fmt::format("epochs 1-{}", p.epochs),
+                       p.input_size);
+  }
+
+  // "192 px", or with progressive resizing "192 px (epochs 1-3 trained at 128 px)", for the run header and results.
+  std::string input_sizes() const {
+    const std::string size = fmt::format("{} px", config_.model.input_size);
+    return smaller_epochs().empty() ? size : fmt::format("{} ({})", size, smaller_epochs());
+  }
 
   // What an epoch is made of, for the run header and results.
   std::string epoch_contents() const {
@@ -404,6 +418,7 @@ class TrainingRun {
                   {"validation_images", validation_is_test_ ? 0 : validation_.size()},
                   {"test_images", test_.size()},
                   {"input_size", config_.model.input_size},
+                  {"input_sizes", input_sizes()},
                   {"batch_size", config_.train.batch_size},
                   {"anchor_w", anchors_.anchor_w},
                   {"anchor_h", anchors_.anchor_h},
@@ -415,6 +430,9 @@ class TrainingRun {
                   {"device", settings_.device.str()}};
     if (group()) r.training["ranks"] = group()->size();
     if (!record_.precision_fallback.empty()) r.notes.push_back("train.precision: " + record_.precision_fallback);
+    if (config_.train.progressive.epochs > 0)
+      r.notes.push_back(fmt::format("train.progressive: {}; the later epochs, validation and the test scores at {} px",
+                                    smaller_epochs(), config_.model.input_size));
     if (writes()) {
       write_results(dir_, r);
       write_detection_images(net_, test_, anchors_, path("detections"), settings_.detection_images, eval_options());

@@ -137,6 +137,34 @@ TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecke
       << error_of("i.yaml", "model:\n  name: X\ntrain:\n  precision: int8\n");
 }
 
+TEST_F(ConfigFiles, ProgressiveResizingIsOffByDefaultAndChecked) {
+  const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
+  EXPECT_EQ(plain.train.progressive.epochs, 0);
+  EXPECT_EQ(plain.train.progressive.input_size, 128);
+  const auto c = load_config(write("q.yaml",
+                                   "base: base.yaml\nmodel:\n  name: X\n  input_size: 192\ntrain:\n  progressive:\n"
+                                   "    input_size: 96\n    epochs: 3\n"));
+  EXPECT_EQ(c.train.progressive.input_size, 96);
+  EXPECT_EQ(c.train.progressive.epochs, 3);
+  const auto again = load_config(write("r.yaml", config_to_yaml(c)));
+  EXPECT_EQ(again.train.progressive.input_size, 96);
+  EXPECT_EQ(again.train.progressive.epochs, 3);
+  // Not below the model's size: an error only when the option is on.
+  const std::string same = "model:\n  name: X\n  input_size: 128\ntrain:\n  progressive:\n    input_size: 128\n";
+  EXPECT_EQ(config_from_yaml(same, "s.yaml").train.progressive.epochs, 0);
+  EXPECT_NE(error_of("t.yaml", same + "    epochs: 2\n")
+                .find("t.yaml: key 'train.progressive.input_size' is 128 px: the first epochs' size must be below "
+                      "model.input_size (128 px)"),
+            std::string::npos)
+      << error_of("t.yaml", same + "    epochs: 2\n");
+  EXPECT_NE(error_of("u.yaml", "model:\n  name: X\ntrain:\n  progressive:\n    input_size: 100\n")
+                .find("u.yaml: key 'train.progressive.input_size' is not allowed: a multiple of 32 from 64 to 4096"),
+            std::string::npos);
+  EXPECT_NE(error_of("v.yaml", "model:\n  name: X\ntrain:\n  progressive:\n    epochs: -1\n")
+                .find("v.yaml: key 'train.progressive.epochs' is not allowed: a number of epochs >= 0 (0: off)"),
+            std::string::npos);
+}
+
 TEST_F(ConfigFiles, ScheduleIsThePapersByDefaultAndChecked) {
   const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
   EXPECT_EQ(plain.train.schedule.decay, LrDecay::kConstant);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <map>
+#include <stdexcept>
 
 #include <opencv2/core.hpp>
 
@@ -147,6 +148,42 @@ TEST(GraspBatches, AllViewsListEverySampleInEachOfItsEightViews) {
   GraspBatches one(samples, augmented(2, 5));
   EXPECT_EQ(one.views(), 1);
   EXPECT_EQ(one.items(), samples.size());
+}
+
+// A batch at another size (train.progressive): each smaller pixel the mean of the block it covers, the labels'
+// centres and sizes scaled, angles, centre offsets and the rest as they were; the batch itself unchanged.
+TEST(GraspBatches, ResizedBatchAveragesPixelsAndScalesLabels) {
+  Batch b;
+  b.images = torch::arange(2 * 3 * 4 * 4, torch::kFloat).reshape({2, 3, 4, 4});
+  b.labels = {{Grasp{2, 1, 3, 1, 0.5}}, {Grasp{4, 4, 2, 2, 3.0}, Grasp{0, 0, 1, 1, 0}}};
+  b.centre_offsets = {{0.25}, {0.0, 1.0}};
+  b.indices = {7, 8};
+  b.views = {kDrawnView, kDrawnView};
+  const Batch half = resized(b, 2);
+  ASSERT_EQ(half.images.sizes(), (std::vector<int64_t>{2, 3, 2, 2}));
+  EXPECT_FLOAT_EQ(half.images[0][0][0][0].item<float>(), 2.5f);   // (0 + 1 + 4 + 5) / 4
+  EXPECT_FLOAT_EQ(half.images[1][2][1][1].item<float>(), 92.5f);  // 80 + (10 + 11 + 14 + 15) / 4
+  ASSERT_EQ(half.labels.size(), 2u);
+  ASSERT_EQ(half.labels[1].size(), 2u);
+  const Grasp g = half.labels[0][0], h = half.labels[1][0];
+  EXPECT_DOUBLE_EQ(g.cx, 1.0);
+  EXPECT_DOUBLE_EQ(g.cy, 0.5);
+  EXPECT_DOUBLE_EQ(g.w, 1.5);
+  EXPECT_DOUBLE_EQ(g.h, 0.5);
+  EXPECT_DOUBLE_EQ(g.theta, 0.5);
+  EXPECT_DOUBLE_EQ(h.cx, 2.0);
+  EXPECT_DOUBLE_EQ(h.w, 1.0);
+  EXPECT_DOUBLE_EQ(h.theta, 3.0);
+  EXPECT_EQ(half.centre_offsets, b.centre_offsets);
+  EXPECT_EQ(half.indices, b.indices);
+  EXPECT_EQ(half.views, b.views);
+  EXPECT_DOUBLE_EQ(b.labels[0][0].cx, 2.0);
+  EXPECT_EQ(b.images.size(3), 4);
+  const Batch twice = resized(b, 8);
+  ASSERT_EQ(twice.images.sizes(), (std::vector<int64_t>{2, 3, 8, 8}));
+  EXPECT_DOUBLE_EQ(twice.labels[1][0].cy, 8.0);
+  EXPECT_NEAR(twice.images.mean().item<double>(), b.images.mean().item<double>(), 1e-3);
+  EXPECT_THROW(resized(b, 0), std::invalid_argument);
 }
 
 TEST(GraspBatches, WithoutAugmentationInOrderAsStored) {

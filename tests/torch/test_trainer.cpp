@@ -2,6 +2,8 @@
 // an uninterrupted one does, the run folder holds what it promises, and a bad checkpoint is named.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -22,6 +24,7 @@
 #include "ragrasp/ram/registry.h"
 #include "ragrasp/runtime/mixed_precision.h"
 #include "ragrasp/train/run_folder.h"
+#include "ragrasp/train/train_step.h"
 #include "ragrasp/train/trainer.h"
 #include "test_support.h"
 #include "tiny_training_set.h"
@@ -257,6 +260,51 @@ TEST(Trainer, Fp32EpochsComeBeforeTheConfiguredPrecision) {
   EXPECT_EQ(load_config(first + "/config.yaml").train.fp32_epochs, 1);
   EXPECT_EQ(load_config(first + "/config.yaml").train.precision, bf16 ? Precision::kBFloat16 : Precision::kFloat32);
   EXPECT_EQ(read_run_record(first).precision_fallback.empty(), bf16);
+}
+
+// train.progressive: an epoch at the smaller size takes the step that a model of that size (its anchors scaled
+// alike) takes on the batch resized to it; the later epochs train at the model's size.
+TEST(TrainStep, ProgressiveEpochsTrainAsTheModelAtTheSmallerSizeWould) {
+  torch::set_num_threads(2);
+  // The tiny model at 128 px, its first epoch at 64; and the same model at 64 px.
+  Config big =
+      load_config(testing::tiny_config(testing::TinyTrainingSet::get().root + "/progressive", 2, "  dropout: 0.0\n"));
+  big.model.input_size = 128, big.train.progressive = {64, 1};
+  Config small = big;
+  small.model.input_size = 64, small.model.anchor_w /= 2, small.model.anchor_h /= 2;
+  small.train.progressive.epochs = 0;
+  BatchOptions options;
+  options.batch_size = 4, options.shuffle = false;
+  GraspBatches batches(load_prepared(testing::TinyTrainingSet::get().prepared).train, options);
+  batches.start_epoch(1);
+  const Batch at_128 = resized(*batches.next(), 128), at_64 = resized(at_128, 64);
+  torch::manual_seed(3);
+  models::GraspNet a = build_model(big.model), b = build_model(small.model);
+  {
+    // The same weights; each keeps the stored position code of its own grid (the code the other computes there).
+    torch::NoGradGuard no_grad;
+    const auto weights = a->named_parameters(), buffers = a->named_buffers();
+    for (auto& p : b->named_parameters()) p.value().copy_(weights[p.key()]);
+    for (auto& x : b->named_buffers())
+      if (x.key().find("position_encoding") == std::string::npos) x.value().copy_(buffers[x.key()]);
+  }
+  a->train(), b->train();
+  TrainStep progressive(big, a, nullptr, torch::kCPU, 2), smaller(small, b, nullptr, torch::kCPU, 2);
+  EXPECT_EQ(progressive.input_size(1), 64);
+  EXPECT_EQ(progressive.input_size(2), 128);
+  EXPECT_EQ(smaller.input_size(1), 64);
+  const StepLosses p = progressive.run(at_128, 1, 0), s = smaller.run(at_64, 1, 0);
+  EXPECT_NEAR(p.total, s.total, 1e-6 * s.total);
+  EXPECT_NEAR(p.pos, s.pos, 1e-6 * s.pos);
+  EXPECT_NEAR(p.neg, s.neg, 1e-6 * s.neg);
+  EXPECT_NEAR(p.reg, s.reg, 1e-6 * s.reg);
+  const auto pa = a->parameters(), pb = b->parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < pa.size(); ++i) worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  EXPECT_LT(worst, 1e-6);
+  // Epoch 2 at 128 px: a 4x4 grid of targets for the net's 4x4 output (a mismatch would throw).
+  EXPECT_TRUE(std::isfinite(progressive.run(at_128, 2, 1).total));
 }
 
 // model.init and train.assignment reach the training: each changes the loss of the first epoch (the tiny

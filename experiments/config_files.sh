@@ -1,4 +1,5 @@
-# Sourced by the experiment scripts: the configs they generate and keep in their output folders.
+# Sourced by the experiment scripts: the configs they read, and those they generate and keep in their output
+# folders.
 
 # write_config FILE LINE...: the lines as FILE, written to a temporary file and renamed, so that a stopped
 # script never leaves half a config.
@@ -7,6 +8,18 @@ write_config() {
   shift
   printf '%s\n' "$@" > "$file.tmp"
   mv "$file.tmp" "$file"
+}
+
+# model_name CONFIG: its model.name, or its base file's when it has none (configs/quick/ragt-3-3.yaml).
+model_name() {
+  local name base
+  name=$(sed -n 's/^  name: *//p' "$1" | head -n 1 | tr -d "\"'")
+  base=$(sed -n 's/^base: *//p' "$1" | head -n 1 | tr -d "\"'")
+  if [ -z "$name" ] && [ -n "$base" ]; then
+    case "$base" in /*) ;; *) base="$(dirname "$1")/$base" ;; esac
+    name=$(model_name "$base")
+  fi
+  echo "$name"
 }
 
 # base_line CONFIG DIR: the `base:` line of a config in DIR laid over CONFIG. The path is relative to DIR, so that

@@ -112,17 +112,6 @@ if [ -n "$recipe" ] || [ -n "$seeds" ]; then
   done
 fi
 
-# A config's model.name, or its base file's when it has none (configs/quick/ragt-3-3.yaml).
-model_name() {
-  local name base
-  name=$(sed -n 's/^  name: *//p' "$1" | head -n 1 | tr -d "\"'")
-  base=$(sed -n 's/^base: *//p' "$1" | head -n 1 | tr -d "\"'")
-  if [ -z "$name" ] && [ -n "$base" ]; then
-    case "$base" in /*) ;; *) base="$(dirname "$1")/$base" ;; esac
-    name=$(model_name "$base")
-  fi
-  echo "$name"
-}
 slug() { basename "$1" .yaml; }
 # The one run folder that train makes in runs/<config slug>/ (named after the model: ragt-3-9-1), or nothing.
 run_folder() { { find "$out/runs/$1" -mindepth 1 -maxdepth 1 -type d 2>/dev/null || true; } | sort | head -n 1; }

@@ -28,7 +28,7 @@ while [ $# -gt 0 ]; do
 done
 [ -f "$config" ] || { echo "weighted_labels.sh: $config: no such config" >&2; exit 2; }
 slug=$(basename "$config" .yaml)
-name=$(sed -n 's/^  name: *//p' "$config" | head -n 1 | tr -d "\"'")
+name=$(model_name "$config")
 tag=$size
 [ -z "$recipe" ] || tag=$(basename "$recipe" .yaml)
 out=${out:-experiments/sweeps/weighted-$slug-$tag}

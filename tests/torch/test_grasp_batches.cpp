@@ -164,16 +164,8 @@ TEST(GraspBatches, ResizedBatchAveragesPixelsAndScalesLabels) {
   EXPECT_FLOAT_EQ(half.images[0][0][0][0].item<float>(), 2.5f);   // (0 + 1 + 4 + 5) / 4
   EXPECT_FLOAT_EQ(half.images[1][2][1][1].item<float>(), 92.5f);  // 80 + (10 + 11 + 14 + 15) / 4
   ASSERT_EQ(half.labels.size(), 2u);
-  ASSERT_EQ(half.labels[1].size(), 2u);
-  const Grasp g = half.labels[0][0], h = half.labels[1][0];
-  EXPECT_DOUBLE_EQ(g.cx, 1.0);
-  EXPECT_DOUBLE_EQ(g.cy, 0.5);
-  EXPECT_DOUBLE_EQ(g.w, 1.5);
-  EXPECT_DOUBLE_EQ(g.h, 0.5);
-  EXPECT_DOUBLE_EQ(g.theta, 0.5);
-  EXPECT_DOUBLE_EQ(h.cx, 2.0);
-  EXPECT_DOUBLE_EQ(h.w, 1.0);
-  EXPECT_DOUBLE_EQ(h.theta, 3.0);
+  EXPECT_TRUE(same_labels(half.labels[0], {Grasp{1, 0.5, 1.5, 0.5, 0.5}}));
+  EXPECT_TRUE(same_labels(half.labels[1], {Grasp{2, 2, 1, 1, 3.0}, Grasp{0, 0, 0.5, 0.5, 0}}));
   EXPECT_EQ(half.centre_offsets, b.centre_offsets);
   EXPECT_EQ(half.indices, b.indices);
   EXPECT_EQ(half.views, b.views);

@@ -1,0 +1,40 @@
+# ragt-3-3-plain.yaml with the recipe of configs/quick/ragt-3-3.yaml (experiments/sweep.sh)
+base: ../arms/ragt-3-3-plain.yaml
+# RAGT-3/3 trained from scratch in minutes on a CPU: the main job's recipe (scripts/main_job.sh).
+# The paper's recipe (configs/ragt-3-3.yaml: constant lr 1e-3, lambda 2 / 0.024 / 10) assumes an ImageNet
+# backbone and ~10k steps. From scratch and for 1,750 steps (docs/recipes.md; the runs behind each choice are in
+# experiments/results/main-job-recipes/):
+# - every residual branch starts at zero (init: zero_residual), so the net leaves its constant-output start
+#   within the first two epochs; with PyTorch's initialisation that took 3 to 14 epochs, and bf16 runs none;
+# - which makes bf16 autocast and no dropout usable from the first step: more steps in the time;
+# - a warm-up and a cosine decay from 3e-4, clipped gradients, lambda_reg 1;
+# - lambda_neg 10: the negatives that matter (a bin whose grasps an obstacle blocks, a distractor's cell) are
+#   a few of the grid's 108 and their mean weighs them little against the ~3 positives;
+# - an anchor holding several labels learns, at each step, the one its prediction is nearest to (any of them is
+#   right for the metric), not the last in file order: less than half the offset loss;
+# - the test scores and best.ckpt use a moving average of the weights;
+# - 192 px rather than 128 (grasps 8.8 px high instead of 5.9), on the built-in data's 3 cluttered scenes
+#   for each plain one (ragrasp/train/training_data.h): more time per image, 7 epochs instead of 30 of half the
+#   images; the net learns the cluttered scenes in fewer epochs and gets better boxes at strict thresholds.
+model:
+  input_size: 192   # a 6x6 grid at stride 32
+  init: zero_residual
+  dropout: 0
+train:
+  batch_size: 8
+  epochs: 7         # of 2,000 images (500 SSS + 1,500 NSS)
+  lambda_pos: 2
+  lambda_neg: 10
+  lambda_reg: 1
+  assignment: nearest
+  ema_decay: 0.998
+  precision: bf16   # on a CPU without AVX512-BF16 the trainer says so and stays in fp32
+  epoch_views: one  # one view per image drawn online: 8x the epochs of the authors' 8 views in the same steps
+  optimizer:
+    lr: 3.0e-4
+    beta2: 0.99     # as the recipe was measured
+    clip_grad_norm: 10
+  schedule:
+    decay: cosine
+    warmup_steps: 100
+    final_ratio: 0.05

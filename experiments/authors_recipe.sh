@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Does the paper's recipe learn from scratch? RAGT-3/3 trained twice on the built-in scenes at the main job's
-# input size and budget (192 px, batch 8, 7 epochs of one view per image: 1,666 steps), once with the main
+# input size and budget (192 px, batch 8, 2 epochs of one view per image: 1,188 steps), once with the main
 # job's short-run recipe (configs/quick/ragt-3-3.yaml) and once with the authors' recipe as the paper config
 # has it (configs/ragt-3-3.yaml: their initialisation, dropout 0.1, lambda 2 / 0.024 / 10, constant lr 1e-3,
 # AdamW with torch's defaults, fp32, no weight average, the last label of an anchor). The one change to the
@@ -29,5 +29,5 @@ mkdir -p "$out/configs"
 authors="$out/configs/ragt-3-3-authors.yaml"
 write_config "$authors" "# ragt-3-3.yaml with one view per image (experiments/authors_recipe.sh)" \
   "$(base_line configs/ragt-3-3.yaml "$out/configs")" "model:" "  name: RAGT-3/3 authors" "train:" "  epoch_views: one"
-bash experiments/sweep.sh --out "$out" --input-size 192 --epochs 7 --batch-size 8 "${pass[@]}" \
+bash experiments/sweep.sh --out "$out" --input-size 192 --epochs 2 --batch-size 8 "${pass[@]}" \
   --sensitivity RAGT-3/3 --sensitivity "RAGT-3/3 authors" configs/quick/ragt-3-3.yaml "$authors"

@@ -1,9 +1,9 @@
 # RAGT-3/3 trained from scratch in minutes on a CPU: the main job's recipe (scripts/main_job.sh).
 # The paper's recipe (configs/ragt-3-3.yaml: constant lr 1e-3, lambda 2 / 0.024 / 10) assumes an ImageNet
-# backbone and ~10k steps. From scratch and for 1,750 steps (docs/recipes.md; the runs behind each choice are in
+# backbone and ~10k steps. From scratch and for 1,188 steps (docs/recipes.md; the runs behind each choice are in
 # experiments/results/main-job-recipes/):
 # - every residual branch starts at zero (init: zero_residual), so the net leaves its constant-output start
-#   within the first two epochs; with PyTorch's initialisation that took 3 to 14 epochs, and bf16 runs none;
+#   within its first 500 steps; with PyTorch's initialisation that took 3 to 14 epochs, and bf16 runs none;
 # - which makes bf16 autocast and no dropout usable from the first step: more steps in the time;
 # - a warm-up and a cosine decay from 3e-4, clipped gradients, lambda_reg 1;
 # - lambda_neg 10: the negatives that matter (a bin whose grasps an obstacle blocks, a distractor's cell) are
@@ -12,8 +12,9 @@
 #   right for the metric), not the last in file order: less than half the offset loss;
 # - the test scores and best.ckpt use a moving average of the weights;
 # - 192 px rather than 128 (grasps 8.8 px high instead of 5.9), on the built-in data's 3 cluttered scenes
-#   for each plain one (ragrasp/train/training_data.h): more time per image, 7 epochs instead of 30 of half the
-#   images; the net learns the cluttered scenes in fewer epochs and gets better boxes at strict thresholds.
+#   for each plain one (ragrasp/train/training_data.h): better boxes at strict thresholds;
+# - 2 epochs of 4,750 distinct scenes rather than 7 of 1,900: as accurate on unseen scenes in 0.71 of the
+#   steps (experiments/results/more-scenes/).
 base: ../ragt-3-3.yaml
 model:
   input_size: 192   # a 6x6 grid at stride 32
@@ -21,7 +22,7 @@ model:
   dropout: 0
 train:
   batch_size: 8
-  epochs: 7         # of 2,000 images (500 SSS + 1,500 NSS)
+  epochs: 2         # of 4,750 images (1,140 SSS + 3,610 NSS)
   lambda_pos: 2
   lambda_neg: 10
   lambda_reg: 1

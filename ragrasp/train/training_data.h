@@ -11,9 +11,11 @@ namespace ragrasp {
 struct SyntheticDefault {
   std::string root = "data/synthetic";
   // The main job's scenes: three cluttered ones for each plain one, since the plain scenes are learnt
-  // first (SSS reaches 99-100 % long before NSS; experiments/results/main-job-recipes/).
-  int sss_images = 600;
-  int nss_images = 1600;
+  // first (SSS reaches 99-100 % long before NSS; experiments/results/main-job-recipes/), and enough of them
+  // that two epochs of distinct scenes learn what seven epochs of a third as many did, in 0.71 of the steps
+  // (experiments/results/more-scenes/).
+  int sss_images = 1300;
+  int nss_images = 3900;
   std::size_t test_per_subset = 100;  // of each subset; the rest are training images
   unsigned seed = 42;
 };

@@ -12,7 +12,7 @@ struct SyntheticDefault {
   std::string root = "data/synthetic";
   // The main job's scenes: three cluttered ones for each plain one, since the plain scenes are learnt
   // first (SSS reaches 99-100 % long before NSS; experiments/results/main-job-recipes/), and enough of them
-  // that two epochs of distinct scenes learn what seven epochs of a third as many did, in 0.71 of the steps
+  // that two epochs learn what seven epochs of 40 % as many scenes did, in 0.71 of the steps
   // (experiments/results/more-scenes/).
   int sss_images = 1300;
   int nss_images = 3900;

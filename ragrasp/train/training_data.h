@@ -16,7 +16,7 @@ struct SyntheticDefault {
   // (experiments/results/more-scenes/).
   int sss_images = 1300;
   int nss_images = 3900;
-  std::size_t test_per_subset = 100;  // of each subset; the rest are training images
+  std::size_t test_per_subset = 100;  // of each subset; 5 % of the rest validate, the others train
   unsigned seed = 42;
 };
 

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# The main job on the built-in default: set up, generate synthetic NBMOD scenes (1,300 SSS + 3,900 NSS, 100 of
-# each held out as the test set and 5 % of the rest as the validation set), train RAGT-3/3 from scratch with
-# the short-run recipe of configs/quick/ragt-3-3.yaml (192 px, 2 epochs; docs/recipes.md), choose best.ckpt on
-# the validation images, score the test images once for best.ckpt and last.ckpt, and leave the run folder
-# under runs/. Extra arguments go to `ragrasp train` (e.g. --epochs 4, --resume runs/ragt-3-3-1).
+# The main job on the built-in default: set up, generate the built-in synthetic NBMOD scenes (docs/data.md: test,
+# validation and training images of SSS and NSS), train RAGT-3/3 from scratch with the short-run recipe of
+# configs/quick/ragt-3-3.yaml (192 px, 2 epochs; docs/recipes.md), choose best.ckpt on the validation images, score
+# the test images once for best.ckpt and last.ckpt, and leave the run folder under runs/. Extra arguments go to
+# `ragrasp train` (e.g. --epochs 4, --resume runs/ragt-3-3-1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh

@@ -22,7 +22,7 @@ model:
   dropout: 0
 train:
   batch_size: 8
-  epochs: 2         # of 4,750 images (1,140 SSS + 3,610 NSS)
+  epochs: 2         # of the built-in data's training images (docs/data.md)
   lambda_pos: 2
   lambda_neg: 10
   lambda_reg: 1

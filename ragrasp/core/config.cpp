@@ -54,6 +54,7 @@ void visit_train(V& v, TrainConfig& t) {
   v.value("lambda_pos", t.loss.pos, non_negative<double>(), "a number >= 0");
   v.value("lambda_neg", t.loss.neg, non_negative<double>(), "a number >= 0");
   v.value("lambda_reg", t.loss.reg, non_negative<double>(), "a number >= 0");
+  v.value("lambda_rank", t.loss.rank, non_negative<double>(), "a number >= 0");
   v.value("seed", t.seed, Check<unsigned>(), "");
   v.value("ema_decay", t.ema_decay, in_unit_interval(), "in [0, 1) (0: no average)");
   v.choice("precision", t.precision);

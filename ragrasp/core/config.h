@@ -117,9 +117,11 @@ struct ModelConfig {
   std::map<std::string, int> head;  // architecture-specific widths: the keys of head_defaults(architecture)
 };
 
-// lambda1..3 of the loss (docs/method.md §4, Table 1): positives' and negatives' confidence, the offsets.
+// lambda1..3 of the loss (docs/method.md §4, Table 1): positives' and negatives' confidence, the offsets; and
+// ragrasp's optional fourth term, the ranking of each image's anchors (§4.4; 0, the paper's: off).
 struct LossWeights {
   double pos = 2.0, neg = 0.024, reg = 10.0;
+  double rank = 0.0;
 };
 
 // The authors' AdamW: torch's defaults (the paper's text prints beta2 0.99; docs/method.md §8).
@@ -139,7 +141,7 @@ struct ProgressiveResize {
 struct TrainConfig {
   int batch_size = 80;
   int epochs = 30;
-  LossWeights loss;  // keys lambda_pos, lambda_neg, lambda_reg
+  LossWeights loss;  // keys lambda_pos, lambda_neg, lambda_reg, lambda_rank
   OptimizerConfig optimizer;
   LrSchedule schedule;  // the paper's: constant, no warm-up
   unsigned seed = 42;

@@ -7,7 +7,8 @@ namespace ragrasp {
 
 LossCounts loss_counts(const AnchorTargets& targets) {
   const auto positives = static_cast<double>(targets.positive.sum().item<std::int64_t>());
-  return {positives, static_cast<double>(targets.positive.numel()) - positives};
+  const auto ranked = static_cast<double>(targets.positive.flatten(1).any(1).sum().item<std::int64_t>());
+  return {positives, static_cast<double>(targets.positive.numel()) - positives, ranked};
 }
 
 LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, const LossWeights& weights,
@@ -57,7 +58,20 @@ LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, con
     terms.reg = (squared * weight).sum() / (5 * n_pos);
   }
 
-  terms.total = weights.pos * terms.pos + weights.neg * terms.neg + weights.reg * terms.reg;
+  if (weights.rank > 0) {
+    const auto scores = confidence.flatten(1);  // [N, k * Hg * Wg]
+    const auto positive = pos.flatten(1) > 0;
+    const auto ranked = positive.any(1).to(type);
+    // A finite fill rather than -inf: an image without positives would otherwise give inf - inf and NaN
+    // gradients, which the mask below could not zero.
+    const auto positive_lse = scores.masked_fill(positive.logical_not(), -1e4).logsumexp(1);
+    const auto n_ranked = counts ? given(counts->ranked_images) : ranked.sum().clamp_min(1);
+    terms.rank = ((scores.logsumexp(1) - positive_lse) * ranked).sum() / n_ranked;
+  } else {
+    terms.rank = torch::zeros({}, pos.options());
+  }
+
+  terms.total = weights.pos * terms.pos + weights.neg * terms.neg + weights.reg * terms.reg + weights.rank * terms.rank;
   return terms;
 }
 

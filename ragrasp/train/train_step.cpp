@@ -83,9 +83,10 @@ StepLosses TrainStep::run(const Batch& model_size_batch, int epoch, std::int64_t
   LossCounts counts;
   if (parallel_) {
     const LossCounts mine = loss_counts(targets);
-    auto global = torch::tensor({share * mine.positives, share * mine.negatives}, torch::kDouble);
+    auto global =
+        torch::tensor({share * mine.positives, share * mine.negatives, share * mine.ranked_images}, torch::kDouble);
     parallel_->group().all_reduce_sum({global}, fmt::format("step {}: counting the batch's anchors", step + 1));
-    counts = {global[0].item<double>(), global[1].item<double>()};
+    counts = {global[0].item<double>(), global[1].item<double>(), global[2].item<double>()};
     parallel_->before_forward();
   }
   torch::Tensor raw;
@@ -109,7 +110,8 @@ StepLosses TrainStep::run(const Batch& model_size_batch, int epoch, std::int64_t
     torch::nn::utils::clip_grad_norm_(net_->parameters(), train_.optimizer.clip_grad_norm);
   optimizer_->step();
   if (average_) update_weight_average(average_, net_, train_.ema_decay, step);
-  auto reported = torch::stack({terms.total, terms.pos, terms.neg, terms.reg}).detach().to(torch::kCPU, torch::kDouble);
+  auto reported =
+      torch::stack({terms.total, terms.pos, terms.neg, terms.reg, terms.rank}).detach().to(torch::kCPU, torch::kDouble);
   reported = torch::cat(
       {reported * share, torch::tensor({share * static_cast<double>(batch.indices.size())}, torch::kDouble)});
   if (parallel_) parallel_->group().all_reduce_sum({reported}, fmt::format("step {}: adding up the losses", step + 1));
@@ -117,7 +119,8 @@ StepLosses TrainStep::run(const Batch& model_size_batch, int epoch, std::int64_t
   if (!std::isfinite(out.total))
     throw std::runtime_error(fmt::format("the loss is {} (lower the learning rate?)", out.total));
   out.pos = reported[1].item<double>(), out.neg = reported[2].item<double>(), out.reg = reported[3].item<double>();
-  out.images = reported[4].item<double>();
+  out.rank = reported[4].item<double>();
+  out.images = reported[5].item<double>();
   return out;
 }
 

@@ -1,9 +1,9 @@
 #pragma once
 // One optimisation step of a training run, as its config describes it: the batch at the epoch's input size
 // (train.progressive), the anchor targets of its labels (train.assignment, train.label_weights), the forward pass under
-// the configured precision (fp32 for the first train.fp32_epochs epochs), the three-term loss, backward, gradient
-// clipping, AdamW at the scheduled learning rate, and the update of the weight average (train.ema_decay). The trainer
-// runs it for every batch; `ragrasp bench` times the same step.
+// the configured precision (fp32 for the first train.fp32_epochs epochs), the loss (three terms, four with
+// train.lambda_rank), backward, gradient clipping, AdamW at the scheduled learning rate, and the update of the weight
+// average (train.ema_decay). The trainer runs it for every batch; `ragrasp bench` times the same step.
 //
 // The net, its average and the images are channels-last (ragrasp/runtime/device.h) on every device: on the CPU
 // oneDNN's training convolutions run faster so (docs/speed.md), and the arithmetic is the same up to
@@ -28,7 +28,7 @@ namespace ragrasp {
 
 // The loss terms of one step (means over its batch) and the learning rate it ran at.
 struct StepLosses {
-  double total = 0, pos = 0, neg = 0, reg = 0;
+  double total = 0, pos = 0, neg = 0, reg = 0, rank = 0;  // rank: 0 unless train.lambda_rank > 0
   double lr = 0;
   double images = 0;  // in the (global) batch
 };

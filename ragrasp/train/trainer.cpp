@@ -311,7 +311,8 @@ class TrainingRun {
     GraspBatches& batches = *batches_;
     ProgressBar bar(log_, fmt::format("epoch {}/{}", epoch, config_.train.epochs), batches.batches(),
                     settings_.interactive);
-    double sum_total = 0, sum_pos = 0, sum_neg = 0, sum_reg = 0;
+    double sum_total = 0, sum_pos = 0, sum_neg = 0, sum_reg = 0, sum_rank = 0;
+    const bool ranking = config_.train.loss.rank > 0;
     std::size_t seen = 0, done_batches = 0;
     double data_wait = 0;  // time spent waiting for the workers: near 0 when loading keeps up
     batches.start_epoch(epoch);
@@ -338,12 +339,15 @@ class TrainingRun {
       if (group()) group()->completed_step(step + 1);
       const double n = losses.images;
       sum_total += n * losses.total, sum_pos += n * losses.pos, sum_neg += n * losses.neg, sum_reg += n * losses.reg;
+      sum_rank += n * losses.rank;
       seen += static_cast<std::size_t>(n);
       ++done_batches;
       const double m = static_cast<double>(seen);
-      bar.update(
-          done_batches, seen,
-          {{"loss", sum_total / m}, {"L1", sum_pos / m}, {"L2", sum_neg / m}, {"L3", sum_reg / m}, {"lr", losses.lr}});
+      std::vector<std::pair<std::string, double>> shown{
+          {"loss", sum_total / m}, {"L1", sum_pos / m}, {"L2", sum_neg / m}, {"L3", sum_reg / m}};
+      if (ranking) shown.emplace_back("L4", sum_rank / m);
+      shown.emplace_back("lr", losses.lr);
+      bar.update(done_batches, seen, shown);
     }
     bar.finish();
     const double train_seconds = seconds_since(epoch_start);
@@ -380,10 +384,11 @@ class TrainingRun {
       communication = fmt::format(" | all-reduce {:.0f} ms per step ({:.0f} ms of it during backward's compute)",
                                   1e3 * t.backward_comm, 1e3 * t.overlap);
     }
+    const std::string rank_term = ranking ? fmt::format(", L4 {:.4f}", sum_rank / seen) : "";
     log_ << fmt::format(
-        "epoch {}/{}: loss {:.4f} (L1 {:.4f}, L2 {:.4f}, L3 {:.4f}) | {} {}{} | {:.2f} images/s, "
+        "epoch {}/{}: loss {:.4f} (L1 {:.4f}, L2 {:.4f}, L3 {:.4f}{}) | {} {}{} | {:.2f} images/s, "
         "{:.1f} s waiting for data{} | {}\n",
-        epoch, config_.train.epochs, row.loss, row.loss_pos, row.loss_neg, row.loss_reg,
+        epoch, config_.train.epochs, row.loss, row.loss_pos, row.loss_neg, row.loss_reg, rank_term,
         validation_is_test_ ? "test" : "validation", subset_accuracies(metric), best ? " (best)" : "", row.images_per_s,
         data_wait, communication, format_duration(row.seconds));
     return row;

@@ -232,12 +232,14 @@ TEST(DataParallelBatches, ShardsSplitEveryGlobalBatchInOrder) {
 // A, B, A, B, whose loss and gradient are those of A, B (means over duplicates), and one process on A, B runs the
 // same kernels as each rank, so any difference is the data-parallel machinery's: the loss dividing by the global
 // batch's counts, the Reducer's average scaled back to the sum, rank 0's broadcast (rank 1 starts from other
-// weights). BatchNorm agrees too: each rank's batch has the global batch's statistics.
+// weights). BatchNorm agrees too: each rank's batch has the global batch's statistics. The ranking term is on, so
+// its mean too must divide by the global batch's images.
 TEST(DataParallel, TwoRanksTakeTheStepsOfOneProcess) {
   if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
   torch::set_num_threads(1);
-  const Config config =
+  Config config =
       load_config(testing::tiny_config(testing::TinyTrainingSet::get().root + "/dp-steps", 1, "  dropout: 0.0\n"));
+  config.train.loss.rank = 0.5;
   BatchOptions o;
   o.batch_size = 2, o.shuffle = false;
   GraspBatches pairs(tiny_train_samples(), o);

@@ -1,5 +1,5 @@
-// Tests of the three-term grasp loss (docs/method.md §4): hand-computed values, empty batches, label weights,
-// gradients, and a random case against the formula written out directly.
+// Tests of the three-term grasp loss (docs/method.md §4) and its optional ranking term: hand-computed values, empty
+// batches, label weights, gradients, and a random case against the formula written out directly.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -239,6 +239,60 @@ TEST(GraspLoss, NearestAssignmentOfEncodedLabelsIsZeroOnAnyOfThem) {
   const auto gap = (t.candidates.select(2, 0) - t.candidates.select(2, 1)).square().sum().item<double>();
   const auto raw = torch::cat({conf, mid}, 2).flatten(1, 2);
   EXPECT_NEAR(grasp_loss(raw, t, LossWeights{}).reg.item<double>(), gap / 4 / 5, 1e-5);
+}
+
+// The ranking term on HandCase: its 8 logits are 2 (positive), -1, 0, 0, 0, 0, 3, 0 (positive), so
+// L4 = ln((e^2 + e^-1 + 5 + e^3) / (e^2 + 1)).
+constexpr double kL4 = 1.3647945588707562;
+
+TEST(GraspLoss, RankingTermHandComputed) {
+  const HandCase c;
+  EXPECT_EQ(grasp_loss(c.raw, c.targets, LossWeights{}).rank.item<double>(), 0);  // off by default
+  const auto t = grasp_loss(c.raw, c.targets, LossWeights{2, 0.5, 10, 0.25});
+  EXPECT_NEAR(t.rank.item<double>(), kL4, 1e-6);
+  EXPECT_NEAR(t.total.item<double>(), 6.581278338380564 + 0.25 * kL4, 1e-5);
+  EXPECT_NEAR(t.pos.item<double>(), kL1, 1e-6);  // the other terms are untouched
+}
+
+TEST(GraspLoss, RankingGradientIsTheSoftmaxShare) {
+  HandCase c;
+  const auto raw = c.raw.clone().requires_grad_();
+  grasp_loss(raw, c.targets, LossWeights{0, 0, 0, 1}).total.backward();
+  const auto g = raw.grad();
+  // A negative gets its share of the image's softmax: e^3 / (e^2 + e^-1 + 5 + e^3) for the logit-3 one; a
+  // positive its share of all minus its share of the positives: e^2 / 32.84 - e^2 / (e^2 + 1).
+  EXPECT_NEAR(g[0][6][1][0].item<double>(), 0.6115720107747254, 1e-6);
+  EXPECT_NEAR(g[0][0][0][0].item<double>(), -0.6558123084179811, 1e-6);
+  EXPECT_NEAR(g.sum().item<double>(), 0, 1e-6);  // raising every logit alike changes nothing
+  EXPECT_EQ((g.unflatten(1, {2, 6}).narrow(2, 1, 5) != 0).sum().item<int64_t>(), 0);  // no offset gradients
+}
+
+TEST(GraspLoss, RankingTermSkipsImagesWithoutPositivesAndSplitsLikeOneBatch) {
+  torch::manual_seed(5);
+  const auto raw = (torch::randn({3, 18, 4, 4}) * 3).requires_grad_();
+  AnchorTargets t = empty_targets(3, 3, 4);
+  t.positive[0][1][2][3] = true, t.positive[0][0][0][0] = true, t.positive[2][2][1][1] = true;  // image 1: none
+  t.weight.copy_(t.positive);
+  const LossWeights rank_only{0, 0, 0, 1};
+  const auto whole = grasp_loss(raw, t, rank_only);
+  // By hand: the mean over images 0 and 2 of logsumexp(all) - logsumexp(positives).
+  const auto c = raw.detach().to(torch::kDouble).unflatten(1, {3, 6}).select(2, 0).flatten(1);
+  const auto p = t.positive.flatten(1);
+  double expected = 0;
+  for (const int64_t b : {0, 2})
+    expected += (c[b].logsumexp(0) - c[b].masked_select(p[b]).logsumexp(0)).item<double>() / 2;
+  EXPECT_NEAR(whole.rank.item<double>(), expected, 1e-5);
+  whole.total.backward();
+  EXPECT_TRUE(torch::isfinite(raw.grad()).all().item<bool>());
+  EXPECT_EQ((raw.grad()[1] != 0).sum().item<int64_t>(), 0);  // the image without positives gets nothing
+  // Data-parallel ranks divide by the global batch's images with a positive: halves add up to the whole.
+  const LossCounts counts = loss_counts(t);
+  EXPECT_EQ(counts.ranked_images, 2);
+  const auto part = [&](int64_t from, int64_t n) {
+    const AnchorTargets s{t.positive.narrow(0, from, n), t.offsets.narrow(0, from, n), t.weight.narrow(0, from, n)};
+    return grasp_loss(raw.detach().narrow(0, from, n), s, rank_only, &counts).rank.item<double>();
+  };
+  EXPECT_NEAR(part(0, 2) + part(2, 1), whole.rank.item<double>(), 1e-5);
 }
 
 TEST(GraspLoss, MismatchedShapesThrow) {

@@ -67,10 +67,9 @@ TEST(Trainer, LossFallsOverAFewStepsOnATinyBatch) {
   const Batch batch = *batches.next();
   const AnchorConfig anchors = anchor_config_of(config.model);
   const AnchorTargets targets = encode_targets(batch.labels, anchors);
-  const LossWeights weights{config.train.loss.pos, config.train.loss.neg, config.train.loss.reg};
   std::vector<double> losses;
   for (int step = 0; step < 8; ++step) {
-    const LossTerms terms = grasp_loss(net->forward(batch.images), targets, weights);
+    const LossTerms terms = grasp_loss(net->forward(batch.images), targets, config.train.loss);
     optimizer.zero_grad();
     terms.total.backward();
     optimizer.step();

@@ -35,6 +35,7 @@ struct EvaluateArgs {
   // Checkpoint mode: a run folder or a ragrasp checkpoint, on a prepared set.
   std::string checkpoint, data;
   std::string images = "test";
+  bool flip_average = false;
   // Multi-object mode: a checkpoint on the scenes of an NBMOD-layout root.
   std::string multi_object;
   NmsOptions nms;
@@ -219,6 +220,9 @@ void add_evaluate_command(CLI::App& app) {
                   "With --checkpoint --data: test (the set's test split) or all (every image: a cross-dataset score)")
       ->check(CLI::IsMember({"test", "all"}))
       ->capture_default_str();
+  cmd->add_flag("--flip-average", args->flip_average,
+                "With --checkpoint: average each image's raw output with those of its three flips (four passes "
+                "per image; ragrasp's test-time augmentation, not the paper's method)");
   cmd->add_option("--multi-object", args->multi_object,
                   "With --checkpoint: score its top 1-5 grasps after NMS per object on the multi-object scenes of "
                   "this NBMOD-layout root (img/multi-object, label/multi-object)");
@@ -235,8 +239,10 @@ void add_evaluate_command(CLI::App& app) {
                         {"--multi-object", args->multi_object}});
     if (!args->multi_object.empty()) {
       if (args->checkpoint.empty()) throw CLI::ValidationError("--multi-object needs --checkpoint");
-      if (!args->predictions.empty() || !args->data.empty())
-        throw CLI::ValidationError("--multi-object reads its own scenes: give neither --predictions nor --data");
+      if (!args->predictions.empty() || !args->data.empty() || args->flip_average)
+        throw CLI::ValidationError(
+            "--multi-object reads its own scenes and scores the top grasps after NMS: give none of --predictions, "
+            "--data, --flip-average");
       run_multi_object_mode(*args);
       return;
     }
@@ -245,6 +251,7 @@ void add_evaluate_command(CLI::App& app) {
       EvalOptions options;
       options.inference = args->flags.options(args->checkpoint);
       options.device = options.inference.device;
+      options.flip_average = args->flip_average;
       if (args->images == "all" && args->data.empty())
         throw CLI::ValidationError(
             "--images all needs --data (every image of a run's own set includes its training images)");
@@ -252,7 +259,7 @@ void add_evaluate_command(CLI::App& app) {
       const CheckpointEvaluation e = evaluate_checkpoint(args->checkpoint, args->data, options, whole_set);
       std::cout << "inference: " << e.engine << "\n";
       std::string notes;
-      nlohmann::ordered_json extra = nlohmann::ordered_json::object();
+      nlohmann::ordered_json extra = {{"flip_average", args->flip_average}};
       if (e.precision != Precision::kFloat32) {
         // The cost of the narrower numbers: the same images through the fp32 torchscript path.
         EvalOptions reference = options;
@@ -264,12 +271,14 @@ void add_evaluate_command(CLI::App& app) {
         extra["precision_cost"] = precision_cost_json(cost, name_of(e.precision));
       }
       report(e.metric, *args,
-             fmt::format("{} ({}, epoch {}) on {} of {}", e.checkpoint, e.model, e.epoch, e.images, e.data), notes,
-             extra);
+             fmt::format("{} ({}, epoch {}) on {} of {}{}", e.checkpoint, e.model, e.epoch, e.images, e.data,
+                         args->flip_average ? ", each averaged with its three flips" : ""),
+             notes, extra);
       return;
     }
     if (args->predictions.empty() || args->labels.empty())
       throw CLI::ValidationError("give --predictions and --labels");
+    if (args->flip_average) throw CLI::ValidationError("--flip-average runs a model: it needs --checkpoint");
     report_predictions(run_predictions_mode(*args), *args);
   });
 }

@@ -16,6 +16,7 @@
 #include "ragrasp/io/grasp_batches.h"
 #include "ragrasp/io/run_record.h"
 #include "ragrasp/io/run_split.h"
+#include "ragrasp/ram/flip_average.h"
 #include "ragrasp/ram/registry.h"
 
 namespace ragrasp {
@@ -45,7 +46,9 @@ std::vector<Detection> best_detections(const RawForward& forward, const std::vec
   torch::NoGradGuard no_grad;
   batches.start_epoch(0);
   while (auto batch = batches.next()) {
-    const torch::Tensor decoded = decode(forward(batch->images), anchors).cpu();
+    const torch::Tensor raw =
+        options.flip_average ? flip_averaged_raw(forward, batch->images, anchors.anchors) : forward(batch->images);
+    const torch::Tensor decoded = decode(raw, anchors).cpu();
     for (std::size_t i = 0; i < batch->indices.size(); ++i)
       out[batch->indices[i]] = select_detections(decoded[static_cast<int64_t>(i)], 1).front();
   }

@@ -22,6 +22,9 @@ struct EvalOptions {
   // How evaluate_checkpoint runs the model (its device is `device`): by default the optimised TorchScript
   // path. The functions that take a GraspNet run it eagerly, as the trainer does between epochs.
   InferenceOptions inference{};
+  // Average each image's raw output with those of its three flips (ragrasp/ram/flip_average.h): four passes
+  // per image, ragrasp's test-time augmentation, not the paper's method.
+  bool flip_average = false;
 };
 
 // The raw head output [N, 6k, Hg, Wg] of a batch of model-ready images.

@@ -179,6 +179,20 @@ TEST(Trainer, ResumedRunEqualsUninterruptedOneAndTheRunFolderIsComplete) {
   const auto evaluated = test::read_json_file(json);
   EXPECT_EQ(evaluated.at("images"), 2);
   EXPECT_EQ(evaluated.at("angle_sweep"), results.at("overall").at("angle_sweep"));
+  EXPECT_EQ(evaluated.at("flip_average"), false);
+  // --flip-average scores the same images with each one's output averaged over its flips, and says so.
+  const test::CliRun flipped =
+      test::run_ragrasp("evaluate --checkpoint '" + straight + "' --flip-average --json '" + json + "'");
+  ASSERT_EQ(flipped.code, 0) << flipped.output;
+  EXPECT_NE(flipped.output.find("each averaged with its three flips"), std::string::npos) << flipped.output;
+  const auto flip_json = test::read_json_file(json);
+  EXPECT_EQ(flip_json.at("images"), 2);
+  EXPECT_EQ(flip_json.at("flip_average"), true);
+  const test::CliRun refused =
+      test::run_ragrasp("evaluate --predictions x.txt --labels . --flip-average --json '" + json + "'");
+  EXPECT_NE(refused.code, 0);
+  EXPECT_NE(refused.output.find("--flip-average runs a model: it needs --checkpoint"), std::string::npos)
+      << refused.output;
 }
 
 // With a weight average and bf16 autocast: the checkpoints hold the average as their weights and the raw

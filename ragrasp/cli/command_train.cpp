@@ -38,6 +38,7 @@ struct TrainArgs {
   TrainSettings settings;
   LaunchPlan launch;
   int dist_timeout_s = kDefaultDistributedTimeoutS;
+  std::string dist_backend = name_of(CollectiveBackend::kAuto);
 };
 
 // Discards what the ranks other than 0 would print: their errors still reach stderr.
@@ -52,7 +53,8 @@ void join_job(TrainArgs& args, const CLI::App& cmd, const RankPlace& place, std:
   if (cmd.count("--threads") == 0) args.settings.threads = std::max(1, hardware_threads() / place.local_world_size);
   if (args.settings.device.is_cuda())
     args.settings.device = torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(place.local_rank));
-  args.settings.group = ProcessGroup::join(place, std::chrono::seconds(args.dist_timeout_s), args.settings.device);
+  args.settings.group = ProcessGroup::join(place, std::chrono::seconds(args.dist_timeout_s), args.settings.device,
+                                           parse_choice<CollectiveBackend>(args.dist_backend, "--dist-backend"));
   if (place.rank != 0) {
     args.settings.log = &quiet;
     args.settings.interactive = false;
@@ -214,6 +216,12 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--dist-timeout", args->dist_timeout_s,
                   "Seconds a rank waits for its peers before it stops and names the missing one, 5 to 86400")
       ->check(in_range(5, 86400))
+      ->capture_default_str();
+  cmd->add_option("--dist-backend", args->dist_backend,
+                  "What carries the ranks' collectives; auto: shared memory when every rank is on this machine's "
+                  "CPU, else gloo (NCCL for GPU ranks where LibTorch has it)")
+      ->check(CLI::IsMember({name_of(CollectiveBackend::kAuto), name_of(CollectiveBackend::kGloo),
+                             name_of(CollectiveBackend::kSharedMemory)}))
       ->capture_default_str();
   cmd->add_option("--detections", args->settings.detection_images, "Test images drawn into detections/ (0: none)")
       ->check(at_least(0))

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "ragrasp/core/text.h"
+#include "ragrasp/runtime/shared_memory_group.h"
 
 #ifdef RAGRASP_HAS_GLOO
 #include <torch/csrc/distributed/c10d/PrefixStore.hpp>
@@ -102,10 +103,18 @@ std::shared_ptr<gloo::transport::Device> gloo_device(const std::string& master_a
 }  // namespace
 
 std::shared_ptr<ProcessGroup> ProcessGroup::join(const RankPlace& place, std::chrono::seconds timeout,
-                                                 [[maybe_unused]] const torch::Device& device) {
+                                                 const torch::Device& device, CollectiveBackend backend) {
   std::shared_ptr<ProcessGroup> group(new ProcessGroup(place, timeout));
   const std::string where = fmt::format("{}:{}", place.master_addr, place.master_port);
   const std::string me = fmt::format("rank {} of {}", place.rank, place.world_size);
+  const bool one_machine = place.local_world_size == place.world_size;
+  if (backend == CollectiveBackend::kAuto)
+    backend = one_machine && !device.is_cuda() ? CollectiveBackend::kSharedMemory : CollectiveBackend::kGloo;
+  if (backend == CollectiveBackend::kSharedMemory && (!one_machine || device.is_cuda()))
+    throw DistributedError(fmt::format(
+        "{}: shared memory carries the collectives of CPU ranks on one machine, and this job {}", me,
+        device.is_cuda() ? "trains on GPUs"
+                         : fmt::format("has {} of its {} ranks here", place.local_world_size, place.world_size)));
   c10d::TCPStoreOptions options;
   options.port = static_cast<std::uint16_t>(place.master_port);
   options.isServer = place.rank == 0;
@@ -133,8 +142,11 @@ std::shared_ptr<ProcessGroup> ProcessGroup::join(const RankPlace& place, std::ch
   }
   group->impl_->store = c10::make_intrusive<c10d::PrefixStore>("ragrasp/", store);
   try {
+    if (backend == CollectiveBackend::kSharedMemory)
+      group->group_ = c10::make_intrusive<SharedMemoryProcessGroup>(
+          c10::make_intrusive<c10d::PrefixStore>("shared-memory/", store), place.rank, place.world_size, timeout);
 #ifdef RAGRASP_HAS_NCCL
-    if (device.is_cuda()) {
+    if (!group->group_ && device.is_cuda()) {
       auto nccl = c10d::ProcessGroupNCCL::Options::create();
       nccl->timeout = timeout;
       group->group_ = c10::make_intrusive<c10d::ProcessGroupNCCL>(
@@ -288,7 +300,8 @@ namespace {
 [[noreturn]] void unavailable() { throw DistributedError(kNoDistributedBackend); }
 }  // namespace
 
-std::shared_ptr<ProcessGroup> ProcessGroup::join(const RankPlace&, std::chrono::seconds, const torch::Device&) {
+std::shared_ptr<ProcessGroup> ProcessGroup::join(const RankPlace&, std::chrono::seconds, const torch::Device&,
+                                                 CollectiveBackend) {
   unavailable();
 }
 void ProcessGroup::all_reduce_sum(std::vector<torch::Tensor>, const std::string&) { unavailable(); }

@@ -1,7 +1,8 @@
 #pragma once
 // One rank of a data-parallel job on torch's c10d: where the rank is (torchrun's or SLURM's environment), the
-// rendezvous (c10d's TCPStore, served by rank 0) and the process group (ProcessGroupGloo; ProcessGroupNCCL for
-// CUDA tensors where LibTorch has it). Every collective that fails, or finds no peer within the timeout, is
+// rendezvous (c10d's TCPStore, served by rank 0) and the process group (shared memory when every rank is on
+// this machine's CPU (ragrasp/runtime/shared_memory_group.h), else ProcessGroupGloo; ProcessGroupNCCL for CUDA
+// tensors where LibTorch has it). Every collective that fails, or finds no peer within the timeout, is
 // turned into a DistributedError that names the rank(s) that stopped answering and their last completed step:
 // each rank records its progress in the store, and a rank whose collective failed asks the store which of its
 // peers are still there.
@@ -16,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "ragrasp/core/choices.h"
+
 namespace ragrasp {
 
 // Where one rank stands in the job, as torchrun (RANK, WORLD_SIZE, LOCAL_RANK, LOCAL_WORLD_SIZE, MASTER_ADDR,
@@ -28,6 +31,15 @@ struct RankPlace {
   std::string master_addr = "127.0.0.1";
   int master_port = 29500;
 };
+
+// What carries the collectives. kAuto: shared memory when every rank of the job is on this machine and on
+// the CPU, else Gloo (NCCL for CUDA ranks where LibTorch has it).
+enum class CollectiveBackend { kAuto, kGloo, kSharedMemory };
+constexpr std::array<Choice<CollectiveBackend>, 3> choice_names(CollectiveBackend) {
+  return {{{CollectiveBackend::kAuto, "auto"},
+           {CollectiveBackend::kGloo, "gloo"},
+           {CollectiveBackend::kSharedMemory, "shared-memory"}}};
+}
 
 inline constexpr int kDefaultMasterPort = 29500;
 inline constexpr int kDefaultDistributedTimeoutS = 60;
@@ -52,9 +64,11 @@ class ProcessGroup {
  public:
   // Joins the job: rank 0 serves the store on MASTER_ADDR:MASTER_PORT, the others connect to it; all wait for
   // the whole world within `timeout`, which also bounds every later collective. Throws DistributedError for a
-  // port in use, an unreachable master, or peers that do not arrive in time.
+  // port in use, an unreachable master, peers that do not arrive in time, or shared memory asked for a job
+  // that spans machines or GPUs.
   static std::shared_ptr<ProcessGroup> join(const RankPlace& place, std::chrono::seconds timeout,
-                                            const torch::Device& device = torch::kCPU);
+                                            const torch::Device& device = torch::kCPU,
+                                            CollectiveBackend backend = CollectiveBackend::kAuto);
   ~ProcessGroup();
 
   int rank() const { return place_.rank; }

@@ -72,7 +72,7 @@ DataParallel::DataParallel(std::shared_ptr<ProcessGroup> group, models::GraspNet
   std::reverse(limits.begin(), limits.end());
   reducer_ = std::make_shared<c10d::Reducer>(
       params, buckets, limits, group_->c10d_group(), std::vector<bool>(params.size(), false), kBucketBytes,
-      /*find_unused_parameters=*/true, /*gradient_as_bucket_view=*/false, names, kFirstBucketBytes);
+      /*find_unused_parameters=*/true, /*gradient_as_bucket_view=*/true, names, kFirstBucketBytes);
   logger_ = std::make_shared<c10d::Logger>(reducer_);
   reducer_->set_logger(logger_);
   logger_->set_construction_data_and_log("GraspNet", {}, -1, /*broadcast_buffers=*/!sync_batchnorm, sync_batchnorm,

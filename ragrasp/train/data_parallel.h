@@ -1,12 +1,13 @@
 #pragma once
 // Data-parallel training as torch's DistributedDataParallel does it, on torch's own engine: c10d's Reducer
 // all-reduces the gradients in buckets (1 MB first, then 25 MB, in the reverse order of the parameters) from
-// autograd hooks while backward runs, and averages them; every rank starts from rank 0's weights, and rank 0's
-// buffers (BatchNorm's running statistics) are broadcast before every forward pass, so all ranks hold the same
-// model. With train.sync_batchnorm, BatchNorm uses the global batch's statistics instead (models/batch_norm.h),
-// reduced across the ranks forward and backward, and the buffers need no broadcast. The step itself
-// (ragrasp/train/train_step.h) makes the average the gradient of the whole global batch. c10d's Logger times
-// the backward's communication.
+// autograd hooks while backward runs, and averages them; the gradients are views of the buckets
+// (gradient_as_bucket_view: nothing is copied into them and back; the step zeroes them in place). Every rank
+// starts from rank 0's weights, and rank 0's buffers (BatchNorm's running statistics) are broadcast before
+// every forward pass, so all ranks hold the same model. With train.sync_batchnorm, BatchNorm uses the global
+// batch's statistics instead (models/batch_norm.h), reduced across the ranks forward and backward, and the
+// buffers need no broadcast. The step itself (ragrasp/train/train_step.h) makes the average the gradient of the
+// whole global batch. c10d's Logger times the backward's communication.
 #include <torch/torch.h>
 
 #include <memory>

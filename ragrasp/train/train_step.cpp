@@ -98,12 +98,16 @@ StepLosses TrainStep::run(const Batch& model_size_batch, int epoch, std::int64_t
   StepLosses out;
   out.lr = scheduled_lr(train_.optimizer.lr, train_.schedule, step, total_steps_);
   for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(out.lr);
-  optimizer_->zero_grad();
   if (parallel_) {
+    // The gradients are views of the Reducer's buckets (no copy into them and back): zeroed in place, since
+    // the optimizer's zero_grad would detach them.
+    for (torch::Tensor& p : net_->parameters())
+      if (p.grad().defined()) p.mutable_grad().zero_();
     parallel_->before_backward(raw);
     // The Reducer averages over the ranks: times the world size, the gradients add up to the global batch's.
     (terms.total * (share * parallel_->world_size())).backward();
   } else {
+    optimizer_->zero_grad();
     terms.total.backward();
   }
   if (train_.optimizer.clip_grad_norm > 0)

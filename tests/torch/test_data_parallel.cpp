@@ -1,4 +1,5 @@
-// Data-parallel training on c10d (loopback only): where a rank stands, the collectives, the sharded batches, two
+// Data-parallel training on c10d (one machine: Gloo's loopback and shared memory): where a rank stands, the
+// collectives through each backend, the sharded batches, two
 // ranks taking the steps of one process, and the CLI: a 2-rank run writes one run folder, a killed rank stops the
 // other with a message that names it, and the run resumes on one rank.
 #include <gtest/gtest.h>
@@ -102,9 +103,10 @@ TEST(DistributedPlace, ReadsTorchrunsAndSlurmsVariables) {
   }
 }
 
-// Runs `body(rank, group)` on `world` threads, each a rank of one loopback job.
+// Runs `body(rank, group)` on `world` threads, each a rank of one loopback job whose collectives go through
+// `backend`.
 template <class Body>
-void run_ranks(int world, Body body) {
+void run_ranks(int world, Body body, CollectiveBackend backend = CollectiveBackend::kAuto) {
   const int port = free_local_port();
   std::vector<std::thread> threads;
   std::vector<std::string> errors(world);
@@ -114,7 +116,7 @@ void run_ranks(int world, Body body) {
         RankPlace place;
         place.rank = r, place.world_size = world, place.local_rank = r, place.local_world_size = world;
         place.master_port = port;
-        body(r, ProcessGroup::join(place, std::chrono::seconds(30)));
+        body(r, ProcessGroup::join(place, std::chrono::seconds(30), torch::kCPU, backend));
       } catch (const std::exception& e) {
         errors[r] = e.what();
       }
@@ -123,23 +125,36 @@ void run_ranks(int world, Body body) {
   for (int r = 0; r < world; ++r) EXPECT_EQ(errors[r], "") << "rank " << r;
 }
 
-TEST(DistributedGroup, AllReducesBroadcastsAndShares) {
+// Every collective the trainer uses, through each backend; auto picks shared memory for ranks on one machine.
+class EachBackend : public ::testing::TestWithParam<CollectiveBackend> {};
+INSTANTIATE_TEST_SUITE_P(Backends, EachBackend,
+                         ::testing::Values(CollectiveBackend::kGloo, CollectiveBackend::kSharedMemory),
+                         [](const auto& info) {
+                           return info.param == CollectiveBackend::kGloo ? "Gloo" : "SharedMemory";
+                         });
+
+TEST_P(EachBackend, AllReducesBroadcastsAndShares) {
   if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
   std::vector<torch::Tensor> sums(2), sent(2), counts(2);
-  std::vector<std::string> shared(2);
-  run_ranks(2, [&](int r, std::shared_ptr<ProcessGroup> group) {
-    auto a = torch::full({3}, r + 1.0), b = torch::full({2, 2}, 10.0 * (r + 1));
-    auto c = torch::tensor({std::int64_t(r + 5)});
-    group->all_reduce_sum({a, b, c}, "test sum");  // two dtypes, three tensors
-    sums[r] = torch::cat({a, b.reshape(-1)});
-    counts[r] = c;
-    auto w = torch::full({4}, r == 0 ? 7.0 : -1.0);
-    group->broadcast_from_rank0({w}, "test broadcast");
-    sent[r] = w;
-    shared[r] = group->share_from_rank0("folder", r == 0 ? "runs/x" : "");
-    group->barrier("test barrier");
-  });
+  std::vector<std::string> shared(2), backends(2);
+  run_ranks(
+      2,
+      [&](int r, std::shared_ptr<ProcessGroup> group) {
+        backends[r] = group->c10d_group()->getBackendName();
+        auto a = torch::full({3}, r + 1.0), b = torch::full({2, 2}, 10.0 * (r + 1));
+        auto c = torch::tensor({std::int64_t(r + 5)});
+        group->all_reduce_sum({a, b, c}, "test sum");  // two dtypes, three tensors
+        sums[r] = torch::cat({a, b.reshape(-1)});
+        counts[r] = c;
+        auto w = torch::full({4}, r == 0 ? 7.0 : -1.0);
+        group->broadcast_from_rank0({w}, "test broadcast");
+        sent[r] = w;
+        shared[r] = group->share_from_rank0("folder", r == 0 ? "runs/x" : "");
+        group->barrier("test barrier");
+      },
+      GetParam());
   for (int r = 0; r < 2; ++r) {
+    EXPECT_EQ(backends[r], name_of(GetParam()));
     EXPECT_TRUE(torch::equal(sums[r], torch::tensor({3.0, 3.0, 3.0, 30.0, 30.0, 30.0, 30.0}).to(torch::kFloat)))
         << sums[r];
     EXPECT_EQ(counts[r].item<std::int64_t>(), 11);
@@ -161,6 +176,22 @@ TEST(DistributedGroup, NoRankZeroMeansAClearErrorWithinTheTimeout) {
     EXPECT_NE(std::string(e.what()).find("cannot reach the master at 127.0.0.1:"), std::string::npos) << e.what();
   }
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
+}
+
+TEST(DistributedGroup, SharedMemoryIsRefusedForAJobAcrossMachines) {
+  if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
+  RankPlace place;
+  place.rank = 0, place.world_size = 4, place.local_rank = 0, place.local_world_size = 2;
+  place.master_port = free_local_port();
+  try {
+    ProcessGroup::join(place, std::chrono::seconds(5), torch::kCPU, CollectiveBackend::kSharedMemory);
+    ADD_FAILURE() << "shared memory across machines";
+  } catch (const DistributedError& e) {
+    EXPECT_NE(std::string(e.what()).find("rank 0 of 4: shared memory carries the collectives of CPU ranks on one "
+                                         "machine, and this job has 2 of its 4 ranks here"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(DistributedGroup, APortInUseIsNamed) {
@@ -234,7 +265,7 @@ TEST(DataParallelBatches, ShardsSplitEveryGlobalBatchInOrder) {
 // batch's counts, the Reducer's average scaled back to the sum, rank 0's broadcast (rank 1 starts from other
 // weights). BatchNorm agrees too: each rank's batch has the global batch's statistics. The ranking term is on, so
 // its mean too must divide by the global batch's images.
-TEST(DataParallel, TwoRanksTakeTheStepsOfOneProcess) {
+TEST_P(EachBackend, TwoRanksTakeTheStepsOfOneProcess) {
   if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
   torch::set_num_threads(1);
   Config config =
@@ -269,16 +300,19 @@ TEST(DataParallel, TwoRanksTakeTheStepsOfOneProcess) {
       if (s == 0) alone_grads = gradients(alone);
     }
   }
-  run_ranks(2, [&](int r, std::shared_ptr<ProcessGroup> group) {
-    TrainStep step(config, ranks[r], nullptr, torch::kCPU, kSteps, group);
-    ranks[r]->train();
-    for (int s = 0; s < kSteps; ++s) {
-      const StepLosses l = step.run(two, 1, s);
-      if (r == 0) rank_losses[s] = l.total;
-      if (s == 0) rank_grads[r] = gradients(ranks[r]);
-      EXPECT_EQ(l.images, 4);
-    }
-  });
+  run_ranks(
+      2,
+      [&](int r, std::shared_ptr<ProcessGroup> group) {
+        TrainStep step(config, ranks[r], nullptr, torch::kCPU, kSteps, group);
+        ranks[r]->train();
+        for (int s = 0; s < kSteps; ++s) {
+          const StepLosses l = step.run(two, 1, s);
+          if (r == 0) rank_losses[s] = l.total;
+          if (s == 0) rank_grads[r] = gradients(ranks[r]);
+          EXPECT_EQ(l.images, 4);
+        }
+      },
+      GetParam());
   for (int s = 0; s < kSteps; ++s) EXPECT_NEAR(rank_losses[s], alone_losses[s], 1e-6 * alone_losses[s]) << s;
   for (int r = 0; r < 2; ++r) {
     ASSERT_EQ(rank_grads[r].size(), alone_grads.size());
@@ -408,7 +442,7 @@ TEST(DataParallelCli, TwoRanksWriteOneRunFolder) {
   const auto run = test::run_ragrasp("train '" + job.config + "' " + data_flags() + " --nproc-per-node 2 --out '" +
                                      job.root + "/runs'");
   ASSERT_EQ(run.code, 0) << run.output;
-  EXPECT_NE(run.output.find("2 data-parallel ranks (c10d gloo)"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("2 data-parallel ranks (c10d shared-memory)"), std::string::npos) << run.output;
   // Rank 1 prints nothing but errors: the summary appears once.
   const auto first = run.output.find("train: 1 epochs");
   ASSERT_NE(first, std::string::npos) << run.output;

@@ -187,37 +187,38 @@ void SharedMemoryProcessGroup::arrive_and_wait(const char* what) {
   }
 }
 
-at::Tensor SharedMemoryProcessGroup::buffer_of(std::vector<at::Tensor>& tensors, const char* collective) {
+void SharedMemoryProcessGroup::in_chunks(std::vector<at::Tensor>& tensors, const char* collective,
+                                         const ChunkFn& chunk) {
   if (tensors.size() != 1)
     throw std::invalid_argument(
         fmt::format("shared memory: {} takes one tensor per rank, not {}", collective, tensors.size()));
-  const at::Tensor& t = tensors[0];
+  at::Tensor& t = tensors[0];
   if (!t.device().is_cpu())
     throw std::invalid_argument(
         fmt::format("shared memory: {} of a {} tensor (CPU only)", collective, t.device().str()));
-  return t.is_contiguous() ? t : t.contiguous();
+  at::Tensor flat = t.is_contiguous() ? t : t.contiguous();
+  const auto element = static_cast<std::int64_t>(flat.element_size());
+  const std::int64_t n = flat.numel(), per_chunk = static_cast<std::int64_t>(slot_bytes_) / element;
+  auto* data = static_cast<std::uint8_t*>(flat.data_ptr());
+  for (std::int64_t begin = 0; begin < n; begin += per_chunk)
+    chunk(data + begin * element, std::min(per_chunk, n - begin), flat.scalar_type());
+  if (!flat.is_same(t)) t.copy_(flat);
 }
 
 c10::intrusive_ptr<c10d::Work> SharedMemoryProcessGroup::allreduce(std::vector<at::Tensor>& tensors,
                                                                    const c10d::AllreduceOptions& options) {
   if (options.reduceOp != c10d::ReduceOp::SUM)
     throw std::invalid_argument("shared memory: allreduce sums (no other reduction)");
-  at::Tensor flat = buffer_of(tensors, "allreduce");
-  const auto element = static_cast<std::int64_t>(flat.element_size());
-  const std::int64_t n = flat.numel(), chunk = static_cast<std::int64_t>(slot_bytes_) / element;
-  auto* data = static_cast<std::uint8_t*>(flat.data_ptr());
-  const auto options_of = at::TensorOptions().dtype(flat.scalar_type());
-  for (std::int64_t begin = 0; begin < n; begin += chunk) {
-    const std::int64_t len = std::min(chunk, n - begin);
-    std::memcpy(slot(rank_, generation_ + 1), data + begin * element, static_cast<std::size_t>(len * element));
+  in_chunks(tensors, "allreduce", [&](std::uint8_t* data, std::int64_t len, at::ScalarType type) {
+    const auto options_of = at::TensorOptions().dtype(type);
+    std::memcpy(slot(rank_, generation_ + 1), data, static_cast<std::size_t>(len) * at::elementSize(type));
     arrive_and_wait("allreduce");
     // The sum over the slots in rank order, so that every rank computes the same bits.
     const auto from = [&](int r) { return at::from_blob(slot(r, generation_), {len}, options_of); };
-    at::Tensor sum = at::from_blob(data + begin * element, {len}, options_of);
+    at::Tensor sum = at::from_blob(data, {len}, options_of);
     at::add_out(sum, from(0), from(1));
     for (int r = 2; r < size_; ++r) sum.add_(from(r));
-  }
-  if (!flat.is_same(tensors[0])) tensors[0].copy_(flat);
+  });
   return completed(tensors);
 }
 
@@ -225,18 +226,13 @@ c10::intrusive_ptr<c10d::Work> SharedMemoryProcessGroup::broadcast(std::vector<a
                                                                    const c10d::BroadcastOptions& options) {
   if (options.rootRank < 0 || options.rootRank >= size_ || options.rootTensor != 0)
     throw std::invalid_argument(fmt::format("shared memory: broadcast from rank {} of {}", options.rootRank, size_));
-  at::Tensor flat = buffer_of(tensors, "broadcast");
-  const auto element = static_cast<std::int64_t>(flat.element_size());
-  const std::int64_t n = flat.numel(), chunk = static_cast<std::int64_t>(slot_bytes_) / element;
-  auto* data = static_cast<std::uint8_t*>(flat.data_ptr());
   const int root = static_cast<int>(options.rootRank);
-  for (std::int64_t begin = 0; begin < n; begin += chunk) {
-    const auto bytes = static_cast<std::size_t>(std::min(chunk, n - begin) * element);
-    if (rank_ == root) std::memcpy(slot(root, generation_ + 1), data + begin * element, bytes);
+  in_chunks(tensors, "broadcast", [&](std::uint8_t* data, std::int64_t len, at::ScalarType type) {
+    const auto bytes = static_cast<std::size_t>(len) * at::elementSize(type);
+    if (rank_ == root) std::memcpy(slot(root, generation_ + 1), data, bytes);
     arrive_and_wait("broadcast");
-    if (rank_ != root) std::memcpy(data + begin * element, slot(root, generation_), bytes);
-  }
-  if (!flat.is_same(tensors[0])) tensors[0].copy_(flat);
+    if (rank_ != root) std::memcpy(data, slot(root, generation_), bytes);
+  });
   return completed(tensors);
 }
 

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -44,8 +45,10 @@ class SharedMemoryProcessGroup : public c10d::ProcessGroup {
   std::uint8_t* slot(int rank, std::uint64_t generation) const;
   // Marks this rank's arrival at the next barrier and waits for every other rank's (`what` names it in errors).
   void arrive_and_wait(const char* what);
-  // The tensor as one contiguous CPU buffer the collective works on, with the checks every collective makes.
-  static at::Tensor buffer_of(std::vector<at::Tensor>& tensors, const char* collective);
+  // Runs `chunk(data, elements, dtype)` on each slot-sized piece of the collective's one CPU tensor, in order
+  // (on a contiguous copy, written back, where the tensor is not contiguous).
+  using ChunkFn = std::function<void(std::uint8_t* data, std::int64_t elements, at::ScalarType type)>;
+  void in_chunks(std::vector<at::Tensor>& tensors, const char* collective, const ChunkFn& chunk);
 
   std::chrono::milliseconds timeout_;
   std::size_t slot_bytes_;

@@ -1,7 +1,7 @@
 // Data-parallel training on c10d (one machine: Gloo's loopback and shared memory): where a rank stands, the
-// collectives through each backend, the sharded batches, two
-// ranks taking the steps of one process, and the CLI: a 2-rank run writes one run folder, a killed rank stops the
-// other with a message that names it, and the run resumes on one rank.
+// collectives through each backend, the sharded batches, two ranks taking the steps of one process, and the CLI:
+// a 2-rank run writes one run folder, a killed rank stops the other with a message that names it, and the run
+// resumes on one rank.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -179,6 +179,7 @@ TEST(DistributedGroup, NoRankZeroMeansAClearErrorWithinTheTimeout) {
 }
 
 TEST(DistributedGroup, SharedMemoryIsRefusedForAJobAcrossMachines) {
+  // Without Gloo, join() refuses every job before it looks at the backend.
   if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
   RankPlace place;
   place.rank = 0, place.world_size = 4, place.local_rank = 0, place.local_world_size = 2;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Training speed of a recipe (by default the main job's, configs/quick/ragt-3-3.yaml) for 1 rank x 2 threads,
 # 2 ranks x 1 thread with the collectives in shared memory and through Gloo, and 4 ranks x 1 thread (4 on a 2-core
-# machine: a correctness run, not a speed one), side by side in one run, with c10d's all-reduce span per step.
+# machine: a correctness run, not a speed one), one after another in one run, with c10d's all-reduce span per step.
 # Each setting trains one short epoch on the built-in scenes.
 #   bash experiments/data_parallel_scaling.sh [OUT_DIR] [TRAIN_LIMIT_PER_SUBSET] [CONFIG]
 set -euo pipefail

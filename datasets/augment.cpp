@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "datasets/label_io.h"
+#include "datasets/letterbox.h"
 #include "datasets/prepare.h"
 #include "datasets/split.h"
 #include "ragrasp/core/files.h"
@@ -115,30 +116,28 @@ const std::vector<Transform>& all_transforms() {
 
 bool is_geometric(Transform t) { return t != Transform::pca_lighting && t != Transform::gaussian_noise; }
 
-Grasp transform_grasp(const Grasp& g, Transform t, int size) {
-  const double s = size;
+double quarter_turn_fit(ImageSize size) {
+  return static_cast<double>(std::min(size.width, size.height)) / std::max(size.width, size.height);
+}
+
+Grasp transform_grasp(const Grasp& g, Transform t, ImageSize size) {
+  const double w = size.width, h = size.height, fit = quarter_turn_fit(size);
   Grasp out = g;
   switch (t) {
-    case Transform::rot90:
-      out.cx = s - g.cy;
-      out.cy = g.cx;
-      out.theta = g.theta + kPi / 2;
-      break;
+    case Transform::rot90: out = Grasp{(h - g.cy) * fit, g.cx * fit, g.w * fit, g.h * fit, g.theta + kPi / 2}; break;
     case Transform::rot180:
-      out.cx = s - g.cx;
-      out.cy = s - g.cy;
+      out.cx = w - g.cx;
+      out.cy = h - g.cy;
       break;
     case Transform::rot270:
-      out.cx = g.cy;
-      out.cy = s - g.cx;
-      out.theta = g.theta + 3 * kPi / 2;
+      out = Grasp{g.cy * fit, (w - g.cx) * fit, g.w * fit, g.h * fit, g.theta + 3 * kPi / 2};
       break;
     case Transform::hflip:
-      out.cx = s - g.cx;
+      out.cx = w - g.cx;
       out.theta = kPi - g.theta;
       break;
     case Transform::vflip:
-      out.cy = s - g.cy;
+      out.cy = h - g.cy;
       out.theta = kPi - g.theta;
       break;
     default: return g;
@@ -217,13 +216,17 @@ AugmentSample apply_transform(const AugmentSample& sample, Transform t, std::mt1
   AugmentSample out;
   out.centre_offsets = sample.centre_offsets;
   if (is_geometric(t)) {
-    if (image.rows != image.cols)
-      throw std::invalid_argument(
-          fmt::format("augment: {} needs a square image, got {}x{}", name_of(t), image.cols, image.rows));
-    out.image = move_pixels(image, t);
-    if (!sample.depth.empty()) out.depth = move_pixels(sample.depth, t);
+    const ImageSize size{image.cols, image.rows};
+    // A quarter turn of a non-square image is letterboxed back into its shape.
+    const bool refit = (t == Transform::rot90 || t == Transform::rot270) && !size.square();
+    const auto moved = [&](const cv::Mat& m, int interpolation) {
+      const cv::Mat turned = move_pixels(m, t);
+      return refit ? letterbox_image(turned, size, interpolation) : turned;
+    };
+    out.image = moved(image, cv::INTER_AREA);
+    if (!sample.depth.empty()) out.depth = moved(sample.depth, cv::INTER_NEAREST_EXACT);
     out.grasps.reserve(sample.grasps.size());
-    for (const Grasp& g : sample.grasps) out.grasps.push_back(transform_grasp(g, t, image.cols));
+    for (const Grasp& g : sample.grasps) out.grasps.push_back(transform_grasp(g, t, size));
     return out;
   }
   out.image = t == Transform::pca_lighting ? pca_lighting(image, rng, config.pca_std)

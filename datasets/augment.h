@@ -1,10 +1,11 @@
 #pragma once
-// The augmentations of docs/method.md §2, on model-space samples (S x S images, labels in the same pixels).
+// The augmentations of docs/method.md §2, on model-space samples (W x H images, labels in the same pixels). A
+// quarter turn of a non-square image is letterboxed back into W x H (scaled by min(W, H) / max(W, H)).
 //
 // Pixel convention: label coordinates are continuous, pixel column c covers [c, c + 1) (its centre is at
-// c + 0.5). cv::flip maps column c to S - 1 - c, i.e. the span [c, c + 1) to [S - c - 1, S - c): in
-// continuous coordinates exactly x -> S - x, docs/method.md's label transform. Likewise cv::rotate by 90
-// clockwise sends (x, y) to (S - y, x). So the images move with cv::flip / cv::rotate and the labels with
+// c + 0.5). cv::flip maps column c to W - 1 - c, i.e. the span [c, c + 1) to [W - c - 1, W - c): in
+// continuous coordinates exactly x -> W - x, docs/method.md's label transform. Likewise cv::rotate by 90
+// clockwise sends (x, y) to (H - y, x). So the images move with cv::flip / cv::rotate and the labels with
 // docs/method.md's formulas, and both agree exactly. This is also the convention of cv::resize, under which
 // the letterbox's scale-by-0.65 of the labels is exact.
 #include <array>
@@ -38,8 +39,11 @@ constexpr std::array<Choice<Transform>, 7> choice_names(Transform) {
 const std::vector<Transform>& all_transforms();
 bool is_geometric(Transform t);
 
-// The label transforms of docs/method.md §2 (S = size), theta wrapped into [0, pi); photometric ones are identities.
-Grasp transform_grasp(const Grasp& g, Transform t, int size);
+// The factor by which a quarter turn shrinks a W x H image to fit it back into W x H: 1 for a square.
+double quarter_turn_fit(ImageSize size);
+// The label transforms of docs/method.md §2 on a `size` image, theta wrapped into [0, pi); photometric ones are
+// identities.
+Grasp transform_grasp(const Grasp& g, Transform t, ImageSize size);
 
 // AlexNet-style PCA lighting on an 8-bit 3-channel image, as the authors' PCA.py: subtract each channel's mean,
 // divide by one standard deviation of all three centred channels (not each channel's own), take the 3x3 covariance
@@ -50,7 +54,7 @@ cv::Mat pca_lighting(const cv::Mat& image, std::mt19937_64& rng, double std_dev 
 cv::Mat gaussian_noise(const cv::Mat& image, std::mt19937_64& rng, double sigma = 25.0);
 
 struct AugmentSample {
-  cv::Mat image;                       // S x S, 8-bit, 3 channels for PCA lighting
+  cv::Mat image;                       // W x H, 8-bit, 3 channels for PCA lighting
   cv::Mat depth;                       // optional (empty): moves with the geometric transforms, untouched otherwise
   std::vector<Grasp> grasps;           // model-input pixels
   std::vector<double> centre_offsets;  // one per grasp or empty; every transform keeps them (and the order)
@@ -86,8 +90,8 @@ struct AugmentConfig {
 // transform, pca_std or noise_sigma negative.
 void validate(const AugmentConfig& config);
 
-// Applies one transform to image, depth and labels. Throws std::invalid_argument on a non-square image,
-// a depth of another size, or PCA lighting on anything but 8-bit 3-channel.
+// Applies one transform to image, depth and labels. Throws std::invalid_argument on a depth of another size, or
+// PCA lighting on anything but 8-bit 3-channel.
 AugmentSample apply_transform(const AugmentSample& sample, Transform t, std::mt19937_64& rng,
                               const AugmentConfig& config = {});
 

@@ -14,12 +14,9 @@
 #include <vector>
 
 #include "ragrasp/core/grasp.h"
+#include "ragrasp/core/image_size.h"
 
 namespace ragrasp {
-
-struct ImageSize {
-  int width = 0, height = 0;
-};
 
 struct XmlLabels {
   std::string filename;  // <filename>, empty when absent

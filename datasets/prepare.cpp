@@ -18,6 +18,7 @@
 #include "datasets/letterbox.h"
 #include "datasets/nbmod_reader.h"
 #include "ragrasp/core/files.h"
+#include "ragrasp/core/image_size_json.h"
 
 namespace fs = std::filesystem;
 
@@ -33,7 +34,7 @@ void create_folder(const fs::path& dir) {
 }
 
 // Writes one sample of the prepared set and returns its labels in model space.
-std::vector<Grasp> prepare_sample(const NbmodSample& s, const std::string& out_root, int input_size) {
+std::vector<Grasp> prepare_sample(const NbmodSample& s, const std::string& out_root, ImageSize input_size) {
   const cv::Mat image = read_image(s.image_path);
   write_image(prepared_image_path(out_root, s.subset, s.stem), letterbox_image(image, input_size, cv::INTER_AREA));
   if (!s.depth_path.empty()) {
@@ -81,7 +82,8 @@ std::string find_prepared_depth(const std::string& root, const std::string& subs
 }
 
 PrepareResult prepare_dataset(const std::string& raw_root, const std::string& out_root, const PrepareOptions& options) {
-  if (options.input_size <= 0) throw std::invalid_argument("prepare: input_size must be positive");
+  if (options.input_size.width <= 0 || options.input_size.height <= 0)
+    throw std::invalid_argument("prepare: input_size must be positive");
   if (options.subsets.empty()) throw std::invalid_argument("prepare: no subsets");
   if (!(options.test_share >= 0 && options.test_share < 1))
     throw std::invalid_argument(fmt::format("prepare: a test share of {} (allowed: [0, 1))", options.test_share));
@@ -206,7 +208,7 @@ DatasetInfo read_dataset_info(const std::string& path) {
   try {
     const nlohmann::json j = nlohmann::json::parse(in);
     DatasetInfo info;
-    info.input_size = j.at("input_size").get<int>();
+    info.input_size = j.at("input_size").get<ImageSize>();
     info.anchor_w = j.at("anchor_w").get<double>();
     info.anchor_h = j.at("anchor_h").get<double>();
     for (const auto& [subset, splits] : j.at("counts").items())
@@ -218,10 +220,12 @@ DatasetInfo read_dataset_info(const std::string& path) {
     info.augmentation = j.value("augmentation", "");
     for (const nlohmann::json& i : j.at("skipped"))
       info.skipped.push_back({i.at("file").get<std::string>(), i.at("problem").get<std::string>()});
-    if (info.input_size <= 0 || !(info.anchor_w > 0) || !(info.anchor_h > 0))
+    if (info.input_size.width <= 0 || info.input_size.height <= 0 || !(info.anchor_w > 0) || !(info.anchor_h > 0))
       throw std::runtime_error(fmt::format("{}: input_size and anchors must be positive", path));
     return info;
   } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(fmt::format("{}: not a dataset.json: {}", path, e.what()));
+  } catch (const std::invalid_argument& e) {
     throw std::runtime_error(fmt::format("{}: not a dataset.json: {}", path, e.what()));
   }
 }

@@ -3,7 +3,7 @@
 // such a set.
 //
 // Layout of a prepared set:
-//   images/<subset>/<stem>.png    letterboxed to input_size x input_size (area interpolation)
+//   images/<subset>/<stem>.png    letterboxed to the input size (area interpolation)
 //   depth/<subset>/<stem>.<ext>   letterboxed with INTER_NEAREST_EXACT (pixel centres), same extension as
 //                                 the raw depth (optional)
 //   labels/<subset>/<stem>.txt    the authors' TXT format, model-input pixels, w >= h, theta in [0, pi),
@@ -31,7 +31,7 @@ namespace ragrasp {
 struct PrepareOptions {
   // The raw tree's format (datasets/realdata_reader.h); none: detected from the tree.
   std::optional<GraspSetFormat> format;
-  int input_size = kPaperInputSize;
+  ImageSize input_size = square_input(kPaperInputSize);
   std::size_t test_per_subset = 500;
   // > 0: the test images are this share of each subset instead (Cornell and Jacquard have no fixed split).
   double test_share = 0;
@@ -55,7 +55,7 @@ struct SplitCounts {
 
 // The content of dataset.json.
 struct DatasetInfo {
-  int input_size = 0;
+  ImageSize input_size;               // in dataset.json one number for a square, else [width, height]
   double anchor_w = 0, anchor_h = 0;  // mean w and h of the training labels, model-input pixels
   std::map<std::string, std::map<std::string, SplitCounts>> counts;  // subset -> "train"/"validation"/"test" -> counts
   std::size_t grasps = 0;                                            // over every split and subset

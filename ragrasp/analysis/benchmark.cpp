@@ -14,6 +14,7 @@
 
 #include "datasets/prepare.h"
 #include "ragrasp/analysis/model_info.h"
+#include "ragrasp/core/image_size_json.h"
 #include "ragrasp/deploy/batchnorm_folding.h"
 #include "ragrasp/deploy/int8_quantization.h"
 #include "ragrasp/io/checkpoint.h"
@@ -113,10 +114,10 @@ class BenchData {
 
 // Decoding, online augmentation and conversion to a tensor, one image after another on this thread: what
 // a data worker does per image.
-double data_ms_per_image(const BenchData& data, const BenchOptions& o, int input_size) {
+double data_ms_per_image(const BenchData& data, const BenchOptions& o, ImageSize input_size) {
   const std::vector<PreparedSample> samples = data.samples(std::max(o.data_images, 1));
   const AugmentConfig augment{AugmentMode::online};
-  torch::Tensor buffer = torch::empty({3, input_size, input_size});
+  torch::Tensor buffer = torch::empty({3, input_size.height, input_size.width});
   // One untimed pass warms the page cache, as a training epoch after the first would find it.
   for (const auto& s : samples) {
     std::mt19937_64 rng = sample_rng(o.seed, 0, 0);
@@ -188,7 +189,7 @@ BenchReport run_benchmark(const Config& config, const std::string& weights, cons
   const torch::Device device = o.inference.device;
   report.device = device.str();
   report.precision = name_of(o.inference.precision);
-  const int size = config.model.input_size;
+  const ImageSize size = config.model.input_size;
 
   torch::manual_seed(o.seed);
   models::GraspNet net = build_model(config.model);
@@ -202,13 +203,13 @@ BenchReport run_benchmark(const Config& config, const std::string& weights, cons
   const AnchorConfig anchors = anchors_of_weights(config.model, weights);
   const MacCount macs = count_macs(net, size);
   report.macs_per_image = static_cast<double>(macs.counted() + macs.attention);
-  log << fmt::format("bench: {} at {} px, {} threads, {}, {}, weights: {}\n", report.model, size, report.threads,
-                     report.device, report.precision, weights.empty() ? "random" : weights);
+  log << fmt::format("bench: {} at {} px, {} threads, {}, {}, weights: {}\n", report.model, input_size_name(size),
+                     report.threads, report.device, report.precision, weights.empty() ? "random" : weights);
 
   // The same inputs for every path; the eager outputs are the reference.
   std::map<int, torch::Tensor> inputs, reference;
   torch::manual_seed(o.seed + 1);
-  for (int b : o.batches) inputs[b] = torch::rand({b, 3, size, size});
+  for (int b : o.batches) inputs[b] = torch::rand({b, 3, size.height, size.width});
   {
     InferenceOptions eager = o.inference;
     eager.path = InferencePath::kEager;
@@ -306,7 +307,7 @@ BenchReport run_benchmark(const Config& config, const std::string& weights, cons
     }
   }
   if (o.profile_top > 0) {
-    const torch::Tensor x = torch::rand({1, 3, size, size});
+    const torch::Tensor x = torch::rand({1, 3, size.height, size.width});
     for (std::size_t e = 0; e < engines.size(); ++e) {
       run(e, x);
       std::vector<OperatorTime> ops = profile_operators([&] { run(e, x); }, 3);
@@ -388,7 +389,7 @@ std::string bench_table(const BenchReport& r) {
   std::string out = fmt::format(
       "{} at {} px, {} threads, {}, {}; {:.2f} GMACs per image (convolutions, linear layers and "
       "attention products)\n\n",
-      r.model, r.input, r.threads, r.device, r.precision, r.macs_per_image / 1e9);
+      r.model, input_size_name(r.input), r.threads, r.device, r.precision, r.macs_per_image / 1e9);
   const bool peak = r.peak_gmacs_per_s > 0;
   out += fmt::format(
       "| path | batch | images/s | latency p50 ms | latency p95 ms | runs | GMAC/s |{} max abs diff vs eager |\n",

@@ -55,7 +55,7 @@ struct BenchRow {
 
 struct BenchReport {
   std::string model;
-  int input = 0;
+  ImageSize input;
   int threads = 0;
   int default_threads = 0;    // LibTorch's own, before ragrasp set `threads`
   double macs_per_image = 0;  // convolutions, linear layers and attention products (ragrasp/analysis/model_info.h)

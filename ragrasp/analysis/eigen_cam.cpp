@@ -1,6 +1,7 @@
 #include "ragrasp/analysis/eigen_cam.h"
 
 #include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 namespace ragrasp {
@@ -24,10 +25,16 @@ cv::Mat overlay_heatmap(const cv::Mat& bgr, const torch::Tensor& heatmap, double
   TORCH_CHECK(heatmap.dim() == 2, "a heatmap is [H, W], got ", heatmap.sizes());
   const auto map = heatmap.to(torch::kCPU, torch::kFloat).contiguous();
   const cv::Mat small(static_cast<int>(map.size(0)), static_cast<int>(map.size(1)), CV_32F, map.data_ptr<float>());
-  const int side = std::max(bgr.cols, bgr.rows);
-  cv::Mat square, levels, colours, out;
-  cv::resize(small, square, cv::Size(side, side), 0, 0, cv::INTER_LINEAR);
-  square(cv::Rect(0, 0, bgr.cols, bgr.rows)).convertTo(levels, CV_8U, 255.0);
+  // The map covers the letterbox's canvas: the image padded at the bottom or right to the map's shape.
+  const bool wide = static_cast<int64_t>(bgr.cols) * small.rows >= static_cast<int64_t>(bgr.rows) * small.cols;
+  const cv::Size canvas =
+      wide ? cv::Size(bgr.cols,
+                      std::max(bgr.rows, static_cast<int>(std::lround(1.0 * bgr.cols * small.rows / small.cols))))
+           : cv::Size(std::max(bgr.cols, static_cast<int>(std::lround(1.0 * bgr.rows * small.cols / small.rows))),
+                      bgr.rows);
+  cv::Mat padded, levels, colours, out;
+  cv::resize(small, padded, canvas, 0, 0, cv::INTER_LINEAR);
+  padded(cv::Rect(0, 0, bgr.cols, bgr.rows)).convertTo(levels, CV_8U, 255.0);
   cv::applyColorMap(levels, colours, cv::COLORMAP_JET);
   cv::addWeighted(bgr, 1.0 - alpha, colours, alpha, 0.0, out);
   return out;

@@ -13,8 +13,8 @@ namespace ragrasp {
 torch::Tensor eigen_cam(const torch::Tensor& activation);
 
 // The heatmap of a model input onto the image that was letterboxed into it (datasets/letterbox.h: the image
-// fills the top-left of the padded square): resized bilinearly, JET-coloured, blended with the image at
-// `alpha`. The result has the image's size.
+// fills the top-left of the padded canvas of the input's shape): resized bilinearly, JET-coloured, blended with the
+// image at `alpha`. The result has the image's size.
 cv::Mat overlay_heatmap(const cv::Mat& bgr, const torch::Tensor& heatmap, double alpha = 0.5);
 
 }  // namespace ragrasp

@@ -22,11 +22,11 @@ LayerProbe::LayerProbe(const Config& config, const std::string& weights, const t
 }
 
 std::vector<std::pair<std::string, std::vector<int64_t>>> LayerProbe::layers() {
-  const int size = config_.model.input_size;
+  const ImageSize size = config_.model.input_size;
   models::FeatureTaps taps;
   {
     torch::InferenceMode guard;
-    net_->forward(torch::zeros({1, 3, size, size}, device_), &taps);
+    net_->forward(torch::zeros({1, 3, size.height, size.width}, device_), &taps);
   }
   std::vector<std::pair<std::string, std::vector<int64_t>>> out;
   for (const auto& [name, value] : taps.recorded()) {
@@ -38,7 +38,7 @@ std::vector<std::pair<std::string, std::vector<int64_t>>> LayerProbe::layers() {
 
 LayerActivation LayerProbe::run(const cv::Mat& bgr, const std::string& layer, int top_k) {
   LayerActivation out;
-  const int size = config_.model.input_size;
+  const ImageSize size = config_.model.input_size;
   out.detections.letterbox = letterbox_for(ImageSize{bgr.cols, bgr.rows}, size);
   const auto input = image_to_tensor(letterbox_image(bgr, size)).unsqueeze(0).to(device_);
   models::FeatureTaps taps({layer});

@@ -27,12 +27,12 @@ bool is_template_parameter(const std::string& name) {
   return name.find("transformer_encoder_layer.") != std::string::npos;
 }
 
-MacCount count_macs(models::GraspNet& net, int input_size) {
+MacCount count_macs(models::GraspNet& net, ImageSize input_size) {
   torch::NoGradGuard no_grad;
   std::shared_ptr<torch::jit::Graph> graph;
   {
     const TracingGuard tracing(*net);
-    auto input = torch::zeros({1, 3, input_size, input_size});
+    auto input = torch::zeros({1, 3, input_size.height, input_size.width});
     graph = torch::jit::tracer::trace(
                 {input}, [&](torch::jit::Stack in) -> torch::jit::Stack { return {net->forward(in[0].toTensor())}; },
                 [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/false)

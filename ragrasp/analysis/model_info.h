@@ -21,13 +21,13 @@ struct ModelInfo {
   int64_t parameters = 0;       // every registered parameter, as PyTorch counts them
   int64_t parameters_used = 0;  // without the unused template layers of the global transformers
   MacCount macs;
-  int grid = 0;  // grid cells per side
+  ImageSize grid;  // grid cells across and down
   int anchors = 0;
-  int input_size = 0;
+  ImageSize input_size;
 };
 
-// Counts by tracing one forward pass on a 1 x 3 x S x S input in eval mode.
-MacCount count_macs(models::GraspNet& net, int input_size);
+// Counts by tracing one forward pass on a 1 x 3 x H x W input in eval mode.
+MacCount count_macs(models::GraspNet& net, ImageSize input_size);
 ModelInfo describe_model(const ModelConfig& config, models::GraspNet& net);
 
 // A parameter of the unused template layer (`...transformer_encoder_layer.*`).

@@ -30,7 +30,7 @@ namespace {
 struct EvaluateArgs {
   // Stored-predictions mode.
   std::string predictions, labels;
-  int input_size = kPaperInputSize;
+  ImageSize input_size = square_input(kPaperInputSize);
   std::string duplicates = name_of(DuplicateRows::kRefuse);
   // Checkpoint mode: a run folder or a ragrasp checkpoint, on a prepared set.
   std::string checkpoint, data;
@@ -206,9 +206,8 @@ void add_evaluate_command(CLI::App& app) {
                   "CSV: image,cx,cy,w,h,theta_deg[,confidence] in model-input pixels");
   cmd->add_option("--labels", args->labels,
                   "Folder of label files <image>.xml (raw pixels) or <image>.txt; every one is scored");
-  cmd->add_option("--input-size", args->input_size, "Model input side, to bring XML labels to it")
-      ->check(kInputSizeRange)
-      ->capture_default_str();
+  add_input_size_option(cmd, args->input_size, "Model input size (N or WxH), to bring XML labels to it")
+      ->default_str(input_size_name(args->input_size));
   cmd->add_option("--duplicates", args->duplicates,
                   "Several rows for one image: refuse, or keep the most-confident (the confidence column, else the "
                   "first row)")

@@ -40,7 +40,7 @@ void run(const ExplainArgs& args) {
   if (args.list_layers) {
     LayerProbe probe(config, "", device);  // the layers do not depend on the weights
     std::cout << fmt::format("{} at {} px: the layers (C x H x W) that --layer takes\n", config.model.name,
-                             config.model.input_size);
+                             input_size_name(config.model.input_size));
     for (const auto& [name, shape] : probe.layers()) std::cout << fmt::format("  {:<28} {}\n", name, shape_text(shape));
     return;
   }

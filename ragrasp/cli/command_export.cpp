@@ -47,7 +47,7 @@ double check_against_eager(const Config& config, const ArchiveInfo& info, const 
   net->eval();
   const AnchorConfig anchors = anchors_of_weights(config.model, weights);
   torch::manual_seed(7);
-  const auto images = torch::rand({2, 3, info.input_size, info.input_size});
+  const auto images = torch::rand({2, 3, info.input_size.height, info.input_size.width});
   torch::jit::Module loaded = load_archive(archive);
   loaded.eval();
   torch::InferenceMode guard;
@@ -83,7 +83,7 @@ void run(const ExportArgs& args) {
   std::cout << fmt::format(
       "export: {} ({}{}) -> {} ({:.1f} MB): forward(images [N, 3, {}, {}]) returns {}\n", info.model,
       info.frozen ? "frozen, BatchNorm folded" : "weights as attributes", int8 ? ", int8" : "", args.out,
-      static_cast<double>(std::filesystem::file_size(args.out)) / 1e6, info.input_size, info.input_size,
+      static_cast<double>(std::filesystem::file_size(args.out)) / 1e6, info.input_size.height, info.input_size.width,
       info.selection ? fmt::format("[N, {}, 6] grasps after NMS (confidence, cx, cy, w, h, "
                                    "theta_deg), rows of zeros after the last",
                                    info.selection->max_grasps)

@@ -12,6 +12,7 @@
 #include "ragrasp/cli/paths.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/core/files.h"
+#include "ragrasp/core/image_size_json.h"
 #include "ragrasp/ram/registry.h"
 
 namespace ragrasp::cli {
@@ -40,7 +41,7 @@ nlohmann::json to_json(const ModelInfo& i) {
           {"macs", i.macs.counted()},
           {"attention_macs", i.macs.attention},
           {"input", i.input_size},
-          {"grid", {i.grid, i.grid}},
+          {"grid", {i.grid.width, i.grid.height}},
           {"anchors", i.anchors}};
 }
 
@@ -51,7 +52,7 @@ void print_table(const std::vector<ModelInfo>& infos) {
   for (const auto& i : infos)
     std::cout << fmt::format("| {:<10} | {:>12} | {:>12} | {:>10.3f} | {:>15.3f} | {:>7} | {:>7} |\n", i.model,
                              i.parameters, i.parameters_used, i.macs.counted() / 1e9, i.macs.attention / 1e9,
-                             fmt::format("{}x{}", i.grid, i.grid), i.anchors);
+                             to_string(i.grid), i.anchors);
 }
 
 void run(const InfoArgs& args) {

@@ -38,7 +38,7 @@ void print_summary(const DatasetInfo& info) {
                              train.grasps, validation.images, test.images, test.grasps);
   }
   std::cout << fmt::format("anchor w {:.3f} h {:.3f} (mean of the training labels, {} px input); {} grasps in all\n",
-                           info.anchor_w, info.anchor_h, info.input_size, info.grasps);
+                           info.anchor_w, info.anchor_h, input_size_name(info.input_size), info.grasps);
 }
 
 void run(PrepareArgs& args, const CLI::App& cmd) {
@@ -50,7 +50,7 @@ void run(PrepareArgs& args, const CLI::App& cmd) {
       cmd.count("--test-share") == 0)
     args.options.test_share = kDefaultTestShare;
   std::cout << fmt::format("prepare: {} ({}) at {} px\n", args.raw, name_of(*args.options.format),
-                           args.options.input_size);
+                           input_size_name(args.options.input_size));
   const auto start = std::chrono::steady_clock::now();
   // Under refuse, bad data makes prepare_dataset throw with the whole report in its message.
   const PrepareResult result = prepare_dataset(args.raw, args.out, args.options);
@@ -71,9 +71,8 @@ void add_prepare_command(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "nbmod", "cornell", "jacquard"}))
       ->capture_default_str();
   cmd->add_option("out", args->out, "Output folder of the prepared set")->required();
-  cmd->add_option("--input-size", args->options.input_size, std::string("Model input side, ") + kInputSizeRule)
-      ->check(kInputSizeRange)
-      ->capture_default_str();
+  add_input_size_option(cmd, args->options.input_size, std::string("Model input size, ") + kInputSizeRule)
+      ->default_str(input_size_name(args->options.input_size));
   cmd->add_option("--test-per-subset", args->options.test_per_subset, "Test images per subset, >= 0 (MOS: train only)")
       ->check(at_least(0))
       ->capture_default_str();

@@ -29,7 +29,7 @@ void run(const SynthArgs& args) {
   const auto start = std::chrono::steady_clock::now();
   const SynthSummary s = generate_synthetic_nbmod(args.out, o);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double scale = letterbox_for({kSynthWidth, kSynthHeight}, kPaperInputSize).scale;
+  const double scale = letterbox_for({kSynthWidth, kSynthHeight}, square_input(kPaperInputSize)).scale;
   std::cout << fmt::format(
       "synth: {} single-simple, {} single-complex, {} multi-object images, {} fruit, {} grasps; mean w {:.2f} h "
       "{:.2f} px raw, {:.2f} x {:.2f} at {} px; {:.1f} s -> {}\n",

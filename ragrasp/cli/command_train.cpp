@@ -26,7 +26,8 @@ namespace {
 
 struct TrainArgs {
   std::string config, data, resume;
-  int epochs = 0, input_size = 0, batch_size = 0;
+  int epochs = 0, batch_size = 0;
+  ImageSize input_size;  // 0 x 0: the config's
   std::size_t train_limit = 0, test_limit = 0;
   std::string augment = "auto";
   int folds = 0;
@@ -121,7 +122,7 @@ void run(TrainArgs& args, const CLI::App& cmd) {
   } else {
     Config config = load_config(args.config);
     if (args.epochs > 0) config.train.epochs = args.epochs;
-    if (args.input_size > 0) config.model.input_size = args.input_size;
+    if (args.input_size.width > 0) config.model.input_size = args.input_size;
     if (args.batch_size > 0) config.train.batch_size = args.batch_size;
     if (!args.pretrained.empty()) config.model.pretrained = args.pretrained;
     RunRecord record;
@@ -167,9 +168,8 @@ void add_train_command(CLI::App& app) {
       ->check(at_least(1));
   cmd->add_option("--resume", args->resume, "Run folder to continue from its last.ckpt");
   cmd->add_option("--out", args->settings.out_root, "Folder of run folders")->capture_default_str();
-  cmd->add_option("--input-size", args->input_size,
-                  std::string("Model input side, ") + kInputSizeRule + " (default: the config's)")
-      ->check(kInputSizeRange);
+  add_input_size_option(cmd, args->input_size,
+                        std::string("Model input size, ") + kInputSizeRule + " (default: the config's)");
   cmd->add_option("--batch-size", args->batch_size, "Images per step, 1 to 4096 (default: the config's)")
       ->check(in_range(1, kMaxBatchSize));
   cmd->add_option("--workers", args->settings.workers, "Threads that load and augment images, 1 to 64")

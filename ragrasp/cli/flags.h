@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "ragrasp/core/choices.h"
@@ -42,17 +43,18 @@ inline CLI::Validator in_range(double lo, double hi) {
 inline CLI::Validator at_least(double lo) { return in_range(lo, std::numeric_limits<double>::max()); }
 inline const CLI::Validator kInputSizeRange(
     [](std::string& text) -> std::string {
-      try {
-        std::size_t used = 0;
-        const long size = std::stol(text, &used);
-        if (used == text.size() && size >= kMinInputSize && size <= kMaxInputSize &&
-            valid_input_size(static_cast<int>(size)))
-          return "";
-      } catch (const std::exception&) {
-      }
+      const std::optional<ImageSize> size = parse_input_size(text);
+      if (size && valid_input_size(*size)) return "";
       return "'" + text + "' is not allowed: " + kInputSizeRule;
     },
     kInputSizeRule);
+// --input-size N (a square) or WxH, into `size`.
+inline CLI::Option* add_input_size_option(CLI::App* cmd, ImageSize& size, const std::string& description) {
+  return cmd
+      ->add_option_function<std::string>(
+          "--input-size", [&size](const std::string& text) { size = *parse_input_size(text); }, description)
+      ->check(kInputSizeRange);
+}
 
 struct DeviceFlags {
   std::string device = "auto";

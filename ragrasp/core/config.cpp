@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <charconv>
 #include <filesystem>
 #include <functional>
 #include <type_traits>
@@ -11,11 +12,32 @@
 
 #include "ragrasp/core/yaml_section.h"
 
+// An input size in YAML: one number for a square, or [width, height].
+template <>
+struct YAML::convert<ragrasp::ImageSize> {
+  static bool decode(const Node& node, ragrasp::ImageSize& size) {
+    if (node.IsScalar()) {
+      const int side = node.as<int>();
+      size = {side, side};
+      return true;
+    }
+    if (!node.IsSequence() || node.size() != 2) return false;
+    size = {node[0].as<int>(), node[1].as<int>()};
+    return true;
+  }
+};
+
 namespace ragrasp {
 
 namespace fs = std::filesystem;
 
 namespace {
+
+// An input size in the reader's form: a square as one number.
+YAML::Emitter& operator<<(YAML::Emitter& out, ImageSize size) {
+  if (size.square()) return out << size.width;
+  return out << YAML::Flow << YAML::BeginSeq << size.width << size.height << YAML::EndSeq;
+}
 
 Check<double> in_unit_interval() {
   return [](const double& v) { return v >= 0 && v < 1; };
@@ -35,7 +57,8 @@ void visit_model(V& v, ModelConfig& m) {
   v.value("anchors", m.anchors, positive<int>(), "an integer k >= 1");
   v.value("anchor_w", m.anchor_w, positive<double>(), "a positive width in input pixels");
   v.value("anchor_h", m.anchor_h, positive<double>(), "a positive height in input pixels");
-  v.value("input_size", m.input_size, Check<int>([](const int& s) { return valid_input_size(s); }), kInputSizeRule);
+  v.value("input_size", m.input_size, Check<ImageSize>([](const ImageSize& s) { return valid_input_size(s); }),
+          kInputSizeRule);
   v.value("dropout", m.dropout, in_unit_interval(), "in [0, 1)");
   v.value("pretrained", m.pretrained, Check<std::string>(), "");
   v.choice("init", m.init);
@@ -60,8 +83,8 @@ void visit_train(V& v, TrainConfig& t) {
   v.choice("precision", t.precision);
   v.value("fp32_epochs", t.fp32_epochs, non_negative<int>(), "a number of epochs >= 0");
   v.section("progressive", [&](V& p) {
-    p.value("input_size", t.progressive.input_size, Check<int>([](const int& s) { return valid_input_size(s); }),
-            kInputSizeRule);
+    p.value("input_size", t.progressive.input_size,
+            Check<ImageSize>([](const ImageSize& s) { return valid_input_size(s); }), kInputSizeRule);
     p.value("epochs", t.progressive.epochs, non_negative<int>(), "a number of epochs >= 0 (0: off)");
   });
   v.choice("assignment", t.assignment);
@@ -194,10 +217,16 @@ Config config_of(const YAML::Node& root, const std::string& origin) {
              "is int8, an inference precision (detect, evaluate, bench, serve, export --precision int8): "
              "training runs in fp32, bf16 or fp16");
   const ProgressiveResize& p = config.train.progressive;
-  if (p.epochs > 0 && p.input_size >= m.input_size)
+  const ImageSize small = p.input_size, full = m.input_size;
+  if (p.epochs > 0 && (small.width >= full.width || small.height >= full.height))
     top.fail("train.progressive.input_size",
-             fmt::format("is {} px: the first epochs' size must be below model.input_size ({} px)", p.input_size,
-                         m.input_size));
+             fmt::format("is {} px: the first epochs' size must be below model.input_size ({} px)",
+                         input_size_name(small), input_size_name(full)));
+  if (p.epochs > 0 &&
+      static_cast<long long>(small.width) * full.height != static_cast<long long>(small.height) * full.width)
+    top.fail("train.progressive.input_size",
+             fmt::format("is {} px: the first epochs' size must have the shape of model.input_size ({} px)",
+                         input_size_name(small), input_size_name(full)));
   if (m.head.count("width") && m.head.at("width") % 4 != 0)
     top.fail("model.head.width", "must be a multiple of the 4 attention heads");
   if (!m.pretrained.empty() && !fs::is_regular_file(m.pretrained))
@@ -271,6 +300,30 @@ const std::map<std::string, int>& head_defaults(Architecture a) {
 
 int stride_of(Architecture a) { return a == Architecture::kRagt2 || a == Architecture::kRagt3 ? 32 : 16; }
 
-int grid_size(const ModelConfig& model) { return model.input_size / stride_of(model.architecture); }
+ImageSize grid_size(const ModelConfig& model) {
+  const int stride = stride_of(model.architecture);
+  return {model.input_size.width / stride, model.input_size.height / stride};
+}
+
+std::string input_size_name(ImageSize size) { return size.square() ? std::to_string(size.width) : to_string(size); }
+
+std::optional<ImageSize> parse_input_size(const std::string& text) {
+  const auto side = [](std::string_view t) -> std::optional<int> {
+    int v = 0;
+    const auto [end, error] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (error != std::errc() || end != t.data() + t.size() || t.empty()) return std::nullopt;
+    return v;
+  };
+  const std::string_view t = text;
+  const std::size_t x = t.find_first_of("xX");
+  if (x == std::string_view::npos) {
+    const auto s = side(t);
+    if (!s) return std::nullopt;
+    return square_input(*s);
+  }
+  const auto w = side(t.substr(0, x)), h = side(t.substr(x + 1));
+  if (!w || !h) return std::nullopt;
+  return ImageSize{*w, *h};
+}
 
 }  // namespace ragrasp

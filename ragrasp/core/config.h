@@ -9,11 +9,13 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "ragrasp/core/choices.h"
+#include "ragrasp/core/image_size.h"
 #include "ragrasp/core/label_weighting.h"
 #include "ragrasp/core/lr_schedule.h"
 
@@ -77,11 +79,20 @@ constexpr std::array<Choice<Precision>, 4> choice_names(Precision) {
 
 // The paper's model input: 416 x 416 (docs/method.md §2).
 inline constexpr int kPaperInputSize = 416;
-// The input sizes a model takes: multiples of its largest stride, 32, from 64 (a 2x2 grid) to 4096 (a
-// 128x128 grid, whose MobileViT attention alone would need tens of GB at batch 1).
+// A model input's width and height: multiples of its largest stride, 32, from 64 (2 cells) to 4096 (128 cells,
+// a 128x128 grid whose MobileViT attention alone would need tens of GB at batch 1). A config writes a square as
+// one number (`input_size: 192`) and any other shape as [width, height] (`input_size: [256, 192]`, which fits a
+// 4:3 camera image without padding).
 inline constexpr int kMinInputSize = 64, kMaxInputSize = 4096;
-inline bool valid_input_size(int size) { return size >= kMinInputSize && size <= kMaxInputSize && size % 32 == 0; }
-inline constexpr const char* kInputSizeRule = "a multiple of 32 from 64 to 4096";
+inline bool valid_input_side(int side) { return side >= kMinInputSize && side <= kMaxInputSize && side % 32 == 0; }
+inline bool valid_input_size(ImageSize size) { return valid_input_side(size.width) && valid_input_side(size.height); }
+inline constexpr const char* kInputSizeRule =
+    "a side N or a width x height (WxH, or [W, H] in a config), each a multiple of 32 from 64 to 4096";
+inline constexpr ImageSize square_input(int side) { return ImageSize{side, side}; }
+// An input size as configs and flags name it: "192" for a square, else "256x192" (width x height).
+std::string input_size_name(ImageSize size);
+// Reads "192" or "256x192" (or "256X192"); the size is not checked against the rules. nullopt when malformed.
+std::optional<ImageSize> parse_input_size(const std::string& text);
 // The most images a training step takes: 4096 at the paper's 416 px already needs hundreds of GB.
 inline constexpr int kMaxBatchSize = 4096;
 // NBMOD's anchor size at 416 px: the mean w and h of the authors' training labels (docs/method.md §3). A
@@ -110,7 +121,7 @@ struct ModelConfig {
   Architecture architecture = Architecture::kRagt3;
   int anchors = 3;                                            // k
   double anchor_w = kNbmodAnchorW, anchor_h = kNbmodAnchorH;  // at input_size
-  int input_size = kPaperInputSize;                           // a multiple of 32
+  ImageSize input_size = square_input(kPaperInputSize);
   double dropout = kAuthorsDropout;
   std::string pretrained;  // ImageNet MobileViT-S checkpoint for the backbone, optional
   Initialisation init = Initialisation::kAuthors;
@@ -130,11 +141,11 @@ struct OptimizerConfig {
   double clip_grad_norm = 0;  // > 0: the gradients' global L2 norm is clipped to this before each step
 };
 
-// Progressive resizing: the first `epochs` epochs train at `input_size`, below the model's (images resized,
-// labels and anchors scaled alike), so that they take less time; validation, the test scores and the later
-// epochs run at the model's size (docs/recipes.md). 0 epochs: every epoch at the model's size.
+// Progressive resizing: the first `epochs` epochs train at `input_size`, below the model's and of its shape
+// (images resized, labels and anchors scaled alike), so that they take less time; validation, the test scores and the
+// later epochs run at the model's size (docs/recipes.md). 0 epochs: every epoch at the model's size.
 struct ProgressiveResize {
-  int input_size = 128;
+  ImageSize input_size = square_input(128);
   int epochs = 0;
 };
 
@@ -183,7 +194,7 @@ std::vector<std::string> config_keys();
 const std::map<std::string, int>& head_defaults(Architecture a);
 // The output stride: 32 for RAGT, 16 for RARA and RAST.
 int stride_of(Architecture a);
-// Grid cells per side at the model's input size: input / stride.
-int grid_size(const ModelConfig& model);
+// Grid cells across and down at the model's input size: input / stride.
+ImageSize grid_size(const ModelConfig& model);
 
 }  // namespace ragrasp

@@ -100,6 +100,8 @@ class Section {
       return "true or false";
     else if constexpr (std::is_same_v<T, std::vector<double>>)
       return "a list of numbers";
+    else if constexpr (std::is_same_v<T, ImageSize>)
+      return "a side N or [width, height]";
     else
       return "an integer";
   }

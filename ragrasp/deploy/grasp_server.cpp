@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "ragrasp/core/files.h"
+#include "ragrasp/core/image_size_json.h"
 #include "ragrasp/deploy/grasp_json.h"
 
 namespace ragrasp {

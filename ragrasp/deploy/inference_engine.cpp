@@ -149,7 +149,7 @@ InferenceEngine::InferenceEngine(const ModelConfig& config, models::GraspNet net
         what_ += fmt::format("; {} attentions fused, {} quantize / dequantize / SiLU operators on ragrasp's kernels",
                              fused.attentions, fused.kernels);
         script_ = std::make_unique<torch::jit::Module>(std::move(quantised));
-        const auto warm = torch::zeros({1, 3, input_size_, input_size_});
+        const auto warm = torch::zeros({1, 3, input_size_.height, input_size_.width});
         for (int i = 0; i < 2; ++i) raw(warm);
         break;
       }
@@ -182,7 +182,7 @@ InferenceEngine::InferenceEngine(const ModelConfig& config, models::GraspNet net
       what_ += layout;
       script_ = std::make_unique<torch::jit::Module>(std::move(frozen));
       // The graph executor profiles the first runs and optimises after: do that here, not in the caller's timing.
-      const auto warm = torch::zeros({1, 3, input_size_, input_size_});
+      const auto warm = torch::zeros({1, 3, input_size_.height, input_size_.width});
       for (int i = 0; i < 2; ++i) raw(warm);
       break;
     }
@@ -198,10 +198,10 @@ std::string InferenceEngine::description() const {
 }
 
 torch::Tensor InferenceEngine::prepare_input(const torch::Tensor& images) const {
-  TORCH_CHECK(images.dim() == 4 && images.size(1) == 3, "expected images [N, 3, S, S], got ", images.sizes());
-  if (script_ && (images.size(2) != input_size_ || images.size(3) != input_size_))
-    throw std::invalid_argument(fmt::format("the torchscript path was traced at {0}x{0}; got {1}x{2} images",
-                                            input_size_, images.size(2), images.size(3)));
+  TORCH_CHECK(images.dim() == 4 && images.size(1) == 3, "expected images [N, 3, H, W], got ", images.sizes());
+  if (script_ && (images.size(2) != input_size_.height || images.size(3) != input_size_.width))
+    throw std::invalid_argument(fmt::format("the torchscript path was traced at {}; got {}x{} images",
+                                            to_string(input_size_), images.size(3), images.size(2)));
   auto x = images.to(options_.device);
   // The GPU's fp16 / bf16 graphs take their own type (the CPU's bf16 graph casts where autocast would).
   if (script_ && options_.device.is_cuda() && options_.precision != Precision::kFloat32)

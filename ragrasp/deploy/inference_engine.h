@@ -76,7 +76,7 @@ class InferenceEngine {
 
   InferenceOptions options_;
   AnchorConfig anchors_;
-  int input_size_ = 0;
+  ImageSize input_size_;
   bool channels_last_ = false;
   models::GraspNet net_{nullptr};  // eager paths
   std::unique_ptr<torch::jit::Module> script_;

@@ -74,7 +74,7 @@ Int8Calibration calibration_for(const std::string& weights, const std::string& d
   return c;
 }
 
-std::vector<torch::Tensor> calibration_tensors(const Int8Calibration& calibration, int input_size) {
+std::vector<torch::Tensor> calibration_tensors(const Int8Calibration& calibration, ImageSize input_size) {
   std::vector<torch::Tensor> out;
   for (const std::string& f : calibration.images)
     out.push_back(image_to_tensor(letterbox_image(read_image(f), input_size)).unsqueeze(0));

@@ -31,9 +31,9 @@ struct Int8Calibration {
 // naming a bad folder.
 Int8Calibration calibration_for(const std::string& weights, const std::string& dir);
 
-// Each image read, letterboxed to `input_size` and made a model input [1, 3, S, S]. Throws std::runtime_error
+// Each image read, letterboxed to `input_size` and made a model input [1, 3, H, W]. Throws std::runtime_error
 // naming an unreadable file.
-std::vector<torch::Tensor> calibration_tensors(const Int8Calibration& calibration, int input_size);
+std::vector<torch::Tensor> calibration_tensors(const Int8Calibration& calibration, ImageSize input_size);
 
 // The int8 module of `net` (quantise_int8) calibrated on `calibration`: read from calibration.cache when that
 // holds this net calibrated on these images, else quantised now and written there (atomically; a folder that

@@ -281,7 +281,7 @@ torch::jit::Module with_decoding(const torch::jit::Module& raw_net, const Anchor
   decoder.register_attribute("training", c10::BoolType::get(), false);
   const std::shared_ptr<tj::Graph> graph =
       tj::tracer::trace(
-          {torch::zeros({1, 6 * anchors.anchors, anchors.grid(), anchors.grid()})},
+          {torch::zeros({1, 6 * anchors.anchors, anchors.grid_height(), anchors.grid_width()})},
           [&](tj::Stack in) -> tj::Stack { return {decode(in[0].toTensor(), anchors)}; },
           [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/true,
           /*force_outplace=*/false, &decoder, {"raw"})

@@ -29,7 +29,7 @@ ImageDetections Predictor::detect(const cv::Mat& bgr, const DetectOptions& optio
 }
 
 std::vector<ImageDetections> Predictor::detect(const std::vector<cv::Mat>& bgr, const DetectOptions& options) {
-  const int size = config_.model.input_size;
+  const ImageSize size = config_.model.input_size;
   std::vector<ImageDetections> out(bgr.size());
   std::vector<torch::Tensor> inputs;
   for (size_t i = 0; i < bgr.size(); ++i) {

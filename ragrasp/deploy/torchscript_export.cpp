@@ -15,6 +15,7 @@
 #include <torch/csrc/jit/serialization/import.h>
 
 #include "ragrasp/core/files.h"
+#include "ragrasp/core/image_size_json.h"
 #include "ragrasp/deploy/int8_quantization.h"
 #include "ragrasp/deploy/torchscript_nms.h"
 #include "ragrasp/deploy/tracing_guard.h"
@@ -57,8 +58,8 @@ torch::jit::Module trace_grasp_net(models::GraspNet& net, const AnchorConfig& an
   torch::jit::Module self = mirror_of(*net, cu);
   const torch::Device device = net->parameters().front().device();
   const auto dtype = net->parameters().front().scalar_type();
-  const auto input =
-      torch::zeros({1, 3, anchors.input_size, anchors.input_size}, torch::TensorOptions().device(device).dtype(dtype));
+  const auto input = torch::zeros({1, 3, anchors.input_size.height, anchors.input_size.width},
+                                  torch::TensorOptions().device(device).dtype(dtype));
   const std::shared_ptr<torch::jit::Graph> graph =
       torch::jit::tracer::trace(
           {input},
@@ -118,8 +119,8 @@ std::string archive_info_json(const ArchiveInfo& info) {
                                                             {"nms_iou", info.selection->iou},
                                                             {"nms_angle_deg", info.selection->angle_deg}}
                                    : nlohmann::ordered_json()},
-      {"input", fmt::format("[N, 3, {0}, {0}] float32 RGB in [0, 1], letterboxed (pad bottom/right, area resize)",
-                            info.input_size)},
+      {"input", fmt::format("[N, 3, {}, {}] float32 RGB in [0, 1], letterboxed (pad bottom/right, area resize)",
+                            info.input_size.height, info.input_size.width)},
       {"output", info.selection ? "[N, max_grasps, 6]: each image's grasps after NMS, most confident first: "
                                   "confidence, cx, cy, w, h, theta_deg in [0, 180) (model-input pixels); rows of "
                                   "zeros after the last"
@@ -137,7 +138,7 @@ ArchiveInfo parse_archive_info(const std::string& json, const std::string& path)
   try {
     const auto j = nlohmann::json::parse(json);
     info.model = j.at("model").get<std::string>();
-    info.input_size = j.at("input_size").get<int>();
+    info.input_size = j.at("input_size").get<ImageSize>();
     info.anchors = j.at("anchors").get<int>();
     info.stride = j.at("stride").get<int>();
     info.anchor_w = j.at("anchor_w").get<double>();
@@ -158,6 +159,8 @@ ArchiveInfo parse_archive_info(const std::string& json, const std::string& path)
       info.selection = nms;
     }
   } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(fmt::format("{}: unreadable {} ({})", path, kArchiveInfoFile, e.what()));
+  } catch (const std::invalid_argument& e) {
     throw std::runtime_error(fmt::format("{}: unreadable {} ({})", path, kArchiveInfoFile, e.what()));
   }
   return info;

@@ -25,7 +25,8 @@ namespace ragrasp {
 // torch.jit.load(path, _extra_files={"ragrasp.json": ""})).
 struct ArchiveInfo {
   std::string model;  // e.g. "RAGT-3/3"; empty for an archive that ragrasp did not write
-  int input_size = 0, anchors = 0, stride = 0;
+  ImageSize input_size;
+  int anchors = 0, stride = 0;
   double anchor_w = 0, anchor_h = 0;
   bool decoded =
       false;  // forward returns [N, Hg*Wg*k, 6] (confidence, cx, cy, w, h, theta_deg); else raw [N, 6k, Hg, Wg]
@@ -39,7 +40,7 @@ struct ArchiveInfo {
 };
 inline constexpr const char* kArchiveInfoFile = "ragrasp.json";
 
-// Traces `net` in eval mode on a [1, 3, S, S] input (S = anchors.input_size) without gradients; the
+// Traces `net` in eval mode on a [1, 3, H, W] input (anchors.input_size) without gradients; the
 // module's forward(images) returns the raw head output, or with `decode` the decoded boxes. The net's
 // training mode and requires_grad flags are left as they were; its tensors are shared, not copied.
 torch::jit::Module trace_grasp_net(models::GraspNet& net, const AnchorConfig& anchors, bool decode);

@@ -141,8 +141,9 @@ CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const s
   }
   const PreparedDataset set = load_prepared(out.data);
   if (set.info.input_size != config.model.input_size)
-    throw std::runtime_error(fmt::format("{}: prepared at {} px, but {} takes {} px", out.data, set.info.input_size,
-                                         out.checkpoint, config.model.input_size));
+    throw std::runtime_error(fmt::format("{}: prepared at {} px, but {} takes {} px", out.data,
+                                         input_size_name(set.info.input_size), out.checkpoint,
+                                         input_size_name(config.model.input_size)));
   models::GraspNet net = build_model(config.model);
   load_checkpoint(out.checkpoint, net, nullptr, config.model.name);
   out.model = meta.model;

@@ -75,7 +75,8 @@ std::vector<Prediction> read_predictions_csv(const std::string& path) {
   return rows;
 }
 
-std::vector<Grasp> read_model_space_labels(const std::string& labels_dir, const std::string& image, int input_size) {
+std::vector<Grasp> read_model_space_labels(const std::string& labels_dir, const std::string& image,
+                                           ImageSize input_size) {
   const fs::path xml = fs::path(labels_dir) / (image + ".xml");
   const fs::path txt = fs::path(labels_dir) / (image + ".txt");
   const bool has_xml = fs::exists(xml), has_txt = fs::exists(txt);
@@ -86,7 +87,7 @@ std::vector<Grasp> read_model_space_labels(const std::string& labels_dir, const 
     throw std::runtime_error(fmt::format("image '{}': no label file ({} or {})", image, xml.string(), txt.string()));
   if (has_txt) {
     std::vector<Grasp> grasps = read_txt_labels(txt.string());
-    const std::vector<std::string> problems = grasp_problems(grasps, ImageSize{input_size, input_size});
+    const std::vector<std::string> problems = grasp_problems(grasps, input_size);
     if (!problems.empty()) throw label_error(txt.string(), problems);
     return grasps;
   }
@@ -113,7 +114,7 @@ std::vector<std::string> labelled_images(const std::string& labels_dir) {
   return images;
 }
 
-PredictionScore score_predictions(const std::string& csv_path, const std::string& labels_dir, int input_size,
+PredictionScore score_predictions(const std::string& csv_path, const std::string& labels_dir, ImageSize input_size,
                                   DuplicateRows duplicates) {
   const std::vector<Prediction> rows = read_predictions_csv(csv_path);
   if (rows.empty()) throw std::runtime_error(fmt::format("{}: no prediction rows", csv_path));

@@ -38,7 +38,8 @@ std::vector<Prediction> read_predictions_csv(const std::string& path);
 // <labels_dir>/<image>.txt (the authors' format, already in model space). Both are held to the same rules
 // (datasets/label_io.h: grasp_problems). Throws std::runtime_error naming the file when neither or both
 // exist, or when the labels break a rule.
-std::vector<Grasp> read_model_space_labels(const std::string& labels_dir, const std::string& image, int input_size);
+std::vector<Grasp> read_model_space_labels(const std::string& labels_dir, const std::string& image,
+                                           ImageSize input_size);
 
 // The images that `labels_dir` labels: the relative paths of its .xml and .txt files (any depth) without the
 // extension, sorted.
@@ -60,6 +61,7 @@ struct PredictionScore {
 // CSV, its line and the image when an image has no label file or bad labels, when an image has several rows
 // and `duplicates` is kRefuse, and when the CSV has no rows.
 PredictionScore score_predictions(const std::string& csv_path, const std::string& labels_dir,
-                                  int input_size = kPaperInputSize, DuplicateRows duplicates = DuplicateRows::kRefuse);
+                                  ImageSize input_size = square_input(kPaperInputSize),
+                                  DuplicateRows duplicates = DuplicateRows::kRefuse);
 
 }  // namespace ragrasp

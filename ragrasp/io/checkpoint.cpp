@@ -12,8 +12,9 @@ namespace ragrasp {
 
 namespace {
 
-// Format 2 adds a checksum of each set of weights; format 1 files (without) still load.
-constexpr int64_t kFormatVersion = 2;
+// Format 2 adds a checksum of each set of weights, format 3 the input height (input_size is the width); files of
+// format 1 (without checksums) and 2 (square inputs) still load.
+constexpr int64_t kFormatVersion = 3;
 const char* kFormatKey = "ragrasp_checkpoint_format";
 // The raw weights that training continues from, when "weights" holds their moving average.
 const char* kTrainingWeightsKey = "training_weights";
@@ -81,7 +82,9 @@ CheckpointMeta read_meta(torch::serialize::InputArchive& archive, const std::str
   m.model = read_value<std::string>(archive, path, "model");
   m.architecture = read_value<std::string>(archive, path, "architecture");
   m.anchors = static_cast<int>(read_value<int64_t>(archive, path, "anchors"));
-  m.input_size = static_cast<int>(read_value<int64_t>(archive, path, "input_size"));
+  m.input_size.width = static_cast<int>(read_value<int64_t>(archive, path, "input_size"));
+  m.input_size.height =
+      m.format >= 3 ? static_cast<int>(read_value<int64_t>(archive, path, "input_height")) : m.input_size.width;
   m.anchor_w = read_value<double>(archive, path, "anchor_w");
   m.anchor_h = read_value<double>(archive, path, "anchor_h");
   m.epoch = static_cast<int>(read_value<int64_t>(archive, path, "epoch"));
@@ -123,7 +126,8 @@ void save_checkpoint(const std::string& path, models::GraspNet& net, torch::opti
   archive.write("model", c10::IValue(meta.model));
   archive.write("architecture", c10::IValue(meta.architecture));
   archive.write("anchors", c10::IValue(static_cast<int64_t>(meta.anchors)));
-  archive.write("input_size", c10::IValue(static_cast<int64_t>(meta.input_size)));
+  archive.write("input_size", c10::IValue(static_cast<int64_t>(meta.input_size.width)));
+  archive.write("input_height", c10::IValue(static_cast<int64_t>(meta.input_size.height)));
   archive.write("anchor_w", c10::IValue(meta.anchor_w));
   archive.write("anchor_h", c10::IValue(meta.anchor_h));
   archive.write("epoch", c10::IValue(static_cast<int64_t>(meta.epoch)));

@@ -16,7 +16,7 @@ struct CheckpointMeta {
   std::string model;         // the config's model name, e.g. "RAGT-3/3"
   std::string architecture;  // ragt2, ragt3, rast, rara
   int anchors = 0;
-  int input_size = 0;
+  ImageSize input_size;
   double anchor_w = 0, anchor_h = 0;
   int epoch = 0;             // epochs completed
   double best_accuracy = 0;  // best test accuracy so far

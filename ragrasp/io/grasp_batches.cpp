@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <condition_variable>
 #include <exception>
 #include <map>
@@ -40,18 +41,21 @@ std::vector<PreparedSample> first_per_subset(const std::vector<PreparedSample>& 
   return out;
 }
 
-Batch resized(const Batch& batch, int size) {
+Batch resized(const Batch& batch, ImageSize size) {
   const int64_t from = batch.images.size(3);
-  if (size < 1) throw std::invalid_argument(fmt::format("resized: size {}", size));
+  if (size.width < 1 || size.height < 1) throw std::invalid_argument(fmt::format("resized: size {}", to_string(size)));
+  const double scale = static_cast<double>(size.width) / static_cast<double>(from);
+  if (std::abs(batch.images.size(2) * scale - size.height) > 1e-9)
+    throw std::invalid_argument(
+        fmt::format("resized: {}x{} images to {}, another shape", from, batch.images.size(2), to_string(size)));
   Batch out = batch;
   namespace F = torch::nn::functional;
-  auto options = F::InterpolateFuncOptions().size(std::vector<int64_t>{size, size});
-  if (size < from)
+  auto options = F::InterpolateFuncOptions().size(std::vector<int64_t>{size.height, size.width});
+  if (size.width < from)
     options.mode(torch::kArea);
   else
     options.mode(torch::kBilinear).align_corners(false);
   out.images = F::interpolate(batch.images, options);
-  const double scale = static_cast<double>(size) / static_cast<double>(from);
   for (std::vector<Grasp>& labels : out.labels)
     for (Grasp& g : labels) g.cx *= scale, g.cy *= scale, g.w *= scale, g.h *= scale;
   return out;
@@ -139,9 +143,6 @@ Batch GraspBatches::build(std::size_t batch, int epoch, const std::vector<std::s
     auto rng = sample_rng(options_.seed, epoch, item);
     AugmentSample s = load_sample(samples_[index], options_.augment ? &*options_.augment : nullptr, rng, view);
     if (!out.images.defined()) {
-      if (s.image.rows != s.image.cols)
-        throw std::runtime_error(fmt::format("{}: {}x{} image, expected a square model input",
-                                             samples_[index].image_path, s.image.cols, s.image.rows));
       out.images = torch::empty({static_cast<int64_t>(end - begin), 3, s.image.rows, s.image.cols});
     } else if (s.image.rows != out.images.size(2) || s.image.cols != out.images.size(3)) {
       throw std::runtime_error(fmt::format("{}: {}x{} image in a batch of {}x{} images", samples_[index].image_path,

@@ -55,10 +55,10 @@ struct BatchOptions {
 // The first `limit` samples of each subset, in their order (limit 0: all of them).
 std::vector<PreparedSample> first_per_subset(const std::vector<PreparedSample>& samples, std::size_t limit);
 
-// The batch at another (square) input size: images resized (area averaging when smaller, bilinear when larger),
-// each label's centre and size scaled by size / the batch's size; angles, and centre offsets (fractions of
+// The batch at another input size of its shape: images resized (area averaging when smaller, bilinear when
+// larger), each label's centre and size scaled by size / the batch's size; angles, and centre offsets (fractions of
 // their object), as they are.
-Batch resized(const Batch& batch, int size);
+Batch resized(const Batch& batch, ImageSize size);
 
 // A seed for everything random in one epoch (its order, torch's generator for dropout), from the run's seed.
 std::uint64_t epoch_seed(std::uint64_t seed, int epoch);

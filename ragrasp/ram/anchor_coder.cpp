@@ -23,7 +23,7 @@ Slot capped(int64_t index, double fraction) { return {index, std::min(fraction, 
 
 // Slot of v >= 0 among `count` slots of `width`. The index comes from the exact remainder, so that index
 // and fraction always agree (floor(v / width) can round up when v lies just below an edge). A value past
-// the last slot (x == input_size, an angle of 180 degrees) is clamped into the last slot.
+// the last slot (x == the input's width, an angle of 180 degrees) is clamped into the last slot.
 Slot locate(double v, double width, int64_t count) {
   const double r = std::fmod(v, width);
   const auto index = static_cast<int64_t>(std::llround((v - r) / width));
@@ -58,12 +58,14 @@ AnchorConfig anchor_config_of(const ModelConfig& model) {
 
 AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, const AnchorConfig& config,
                              const std::vector<std::vector<float>>* weights) {
-  TORCH_CHECK(config.anchors > 0 && config.stride > 0 && config.grid() > 0, "encode_targets: bad AnchorConfig");
+  TORCH_CHECK(config.anchors > 0 && config.stride > 0 && config.grid_width() > 0 && config.grid_height() > 0,
+              "encode_targets: bad AnchorConfig");
   TORCH_CHECK(weights == nullptr || weights->size() == labels.size(), "encode_targets: weights for ",
               weights ? weights->size() : 0, " images, labels for ", labels.size());
   const auto n = static_cast<int64_t>(labels.size());
-  const int64_t k = config.anchors, g = config.grid();
-  const double s = config.stride, size = config.input_size, bin = config.bin_deg();
+  const int64_t k = config.anchors, gw = config.grid_width(), gh = config.grid_height();
+  const double s = config.stride, width = config.input_size.width, height = config.input_size.height;
+  const double bin = config.bin_deg();
 
   // Each kept label's anchor and targets, in file order.
   struct Encoded {
@@ -78,13 +80,13 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
                 image.size(), " labels but ", (*weights)[b].size(), " weights");
     for (size_t l = 0; l < image.size(); ++l) {
       const Grasp& label = image[l];
-      // Closed at input_size: a flip maps a centre on the first pixel edge (0) onto it.
-      if (!(label.cx >= 0 && label.cx <= size && label.cy >= 0 && label.cy <= size)) continue;
+      // Closed at the far edges: a flip maps a centre on the first pixel edge (0) onto them.
+      if (!(label.cx >= 0 && label.cx <= width && label.cy >= 0 && label.cy <= height)) continue;
       TORCH_CHECK(std::isfinite(label.w) && std::isfinite(label.h) && label.w >= 0 && label.h >= 0 &&
                       std::isfinite(label.theta),
                   "encode_targets: image ", b, " label ", l, " has w ", label.w, ", h ", label.h, ", theta ",
                   label.theta);
-      const Slot col = locate(label.cx, s, g), row = locate(label.cy, s, g);
+      const Slot col = locate(label.cx, s, gw), row = locate(label.cy, s, gh);
       const Slot anchor = locate_angle(wrap_pi(label.theta) * 180.0 / kPi, bin, k);
       encoded.push_back(
           {b,
@@ -100,9 +102,9 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
   }
 
   AnchorTargets t;
-  t.positive = torch::zeros({n, k, g, g}, torch::kBool);
-  t.offsets = torch::zeros({n, k, 5, g, g}, torch::kFloat);
-  t.weight = torch::zeros({n, k, g, g}, torch::kFloat);
+  t.positive = torch::zeros({n, k, gh, gw}, torch::kBool);
+  t.offsets = torch::zeros({n, k, 5, gh, gw}, torch::kFloat);
+  t.weight = torch::zeros({n, k, gh, gw}, torch::kFloat);
   auto positive = t.positive.accessor<bool, 4>();
   auto offsets = t.offsets.accessor<float, 5>();
   auto weight = t.weight.accessor<float, 4>();
@@ -122,15 +124,15 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
   if (config.assignment != LabelAssignment::kNearest) return t;
 
   // Each label's slot on its anchor: the number of its anchor's labels before it in file order.
-  const auto count = torch::zeros({n, k, g, g}, torch::kLong);
+  const auto count = torch::zeros({n, k, gh, gw}, torch::kLong);
   auto held = count.accessor<int64_t, 4>();
   std::vector<int64_t> slots;
   slots.reserve(encoded.size());
   for (const Encoded& e : encoded) slots.push_back(held[e.b][e.a][e.i][e.j]++);
   const int64_t m = std::max<int64_t>(1, count.max().item<int64_t>());
-  t.candidates = torch::zeros({n, k, m, 5, g, g}, torch::kFloat);
-  t.candidate_weight = torch::zeros({n, k, m, g, g}, torch::kFloat);
-  t.candidate_valid = torch::zeros({n, k, m, g, g}, torch::kBool);
+  t.candidates = torch::zeros({n, k, m, 5, gh, gw}, torch::kFloat);
+  t.candidate_weight = torch::zeros({n, k, m, gh, gw}, torch::kFloat);
+  t.candidate_valid = torch::zeros({n, k, m, gh, gw}, torch::kBool);
   auto candidates = t.candidates.accessor<float, 6>();
   auto candidate_weight = t.candidate_weight.accessor<float, 5>();
   auto valid = t.candidate_valid.accessor<bool, 5>();

@@ -16,11 +16,12 @@ struct AnchorConfig {
   double anchor_w = kNbmodAnchorW;      // the same w and h for every anchor, in input pixels
   double anchor_h = kNbmodAnchorH;
   int stride = stride_of(Architecture::kRagt3);
-  int input_size = ModelConfig{}.input_size;
+  ImageSize input_size = ModelConfig{}.input_size;
   LabelAssignment assignment = LabelAssignment::kLast;  // training targets only
 
   double bin_deg() const { return 180.0 / anchors; }
-  int grid() const { return input_size / stride; }
+  int grid_width() const { return input_size.width / stride; }
+  int grid_height() const { return input_size.height / stride; }
 };
 
 // The anchors a config describes (its anchor count, size, stride and input size). A checkpoint records the
@@ -40,14 +41,13 @@ struct AnchorTargets {
 };
 
 // Encodes labels (theta in radians, wrapped into [0, pi) first) as CPU tensors. Labels whose centre lies
-// outside [0, input_size] are skipped; a centre on input_size, or an angle that rounds to 180 degrees, is
-// clamped into the last cell or bin. Of the labels that fall on the same (cell, anchor), the anchor keeps
-// the one `config.assignment` says (the central one for the nearest assignment, which also lists them all in
-// `candidates`, in file order, and gives the anchor the largest of their weights). An angle within 1e-9
-// degrees of a bin edge lies on the edge (so pi/3 is in bin 1 at k = 3). Fractions inside a cell or bin are
-// capped at 1 - 1e-6, so the logit targets stay within +-ln(1e6). `weights`, when given, holds one weight per
-// label per image (weighted grasp labels); else all are 1. Throws on a kept label with a negative or
-// non-finite w, h, theta.
+// outside [0, width] x [0, height] of the input are skipped; a centre on the right or bottom edge, or an angle
+// that rounds to 180 degrees, is clamped into the last cell or bin. Of the labels that fall on the same (cell, anchor),
+// the anchor keeps the one `config.assignment` says (the central one for the nearest assignment, which also lists them
+// all in `candidates`, in file order, and gives the anchor the largest of their weights). An angle within 1e-9 degrees
+// of a bin edge lies on the edge (so pi/3 is in bin 1 at k = 3). Fractions inside a cell or bin are capped at 1 - 1e-6,
+// so the logit targets stay within +-ln(1e6). `weights`, when given, holds one weight per label per image (weighted
+// grasp labels); else all are 1. Throws on a kept label with a negative or non-finite w, h, theta.
 AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, const AnchorConfig& config,
                              const std::vector<std::vector<float>>* weights = nullptr);
 

@@ -15,11 +15,11 @@ namespace {
 
 std::shared_ptr<models::GraspHeadImpl> build_head(const ModelConfig& m) {
   const auto& w = m.head;
-  const int64_t grid32 = m.input_size / 32;
+  const int64_t tokens32 = static_cast<int64_t>(m.input_size.width / 32) * (m.input_size.height / 32);
   switch (m.architecture) {
     case Architecture::kRagt3:
     case Architecture::kRagt2: {
-      auto o = models::RagtHeadOptions(m.anchors, grid32 * grid32)
+      auto o = models::RagtHeadOptions(m.anchors, tokens32)
                    .s8_path(m.architecture == Architecture::kRagt3)
                    .downsample2_hidden(w.at("downsample2_hidden"))
                    .downsample2_out(w.at("downsample2_out"))
@@ -34,7 +34,7 @@ std::shared_ptr<models::GraspHeadImpl> build_head(const ModelConfig& m) {
     }
     case Architecture::kRast:
       return std::make_shared<models::RastHeadImpl>(
-          models::RastHeadOptions(m.anchors, grid32 * grid32).ffn_dim(w.at("ffn_dim")).dropout(m.dropout));
+          models::RastHeadOptions(m.anchors, tokens32).ffn_dim(w.at("ffn_dim")).dropout(m.dropout));
     case Architecture::kRara:
       return std::make_shared<models::RaraHeadImpl>(models::RaraHeadOptions(m.anchors)
                                                         .attention_hidden(w.at("attention_hidden"))

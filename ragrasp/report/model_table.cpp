@@ -5,7 +5,9 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "ragrasp/core/config.h"
 #include "ragrasp/core/files.h"
+#include "ragrasp/core/image_size_json.h"
 #include "ragrasp/report/paper_results.h"
 
 namespace ragrasp {
@@ -17,7 +19,7 @@ std::optional<BenchBest> read_bench_best(const std::string& path, const std::str
   try {
     const auto json = nlohmann::json::parse(text);
     measured = json.at("model").get<std::string>();
-    const int input = json.at("input").get<int>();
+    const ImageSize input = json.at("input").get<ImageSize>();
     const std::string device = json.value("device", "");
     for (const auto& row : json.at("rows")) {
       if (row.at("batch").get<int>() != 1) continue;
@@ -27,6 +29,8 @@ std::optional<BenchBest> read_bench_best(const std::string& path, const std::str
     }
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(fmt::format("{}: not a ragrasp bench file ({})", path, e.what()));
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(fmt::format("{}: not a ragrasp bench file ({})", path, e.what()));
   }
   if (!same_model(measured, model))
     throw std::runtime_error(fmt::format("{}: the bench of {}, not of {}", path, measured, model));
@@ -34,10 +38,10 @@ std::optional<BenchBest> read_bench_best(const std::string& path, const std::str
 }
 
 std::string model_table_markdown(const std::vector<ModelTableRow>& rows) {
-  std::set<int> inputs;
-  for (const auto& r : rows) inputs.insert(r.input_size);
+  std::set<std::string> inputs;
+  for (const auto& r : rows) inputs.insert(input_size_name(r.input_size));
   std::string sizes;
-  for (int s : inputs) sizes += (sizes.empty() ? "" : ", ") + std::to_string(s);
+  for (const std::string& s : inputs) sizes += (sizes.empty() ? "" : ", ") + s;
   std::string md = fmt::format(
       "Parameters as PyTorch counts them; GMACs of one forward pass at the config's input size ({} px), counted "
       "as the paper's thop does; images/s: the fastest path of `ragrasp bench` at batch 1 on this machine. The "
@@ -48,8 +52,8 @@ std::string model_table_markdown(const std::vector<ModelTableRow>& rows) {
       "Paper images/s (A40) |\n|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : rows) {
     md += fmt::format("| {} | {:.2f} | {:.2f} |", r.model, r.parameters / 1e6, r.macs / 1e9);
-    md += r.bench ? fmt::format(" {:.1f} | {}, {} px{} |", r.bench->images_per_s, r.bench->path, r.bench->input,
-                                r.bench->device.empty() ? "" : ", " + r.bench->device)
+    md += r.bench ? fmt::format(" {:.1f} | {}, {} px{} |", r.bench->images_per_s, r.bench->path,
+                                input_size_name(r.bench->input), r.bench->device.empty() ? "" : ", " + r.bench->device)
                   : std::string(" - | - |");
     const PaperModelSize* paper = paper_entry(kPaperTable2, r.model);
     md += paper ? fmt::format(" {:.2f} | {:.2f} | {:.1f} |\n", paper->parameters_m, paper->gmacs, paper->images_per_s)

@@ -6,12 +6,14 @@
 #include <string>
 #include <vector>
 
+#include "ragrasp/core/image_size.h"
+
 namespace ragrasp {
 
 // The fastest inference path of a model at batch 1.
 struct BenchBest {
   std::string path;  // as bench names it
-  int input = 0;     // the input size it ran at
+  ImageSize input;   // the input size it ran at
   double images_per_s = 0;
   std::string device;  // where, when the file says
 };
@@ -25,7 +27,7 @@ struct ModelTableRow {
   std::string model;
   std::int64_t parameters = 0;  // as PyTorch counts them
   std::int64_t macs = 0;        // of one forward pass, as the paper's thop counts them (analysis/model_info.h)
-  int input_size = 0;
+  ImageSize input_size;
   std::optional<BenchBest> bench;  // empty: not measured ("-")
 };
 

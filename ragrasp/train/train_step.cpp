@@ -35,7 +35,7 @@ Precision TrainStep::precision(int epoch) const {
   return epoch <= train_.fp32_epochs ? Precision::kFloat32 : train_.precision;
 }
 
-int TrainStep::input_size(int epoch) const {
+ImageSize TrainStep::input_size(int epoch) const {
   return epoch <= train_.progressive.epochs ? train_.progressive.input_size : anchors_.input_size;
 }
 
@@ -61,13 +61,13 @@ void TrainStep::place_loaded_state() {
 StepLosses TrainStep::run(const Batch& model_size_batch, int epoch, std::int64_t step) {
   // A smaller epoch: the images, labels and anchor sizes scaled alike, so that the regression targets mean what
   // they mean at the model's size.
-  const int size = input_size(epoch);
+  const ImageSize size = input_size(epoch);
   const bool smaller = size != anchors_.input_size;
   Batch scaled;
   AnchorConfig anchors = anchors_;
   if (smaller) {
     scaled = resized(model_size_batch, size);
-    const double scale = static_cast<double>(size) / anchors_.input_size;
+    const double scale = static_cast<double>(size.width) / anchors_.input_size.width;
     anchors.anchor_w *= scale, anchors.anchor_h *= scale, anchors.input_size = size;
   }
   const Batch& batch = smaller ? scaled : model_size_batch;

@@ -48,7 +48,7 @@ class TrainStep {
   // The precision of epoch `epoch`'s forward passes.
   Precision precision(int epoch) const;
   // The input size epoch `epoch` trains at: train.progressive's for its first epochs, else the model's.
-  int input_size(int epoch) const;
+  ImageSize input_size(int epoch) const;
 
   torch::optim::AdamW& optimizer() { return *optimizer_; }
   // After loading a checkpoint into the net, its average and the optimiser (read onto the CPU, in the layout

@@ -14,6 +14,7 @@
 #include "datasets/nbmod_reader.h"
 #include "datasets/prepare.h"
 #include "ragrasp/core/files.h"
+#include "ragrasp/core/image_size_json.h"
 #include "ragrasp/core/label_weighting.h"
 #include "ragrasp/eval/evaluator.h"
 #include "ragrasp/io/checkpoint.h"
@@ -81,7 +82,8 @@ class TrainingRun {
     data_ = load_prepared(record_.data);
     if (data_.info.input_size != config_.model.input_size)
       throw std::runtime_error(fmt::format("{}: prepared at {} px, but the model takes {} px", record_.data,
-                                           data_.info.input_size, config_.model.input_size));
+                                           input_size_name(data_.info.input_size),
+                                           input_size_name(config_.model.input_size)));
     RunSplit split = split_for_run(data_, record_);
     train_ = std::move(split.train);
     validation_ = std::move(split.validation);
@@ -226,12 +228,12 @@ class TrainingRun {
     const ProgressiveResize& p = config_.train.progressive;
     if (p.epochs == 0) return "";
     return fmt::format("{} trained at {} px", p.epochs == 1 ? "epoch 1" : fmt::format("epochs 1-{}", p.epochs),
-                       p.input_size);
+                       input_size_name(p.input_size));
   }
 
   // "192 px", or with progressive resizing "192 px (epochs 1-3 trained at 128 px)", for the run header and results.
   std::string input_sizes() const {
-    const std::string size = fmt::format("{} px", config_.model.input_size);
+    const std::string size = fmt::format("{} px", input_size_name(config_.model.input_size));
     return smaller_epochs().empty() ? size : fmt::format("{} ({})", size, smaller_epochs());
   }
 
@@ -437,7 +439,7 @@ class TrainingRun {
     if (!record_.precision_fallback.empty()) r.notes.push_back("train.precision: " + record_.precision_fallback);
     if (config_.train.progressive.epochs > 0)
       r.notes.push_back(fmt::format("train.progressive: {}; the later epochs, validation and the test scores at {} px",
-                                    smaller_epochs(), config_.model.input_size));
+                                    smaller_epochs(), input_size_name(config_.model.input_size)));
     if (writes()) {
       write_results(dir_, r);
       write_detection_images(net_, test_, anchors_, path("detections"), settings_.detection_images, eval_options());

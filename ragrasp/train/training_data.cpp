@@ -47,14 +47,15 @@ bool is_prepared(const fs::path& dir) { return fs::is_regular_file(dir / "datase
 bool is_raw(const fs::path& dir) { return fs::is_directory(dir / "img") && fs::is_directory(dir / "label"); }
 
 // DIR/prepared-<size>, made from the raw tree in DIR unless an earlier run finished it.
-std::string prepared_from_raw(const fs::path& raw, int input_size, std::size_t test_per_subset, std::ostream& log) {
-  const fs::path out = raw / fmt::format("prepared-{}", input_size);
+std::string prepared_from_raw(const fs::path& raw, ImageSize input_size, std::size_t test_per_subset,
+                              std::ostream& log) {
+  const fs::path out = raw / fmt::format("prepared-{}", input_size_name(input_size));
   const PreparationLock lock(out.string() + ".lock");
   if (is_prepared(out)) {
     log << fmt::format("data: {} (prepared earlier)\n", out.string());
     return out.string();
   }
-  log << fmt::format("data: preparing {} at {} px into {}\n", raw.string(), input_size, out.string());
+  log << fmt::format("data: preparing {} at {} px into {}\n", raw.string(), input_size_name(input_size), out.string());
   PrepareOptions options;
   options.input_size = input_size;
   options.test_per_subset = test_per_subset;
@@ -86,7 +87,7 @@ void ensure_synthetic(const SyntheticDefault& s, std::ostream& log) {
 
 }  // namespace
 
-std::string resolve_training_data(const std::string& data, int input_size, std::ostream& log,
+std::string resolve_training_data(const std::string& data, ImageSize input_size, std::ostream& log,
                                   const SyntheticDefault& synthetic) {
   if (data.empty()) {
     ensure_synthetic(synthetic, log);
@@ -96,10 +97,10 @@ std::string resolve_training_data(const std::string& data, int input_size, std::
   if (is_prepared(dir)) {
     const DatasetInfo info = read_dataset_info((dir / "dataset.json").string());
     if (info.input_size != input_size)
-      throw std::runtime_error(
-          fmt::format("{}: prepared at {} px, but the model takes {} px (give --input-size {}, "
-                      "or --data the raw tree)",
-                      data, info.input_size, input_size, info.input_size));
+      throw std::runtime_error(fmt::format(
+          "{}: prepared at {} px, but the model takes {} px (give --input-size {}, "
+          "or --data the raw tree)",
+          data, input_size_name(info.input_size), input_size_name(input_size), input_size_name(info.input_size)));
     return data;
   }
   if (is_raw(dir)) return prepared_from_raw(dir, input_size, PrepareOptions{}.test_per_subset, log);

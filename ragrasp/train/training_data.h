@@ -6,6 +6,8 @@
 #include <iosfwd>
 #include <string>
 
+#include "ragrasp/core/image_size.h"
+
 namespace ragrasp {
 
 struct SyntheticDefault {
@@ -22,7 +24,7 @@ struct SyntheticDefault {
 
 // Returns the prepared set's folder; prepares (and generates) it first when needed, telling `log` what it
 // did. Throws std::runtime_error when DIR is neither kind, or when a prepared DIR has another input size.
-std::string resolve_training_data(const std::string& data, int input_size, std::ostream& log,
+std::string resolve_training_data(const std::string& data, ImageSize input_size, std::ostream& log,
                                   const SyntheticDefault& synthetic = {});
 
 }  // namespace ragrasp

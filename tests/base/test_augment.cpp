@@ -53,7 +53,7 @@ Marked marked_scene() {
 
 // Where a point goes under the same transform as the labels (continuous coordinates).
 Point2 move_point(Point2 p, Transform t) {
-  const Grasp g = transform_grasp(Grasp{p.x, p.y, 2, 1, 0}, t, kS);
+  const Grasp g = transform_grasp(Grasp{p.x, p.y, 2, 1, 0}, t, square_input(kS));
   return {g.cx, g.cy};
 }
 
@@ -109,6 +109,46 @@ TEST_P(Geometric, DepthMovesWithTheImage) {
   EXPECT_EQ(cv::norm(out.depth, moved_gray, cv::NORM_INF), 0);
 }
 
+// A 4:3 sample (128 x 96): flips and the half turn move every pixel exactly; a quarter turn is letterboxed
+// back into 128 x 96 at 3/4 of the size, its labels with it.
+TEST(AugmentNonSquare, EveryGeometricTransformKeepsTheShapeAndTheLabelsOnTheMarkers) {
+  const ImageSize size{128, 96};
+  const Grasp label{52.3, 40.7, 60.9, 24.3, 0.61};
+  cv::Mat image(size.height, size.width, CV_8UC3, cv::Scalar::all(0));
+  draw_marker(image, label, +1);
+  EXPECT_DOUBLE_EQ(quarter_turn_fit(size), 0.75);
+  for (const Transform t :
+       {Transform::rot90, Transform::rot180, Transform::rot270, Transform::hflip, Transform::vflip}) {
+    std::mt19937_64 rng(1);
+    const AugmentSample out = apply_transform(AugmentSample{image, cv::Mat(), {label}}, t, rng);
+    ASSERT_EQ(out.image.size(), image.size()) << name_of(t);
+    const Grasp& after = out.grasps.at(0);
+    const bool quarter = t == Transform::rot90 || t == Transform::rot270;
+    const double fit = quarter ? 0.75 : 1.0;
+    EXPECT_DOUBLE_EQ(after.w, label.w * fit) << name_of(t);
+    EXPECT_DOUBLE_EQ(after.h, label.h * fit) << name_of(t);
+    // The centre and a point well inside the red end lie where the moved label says.
+    const Grasp end_point = transform_grasp(Grasp{label.cx + 0.4 * label.w * std::cos(label.theta),
+                                                  label.cy + 0.4 * label.w * std::sin(label.theta), 1, 1, 0},
+                                            t, size);
+    EXPECT_EQ(out.image.at<cv::Vec3b>(static_cast<int>(after.cy), static_cast<int>(after.cx)), kBody) << name_of(t);
+    EXPECT_EQ(out.image.at<cv::Vec3b>(static_cast<int>(end_point.cy), static_cast<int>(end_point.cx)), kEnd)
+        << name_of(t);
+    if (quarter) {
+      // The turned image is 72 x 96 at 3/4 scale, padded with black on the right.
+      EXPECT_EQ(cv::countNonZero(out.image(cv::Rect(72, 0, 56, 96)).reshape(1)), 0) << name_of(t);
+      continue;
+    }
+    cv::Mat expected(image.size(), CV_8UC3, cv::Scalar::all(0));
+    const double along =
+        (end_point.cx - after.cx) * std::cos(after.theta) + (end_point.cy - after.cy) * std::sin(after.theta);
+    draw_marker(expected, after, along > 0 ? +1 : -1);
+    cv::Mat diff;
+    cv::absdiff(out.image, expected, diff);
+    EXPECT_EQ(cv::countNonZero(diff.reshape(1)), 0) << name_of(t);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Augment, Geometric,
                          ::testing::Values(Transform::rot90, Transform::rot180, Transform::rot270, Transform::hflip,
                                            Transform::vflip),
@@ -146,7 +186,7 @@ TEST(Augment, LabelFormulasOfTheSpec) {
   const Grasp g{10, 20, 30, 5, 0.25};
   const double S = kS;
   const auto check = [&](Transform t, double x, double y, double theta) {
-    const Grasp o = transform_grasp(g, t, kS);
+    const Grasp o = transform_grasp(g, t, square_input(kS));
     EXPECT_DOUBLE_EQ(o.cx, x) << name_of(t);
     EXPECT_DOUBLE_EQ(o.cy, y) << name_of(t);
     EXPECT_NEAR(o.theta, theta, 1e-12) << name_of(t);
@@ -157,7 +197,8 @@ TEST(Augment, LabelFormulasOfTheSpec) {
   check(Transform::hflip, S - 10, 20, kPi - 0.25);
   check(Transform::vflip, 10, S - 20, kPi - 0.25);
   check(Transform::pca_lighting, 10, 20, 0.25);
-  EXPECT_DOUBLE_EQ(transform_grasp(Grasp{1, 2, 3, 4, 0}, Transform::hflip, kS).theta, 0);  // pi wraps to 0
+  EXPECT_DOUBLE_EQ(transform_grasp(Grasp{1, 2, 3, 4, 0}, Transform::hflip, square_input(kS)).theta,
+                   0);  // pi wraps to 0
 }
 
 cv::Mat colourful(int size, int seed) {
@@ -328,8 +369,10 @@ TEST(Augment, ConfigValidationAndNames) {
   EXPECT_EQ(parse_choice<AugmentMode>("online", "augmentation mode"), AugmentMode::online);
   EXPECT_THROW(parse_choice<AugmentMode>("sometimes", "augmentation mode"), std::invalid_argument);
   std::mt19937_64 rng(1);
-  EXPECT_THROW(apply_transform(AugmentSample{cv::Mat(10, 12, CV_8UC3), cv::Mat(), {}}, Transform::rot90, rng),
-               std::invalid_argument);
+  // A depth of another size than its image.
+  EXPECT_THROW(
+      apply_transform(AugmentSample{cv::Mat(12, 12, CV_8UC3), cv::Mat(10, 12, CV_16U), {}}, Transform::rot90, rng),
+      std::invalid_argument);
 }
 
 std::string file_bytes(const std::string& path) {
@@ -375,7 +418,7 @@ TEST(Augment, OfflineWritesTheEightfoldTrainingSetAndKeepsValidationAndTest) {
     const std::string stem = original.stem + "_" + name_of(t);
     const std::vector<Grasp> labels = read_txt_labels(prepared_label_path(augmented.str(), "single-simple", stem));
     ASSERT_EQ(labels.size(), original.grasps.size());
-    const Grasp expected = transform_grasp(original.grasps[0], t, 416);
+    const Grasp expected = transform_grasp(original.grasps[0], t, square_input(416));
     EXPECT_DOUBLE_EQ(labels[0].cx, expected.cx) << stem;
     EXPECT_DOUBLE_EQ(labels[0].theta, expected.theta) << stem;
     const cv::Mat written = cv::imread(prepared_image_path(augmented.str(), "single-simple", stem), cv::IMREAD_COLOR);

@@ -137,17 +137,59 @@ TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecke
       << error_of("i.yaml", "model:\n  name: X\ntrain:\n  precision: int8\n");
 }
 
+TEST_F(ConfigFiles, AnInputSizeIsOneSideOrWidthAndHeight) {
+  EXPECT_EQ(load_config(write("a.yaml", "model:\n  name: X\n  input_size: 192\n")).model.input_size, square_input(192));
+  const Config wide = load_config(write("b.yaml", "model:\n  name: X\n  input_size: [256, 192]\n"));
+  EXPECT_EQ(wide.model.input_size, (ImageSize{256, 192}));
+  EXPECT_EQ(grid_size(wide.model), (ImageSize{8, 6}));
+  // Written back in the form it is read in: a list for a non-square input, one number for a square.
+  const std::string yaml = config_to_yaml(wide);
+  EXPECT_NE(yaml.find("input_size: [256, 192]"), std::string::npos) << yaml;
+  EXPECT_EQ(load_config(write("c.yaml", yaml)).model.input_size, (ImageSize{256, 192}));
+  EXPECT_NE(config_to_yaml(load_config(write("d.yaml", "model:\n  name: X\n"))).find("input_size: 416\n"),
+            std::string::npos);
+  for (const char* bad : {"[256]", "[256, 192, 3]", "[256, 100]", "[32, 192]", "wide"}) {
+    const std::string e = error_of("e.yaml", std::string("model:\n  name: X\n  input_size: ") + bad + "\n");
+    EXPECT_NE(e.find("e.yaml: key 'model.input_size'"), std::string::npos) << bad << ": " << e;
+    EXPECT_TRUE(e.find("is not allowed: a side N or a width x height") != std::string::npos ||
+                e.find("has the wrong type: expected a side N or [width, height]") != std::string::npos)
+        << bad << ": " << e;
+  }
+  // Progressive resizing keeps the model's shape.
+  const std::string base = "model:\n  name: X\n  input_size: [256, 192]\ntrain:\n  progressive:\n    epochs: 1\n";
+  EXPECT_EQ(config_from_yaml(base + "    input_size: [128, 96]\n", "p.yaml").train.progressive.input_size,
+            (ImageSize{128, 96}));
+  const std::string e = error_of("q.yaml", base + "    input_size: 128\n");
+  EXPECT_NE(e.find("q.yaml: key 'train.progressive.input_size' is 128 px: the first epochs' size must have the shape "
+                   "of model.input_size (256x192 px)"),
+            std::string::npos)
+      << e;
+}
+
+TEST(InputSize, NamesAndParsing) {
+  EXPECT_EQ(input_size_name(square_input(416)), "416");
+  EXPECT_EQ(input_size_name({256, 192}), "256x192");
+  EXPECT_EQ(parse_input_size("416"), square_input(416));
+  EXPECT_EQ(parse_input_size("256x192"), (ImageSize{256, 192}));
+  EXPECT_EQ(parse_input_size("256X192"), (ImageSize{256, 192}));
+  for (const char* bad : {"", "x", "256x", "x192", "256x192x3", "25 6", "-", "256,192", "1e3"})
+    EXPECT_FALSE(parse_input_size(bad).has_value()) << bad;
+  EXPECT_TRUE(valid_input_size({256, 192}));
+  EXPECT_FALSE(valid_input_size({256, 200}));
+  EXPECT_FALSE(valid_input_size({8192, 192}));
+}
+
 TEST_F(ConfigFiles, ProgressiveResizingIsOffByDefaultAndChecked) {
   const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
   EXPECT_EQ(plain.train.progressive.epochs, 0);
-  EXPECT_EQ(plain.train.progressive.input_size, 128);
+  EXPECT_EQ(plain.train.progressive.input_size, square_input(128));
   const auto c = load_config(write("q.yaml",
                                    "base: base.yaml\nmodel:\n  name: X\n  input_size: 192\ntrain:\n  progressive:\n"
                                    "    input_size: 96\n    epochs: 3\n"));
-  EXPECT_EQ(c.train.progressive.input_size, 96);
+  EXPECT_EQ(c.train.progressive.input_size, square_input(96));
   EXPECT_EQ(c.train.progressive.epochs, 3);
   const auto again = load_config(write("r.yaml", config_to_yaml(c)));
-  EXPECT_EQ(again.train.progressive.input_size, 96);
+  EXPECT_EQ(again.train.progressive.input_size, square_input(96));
   EXPECT_EQ(again.train.progressive.epochs, 3);
   // Not below the model's size: an error only when the option is on.
   const std::string same = "model:\n  name: X\n  input_size: 128\ntrain:\n  progressive:\n    input_size: 128\n";
@@ -158,7 +200,7 @@ TEST_F(ConfigFiles, ProgressiveResizingIsOffByDefaultAndChecked) {
             std::string::npos)
       << error_of("t.yaml", same + "    epochs: 2\n");
   EXPECT_NE(error_of("u.yaml", "model:\n  name: X\ntrain:\n  progressive:\n    input_size: 100\n")
-                .find("u.yaml: key 'train.progressive.input_size' is not allowed: a multiple of 32 from 64 to 4096"),
+                .find("u.yaml: key 'train.progressive.input_size' is not allowed: a side N or a width x height"),
             std::string::npos);
   EXPECT_NE(error_of("v.yaml", "model:\n  name: X\ntrain:\n  progressive:\n    epochs: -1\n")
                 .find("v.yaml: key 'train.progressive.epochs' is not allowed: a number of epochs >= 0 (0: off)"),

@@ -150,7 +150,7 @@ TEST_F(WeightedLabels, OffsetsSurvivePreparationAndEveryAugmentation) {
   options.threads = 1;
   generate_synthetic_nbmod(file("raw"), options);
   PrepareOptions prepare;
-  prepare.input_size = 128;
+  prepare.input_size = square_input(128);
   prepare.test_per_subset = 1;
   prepare.validation_share = 0;  // the five others are training images
   prepare.subsets = {"single-simple"};

@@ -138,7 +138,7 @@ TEST(Prepare, DatasetJsonAnchorsAreTrainingMeansByHand) {
   const DatasetInfo info = read_dataset_info(out / "dataset.json");
   EXPECT_NEAR(info.anchor_w, w, 1e-9);
   EXPECT_NEAR(info.anchor_h, h, 1e-9);
-  EXPECT_EQ(info.input_size, 416);
+  EXPECT_EQ(info.input_size, square_input(416));
   EXPECT_EQ(info.grasps, 7u);
   EXPECT_EQ(info.counts.at(kSss).at("train").images, 6u);
   EXPECT_EQ(info.counts.at(kSss).at("train").grasps, 7u);

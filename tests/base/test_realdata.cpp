@@ -212,7 +212,8 @@ TEST(RealData, PreparedLabelsLandOnTheirKnownCorners) {
   const PreparedDataset set = load_prepared(jacquard.str());
   for (const PreparedSample& s : set.train) {
     const std::string object_mask = kJacquard + "/" + s.object + "/" + s.stem + "_mask.png";
-    const cv::Mat mask = letterbox_image(cv::imread(object_mask, cv::IMREAD_GRAYSCALE), 416, cv::INTER_NEAREST_EXACT);
+    const cv::Mat mask =
+        letterbox_image(cv::imread(object_mask, cv::IMREAD_GRAYSCALE), square_input(416), cv::INTER_NEAREST_EXACT);
     int on = 0;
     for (const Grasp& g : s.grasps) on += mask.at<uchar>(static_cast<int>(g.cy), static_cast<int>(g.cx)) > 0;
     EXPECT_GT(on, 0.7 * s.grasps.size()) << s.stem;

@@ -20,6 +20,7 @@
 #include "datasets/label_io.h"
 #include "datasets/letterbox.h"
 #include "datasets/synth_scenes.h"
+#include "ragrasp/core/config.h"
 
 namespace ragrasp {
 namespace {
@@ -165,7 +166,7 @@ TEST(SynthScenes, ImagesHaveTheRawNbmodFormat) {
 // 200 scenes in NBMOD's training mix (SSS and NSS about equal, some MOS): the label means must be within
 // 10% of NBMOD's 85.72 x 19.15 at 416, i.e. 131.9 x 29.5 in the raw image.
 TEST(SynthScenes, GraspSizesMatchNbmod) {
-  const Letterbox box = letterbox_for({kSynthWidth, kSynthHeight}, 416);
+  const Letterbox box = letterbox_for({kSynthWidth, kSynthHeight}, square_input(416));
   double w = 0, h = 0, w416 = 0, h416 = 0;
   long n = 0;
   for (int i = 0; i < 200; ++i) {

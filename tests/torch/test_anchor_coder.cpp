@@ -270,41 +270,50 @@ TEST(AnchorCoder, DecodeLayoutOfAHandBuiltOutput) {
   }
 }
 
+// On the paper's square input and on a 4:3 one (416 x 320: a 13 x 10 or 26 x 20 grid).
 TEST(AnchorCoder, EncodeDecodeRoundTrip) {
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> pos(0, 416), wd(5, 250), hd(3, 80), th(0, kPi);
-  for (int k : {1, 2, 3, 4, 9, 15}) {
-    for (int stride : {16, 32}) {
-      const auto c = config_of(k, stride);
-      std::vector<std::vector<Grasp>> labels;
-      for (int n = 0; n < 60; ++n) labels.push_back({{pos(rng), pos(rng), wd(rng), hd(rng), th(rng)}});
-      // Exact edges too: cell and bin boundaries, the first pixel and input_size.
-      labels.push_back({{0, 0, 80, 20, 0}});
-      labels.push_back({{1.0 * stride, 2.0 * stride, 80, 20, kPi / k}});
-      labels.push_back({{416, 416, 80, 20, std::nextafter(kPi, 0.0)}});
-      const auto t = encode_targets(labels, c);
-      const auto decoded = decode(perfect_raw(t), c);
-      const int64_t g = c.grid();
-      for (size_t b = 0; b < labels.size(); ++b) {
-        const Grasp& l = labels[b][0];
-        const auto best = select_detections(decoded[b], 1);
-        ASSERT_EQ(best.size(), 1u);
-        const Grasp& p = best[0].grasp;
-        EXPECT_NEAR(p.cx, l.cx, 1e-3) << k << " " << stride << " " << b;
-        EXPECT_NEAR(p.cy, l.cy, 1e-3) << k << " " << stride << " " << b;
-        EXPECT_NEAR(p.w, l.w, 1e-3) << k << " " << stride << " " << b;
-        EXPECT_NEAR(p.h, l.h, 1e-3) << k << " " << stride << " " << b;
-        EXPECT_LT(angle_distance_deg(p.theta * 180 / kPi, l.theta * 180 / kPi), 1e-3) << k << " " << stride << " " << b;
-        EXPECT_GE(p.theta, 0);
-        EXPECT_LT(p.theta, kPi);
-        // The winning row is the label's (cell, anchor): (i*Wg + j)*k + a.
-        const auto hit = t.positive[b].nonzero();
-        const int64_t a = hit[0][0].item<int64_t>(), i = hit[0][1].item<int64_t>(), j = hit[0][2].item<int64_t>();
-        const int64_t row = (decoded[b].select(1, 0) == decoded[b].select(1, 0).max()).nonzero()[0][0].item<int64_t>();
-        EXPECT_EQ(row, (i * g + j) * k + a);
+  std::uniform_real_distribution<double> unit(0, 1), wd(5, 250), hd(3, 80), th(0, kPi);
+  for (const ImageSize input : {ImageSize{416, 416}, ImageSize{416, 320}})
+    for (int k : {1, 2, 3, 4, 9, 15}) {
+      for (int stride : {16, 32}) {
+        auto c = config_of(k, stride);
+        c.input_size = input;
+        const double width = input.width, height = input.height;
+        std::vector<std::vector<Grasp>> labels;
+        for (int n = 0; n < 60; ++n)
+          labels.push_back({{unit(rng) * width, unit(rng) * height, wd(rng), hd(rng), th(rng)}});
+        // Exact edges too: cell and bin boundaries, the first pixel and the far corner.
+        labels.push_back({{0, 0, 80, 20, 0}});
+        labels.push_back({{1.0 * stride, 2.0 * stride, 80, 20, kPi / k}});
+        labels.push_back({{width, height, 80, 20, std::nextafter(kPi, 0.0)}});
+        const auto t = encode_targets(labels, c);
+        const auto decoded = decode(perfect_raw(t), c);
+        const int64_t gw = c.grid_width();
+        ASSERT_EQ(t.positive.sizes(), (std::vector<int64_t>{static_cast<int64_t>(labels.size()), k,
+                                                            input.height / stride, input.width / stride}));
+        for (size_t b = 0; b < labels.size(); ++b) {
+          const Grasp& l = labels[b][0];
+          const auto best = select_detections(decoded[b], 1);
+          ASSERT_EQ(best.size(), 1u);
+          const Grasp& p = best[0].grasp;
+          EXPECT_NEAR(p.cx, l.cx, 1e-3) << input << " " << k << " " << stride << " " << b;
+          EXPECT_NEAR(p.cy, l.cy, 1e-3) << input << " " << k << " " << stride << " " << b;
+          EXPECT_NEAR(p.w, l.w, 1e-3) << input << " " << k << " " << stride << " " << b;
+          EXPECT_NEAR(p.h, l.h, 1e-3) << input << " " << k << " " << stride << " " << b;
+          EXPECT_LT(angle_distance_deg(p.theta * 180 / kPi, l.theta * 180 / kPi), 1e-3)
+              << input << " " << k << " " << stride << " " << b;
+          EXPECT_GE(p.theta, 0);
+          EXPECT_LT(p.theta, kPi);
+          // The winning row is the label's (cell, anchor): (i*Wg + j)*k + a.
+          const auto hit = t.positive[b].nonzero();
+          const int64_t a = hit[0][0].item<int64_t>(), i = hit[0][1].item<int64_t>(), j = hit[0][2].item<int64_t>();
+          const int64_t row =
+              (decoded[b].select(1, 0) == decoded[b].select(1, 0).max()).nonzero()[0][0].item<int64_t>();
+          EXPECT_EQ(row, (i * gw + j) * k + a);
+        }
       }
     }
-  }
 }
 
 TEST(AnchorCoder, DecodeIsBatchIndependentAndDifferentiable) {

@@ -45,7 +45,7 @@ std::string temp(const std::string& name) { return test::temp_path("robot", name
 // the paper configs' (kaiming-normal, gain sqrt 2) lets them grow through BatchNorms that do not normalise yet.
 Config small_config() {
   Config c = load_config(kConfigs + "/ragt-3-3.yaml");
-  c.model.input_size = kSize;
+  c.model.input_size = square_input(kSize);
   c.model.init = Initialisation::kPytorch;
   return c;
 }
@@ -167,7 +167,7 @@ TEST(GraspSelection, ExportedArchiveReturnsTheLibrarysGraspsOnTestImages) {
   std::vector<torch::Tensor> images;
   for (const std::string& path :
        {kData + "/example_sss_000009r_416.png", synthetic_root() + "/img/multi-object/000002r.png"})
-    images.push_back(image_to_tensor(letterbox_image(read_image(path), kSize)));
+    images.push_back(image_to_tensor(letterbox_image(read_image(path), square_input(kSize))));
   const torch::Tensor batch = torch::stack(images);
   torch::InferenceMode guard;
   const torch::Tensor got = loaded.forward({batch}).toTensor();

@@ -49,7 +49,7 @@ std::string temp(const std::string& name) { return test::temp_path("deploy", nam
 // layer until RAST's overflow; LibTorch's initialisation keeps them at the scale of a trained net.
 Config small_config(const std::string& name, int size = 160) {
   Config c = load_config(kConfigs + "/" + name + ".yaml");
-  c.model.input_size = size;
+  c.model.input_size = square_input(size);
   c.model.init = Initialisation::kPytorch;
   return c;
 }
@@ -281,7 +281,7 @@ TEST(CliExport, RawArchiveLoadsWithoutRagraspAndMatchesEager) {
   torch::jit::Module loaded = torch::jit::load(out, torch::kCPU, extra);
   const ArchiveInfo info = parse_archive_info(extra[kArchiveInfoFile], out);
   EXPECT_EQ(info.model, "RAGT-3/3");
-  EXPECT_EQ(info.input_size, 160);
+  EXPECT_EQ(info.input_size, square_input(160));
   EXPECT_EQ(info.anchors, 3);
   EXPECT_EQ(info.stride, 32);
   EXPECT_FALSE(info.decoded);

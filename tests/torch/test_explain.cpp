@@ -64,7 +64,7 @@ TEST(FeatureTaps, EveryHeadNamesItsPointsAndKeepsItsOutput) {
   for (const auto& c : cases) {
     SCOPED_TRACE(c.config);
     auto model = load_config(kConfigs + "/" + c.config).model;
-    model.input_size = 64;
+    model.input_size = square_input(64);
     auto net = build_model(model);
     net->eval();
     torch::manual_seed(3);

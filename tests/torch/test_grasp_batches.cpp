@@ -129,7 +129,7 @@ TEST(GraspBatches, AllViewsListEverySampleInEachOfItsEightViews) {
       }
       const Transform t = options.augment->steps[static_cast<std::size_t>(view - 1)].transform;
       std::vector<Grasp> moved;
-      for (const Grasp& g : s.grasps) moved.push_back(transform_grasp(g, t, stored.cols));
+      for (const Grasp& g : s.grasps) moved.push_back(transform_grasp(g, t, ImageSize{stored.cols, stored.rows}));
       EXPECT_TRUE(same_labels(b.labels[j], moved)) << s.stem << " " << name_of(t);
       if (t == Transform::rot90) {
         cv::Mat rotated;
@@ -159,7 +159,7 @@ TEST(GraspBatches, ResizedBatchAveragesPixelsAndScalesLabels) {
   b.centre_offsets = {{0.25}, {0.0, 1.0}};
   b.indices = {7, 8};
   b.views = {kDrawnView, kDrawnView};
-  const Batch half = resized(b, 2);
+  const Batch half = resized(b, square_input(2));
   ASSERT_EQ(half.images.sizes(), (std::vector<int64_t>{2, 3, 2, 2}));
   EXPECT_FLOAT_EQ(half.images[0][0][0][0].item<float>(), 2.5f);   // (0 + 1 + 4 + 5) / 4
   EXPECT_FLOAT_EQ(half.images[1][2][1][1].item<float>(), 92.5f);  // 80 + (10 + 11 + 14 + 15) / 4
@@ -171,11 +171,11 @@ TEST(GraspBatches, ResizedBatchAveragesPixelsAndScalesLabels) {
   EXPECT_EQ(half.views, b.views);
   EXPECT_DOUBLE_EQ(b.labels[0][0].cx, 2.0);
   EXPECT_EQ(b.images.size(3), 4);
-  const Batch twice = resized(b, 8);
+  const Batch twice = resized(b, square_input(8));
   ASSERT_EQ(twice.images.sizes(), (std::vector<int64_t>{2, 3, 8, 8}));
   EXPECT_DOUBLE_EQ(twice.labels[1][0].cy, 8.0);
   EXPECT_NEAR(twice.images.mean().item<double>(), b.images.mean().item<double>(), 1e-3);
-  EXPECT_THROW(resized(b, 0), std::invalid_argument);
+  EXPECT_THROW(resized(b, square_input(0)), std::invalid_argument);
 }
 
 TEST(GraspBatches, WithoutAugmentationInOrderAsStored) {

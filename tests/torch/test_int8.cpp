@@ -43,7 +43,7 @@ std::string temp(const std::string& name) { return test::temp_path("int8", name)
 // A model at 128 px with LibTorch's initialisation and random BatchNorm statistics (see test_deploy.cpp).
 Config small_config(const std::string& name = "ragt-3-3") {
   Config c = load_config(test::kConfigs + "/" + name + ".yaml");
-  c.model.input_size = 128;
+  c.model.input_size = square_input(128);
   c.model.init = Initialisation::kPytorch;
   return c;
 }

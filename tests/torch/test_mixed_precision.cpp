@@ -48,7 +48,7 @@ TEST(MixedPrecision, Bf16TrainingStepOnTheCpu) {
     ModelConfig m;
     m.name = name_of(arch);
     m.architecture = arch;
-    m.input_size = 64;
+    m.input_size = square_input(64);
     m.dropout = 0;  // the same function in both passes
     m.head = head_defaults(arch);
     torch::manual_seed(2);

@@ -96,7 +96,7 @@ TEST(ModelZoo, QuickConfigIsRagt33WithTheMainJobsRecipe) {
   EXPECT_EQ(quick.model.architecture, paper.model.architecture);
   EXPECT_EQ(quick.model.anchors, 3);
   EXPECT_EQ(quick.model.head, paper.model.head);
-  EXPECT_EQ(quick.model.input_size, 192);
+  EXPECT_EQ(quick.model.input_size, square_input(192));
   EXPECT_EQ(quick.train.assignment, LabelAssignment::kNearest);
   EXPECT_EQ(quick.train.schedule.decay, LrDecay::kCosine);
   EXPECT_GT(quick.train.schedule.warmup_steps, 0);
@@ -112,7 +112,7 @@ TEST(ModelZoo, EveryModelRunsAtTwoInputSizes) {
     auto config = load_config(path).model;
     const int stride = stride_of(config.architecture);
     for (int size : {416, 160}) {
-      config.input_size = size;
+      config.input_size = square_input(size);
       auto net = build_model(config);
       net->eval();
       const auto out = net->forward(torch::rand({1, 3, size, size}));
@@ -123,10 +123,25 @@ TEST(ModelZoo, EveryModelRunsAtTwoInputSizes) {
   }
 }
 
+// A 4:3 input (256 x 192, a camera image without padding): every architecture gives a grid of that shape.
+TEST(ModelZoo, EachArchitectureTakesANonSquareInput) {
+  torch::NoGradGuard no_grad;
+  for (const char* name : {"ragt-3-3", "ragt-2-3", "rast-3", "rara-3"}) {
+    auto config = load_config(kConfigs + "/" + name + ".yaml").model;
+    config.input_size = {256, 192};
+    const int stride = stride_of(config.architecture);
+    auto net = build_model(config);
+    net->eval();
+    const auto out = net->forward(torch::rand({2, 3, 192, 256}));
+    EXPECT_EQ(out.sizes(), (std::vector<int64_t>{2, 6 * config.anchors, 192 / stride, 256 / stride})) << name;
+    EXPECT_TRUE(torch::isfinite(out).all().item<bool>()) << name;
+  }
+}
+
 TEST(ModelZoo, BatchesAreIndependentInEvalMode) {
   torch::NoGradGuard no_grad;
   auto config = load_config(kConfigs + "/rast-3.yaml").model;
-  config.input_size = 160;
+  config.input_size = square_input(160);
   auto net = build_model(config);
   net->eval();
   auto x = torch::rand({3, 3, 160, 160});
@@ -203,7 +218,7 @@ TEST(Initialisation, ZeroResidualStartsAResBlockAsItsShortcut) {
 // layer_2's two MV2 blocks with a shortcut.
 TEST(Initialisation, ZeroResidualChangesOnlyTheResidualBranchScales) {
   auto config = load_config(kConfigs + "/ragt-3-3.yaml").model;
-  config.input_size = 128;
+  config.input_size = square_input(128);
   config.init = Initialisation::kPytorch;
   torch::manual_seed(5);
   auto plain = build_model(config);
@@ -243,7 +258,7 @@ TEST(Initialisation, TruncatedNormalHasTheTruncatedMoments) {
 // transformer's fused input projection keeps PyTorch's xavier-uniform start, as in the authors' code.
 TEST(Initialisation, AuthorsSchemeGivesEveryLayerTheAuthorsStatistics) {
   auto config = load_config(kConfigs + "/ragt-3-3.yaml").model;
-  config.input_size = 128;
+  config.input_size = square_input(128);
   ASSERT_EQ(config.init, Initialisation::kAuthors);
   torch::manual_seed(2);
   auto net = build_model(config);

@@ -63,7 +63,7 @@ TEST_F(Parity, Top20BoxesMatchTheAuthorsCode) {
   anchors.anchor_w = 85.72;
   anchors.anchor_h = 19.15;
   anchors.stride = 32;
-  anchors.input_size = 416;
+  anchors.input_size = square_input(416);
   const auto detections = select_detections(decode(raw_, anchors)[0], 20);
   const auto want = expected()["top20"];
   ASSERT_EQ(detections.size(), want.size());

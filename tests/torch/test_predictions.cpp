@@ -77,8 +77,8 @@ TEST_F(Predictions, EvalCaseWithTxtLabelsReproducesExpectedJson) {
 
 TEST_F(Predictions, XmlLabelsConvertToTheAuthorsTxt) {
   for (const char* image : {"000001r", "000002r", "000100r"}) {
-    const std::vector<Grasp> from_xml = read_model_space_labels(kCase + "/labels_xml", image, 416);
-    const std::vector<Grasp> from_txt = read_model_space_labels(kCase + "/labels_txt", image, 416);
+    const std::vector<Grasp> from_xml = read_model_space_labels(kCase + "/labels_xml", image, square_input(416));
+    const std::vector<Grasp> from_txt = read_model_space_labels(kCase + "/labels_txt", image, square_input(416));
     ASSERT_EQ(from_xml.size(), from_txt.size()) << image;
     for (size_t i = 0; i < from_xml.size(); ++i) {
       EXPECT_NEAR(from_xml[i].cx, from_txt[i].cx, 1e-4) << image << " " << i;
@@ -130,7 +130,7 @@ TEST_F(Predictions, DuplicateRowsAreRefusedOrTheMostConfidentIsKept) {
   expect_error_containing([&] { score_predictions(twice, labels()); },
                           {twice, "line 3", "a second row for image 'img'", "line 2", "--duplicates most-confident"});
   const auto most_confident = [&](const std::string& csv) {
-    return score_predictions(write("p.csv", csv), labels(), 416, DuplicateRows::kMostConfident);
+    return score_predictions(write("p.csv", csv), labels(), square_input(416), DuplicateRows::kMostConfident);
   };
   const PredictionScore first_good = most_confident(kHeader + good + "\n" + bad + "\n");
   EXPECT_EQ(first_good.metric.overall().images, 1);
@@ -190,7 +190,7 @@ TEST_F(Predictions, XmlLabelsAreConvertedToModelSpace) {
   write("labels/big.xml",
         "<annotation><size><width>1280</width><height>960</height></size>" + object + "</annotation>");
   for (const char* image : {"sized", "unsized"}) {
-    const std::vector<Grasp> g = read_model_space_labels(labels(), image, 416);
+    const std::vector<Grasp> g = read_model_space_labels(labels(), image, square_input(416));
     ASSERT_EQ(g.size(), 1u);
     EXPECT_NEAR(g[0].cx, 130, 1e-9);
     EXPECT_NEAR(g[0].cy, 195, 1e-9);
@@ -198,7 +198,7 @@ TEST_F(Predictions, XmlLabelsAreConvertedToModelSpace) {
     EXPECT_NEAR(g[0].h, 13, 1e-9);
     EXPECT_NEAR(g[0].theta, 0.3 + kPi / 2, 1e-12);
   }
-  EXPECT_NEAR(read_model_space_labels(labels(), "big", 416)[0].w, 32.5, 1e-9);
+  EXPECT_NEAR(read_model_space_labels(labels(), "big", square_input(416))[0].w, 32.5, 1e-9);
 
   const double theta_deg = (0.3 + kPi / 2) * 180 / kPi;
   const std::string csv = write("p.csv", std::string(kHeader) + "sized,130,195,65,13," + std::to_string(theta_deg) +

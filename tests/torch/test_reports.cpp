@@ -261,7 +261,7 @@ TEST(SweepReport, BadTsvIsNamed) {
 
 ModelTableRow row(const std::string& model, int64_t parameters, int64_t conv_macs, int64_t linear_macs,
                   std::optional<BenchBest> bench) {
-  return {model, parameters, conv_macs + linear_macs, 416, std::move(bench)};
+  return {model, parameters, conv_macs + linear_macs, square_input(416), std::move(bench)};
 }
 
 TEST(ModelTable, Table2RowsWithAndWithoutBench) {

@@ -133,7 +133,7 @@ void expect_complete_run_folder(const fs::path& dir, const std::string& log) {
   const DatasetInfo info = read_dataset_info(testing::TinyTrainingSet::get().prepared + "/dataset.json");
   EXPECT_EQ(used.model.anchor_w, info.anchor_w);
   EXPECT_EQ(used.model.anchor_h, info.anchor_h);
-  EXPECT_EQ(used.model.input_size, testing::kTinyInput);
+  EXPECT_EQ(used.model.input_size, square_input(testing::kTinyInput));
   EXPECT_EQ(used.model.head.at("width"), 32);
   EXPECT_EQ(best.anchor_w, info.anchor_w);
   EXPECT_TRUE(fs::is_regular_file(dir / "dataset.json"));
@@ -282,15 +282,15 @@ TEST(TrainStep, ProgressiveEpochsTrainAsTheModelAtTheSmallerSizeWould) {
   // The tiny model at 128 px, its first epoch at 64; and the same model at 64 px.
   Config big =
       load_config(testing::tiny_config(testing::TinyTrainingSet::get().root + "/progressive", 2, "  dropout: 0.0\n"));
-  big.model.input_size = 128, big.train.progressive = {64, 1};
+  big.model.input_size = square_input(128), big.train.progressive = {square_input(64), 1};
   Config small = big;
-  small.model.input_size = 64, small.model.anchor_w /= 2, small.model.anchor_h /= 2;
+  small.model.input_size = square_input(64), small.model.anchor_w /= 2, small.model.anchor_h /= 2;
   small.train.progressive.epochs = 0;
   BatchOptions options;
   options.batch_size = 4, options.shuffle = false;
   GraspBatches batches(load_prepared(testing::TinyTrainingSet::get().prepared).train, options);
   batches.start_epoch(1);
-  const Batch at_128 = resized(*batches.next(), 128), at_64 = resized(at_128, 64);
+  const Batch at_128 = resized(*batches.next(), square_input(128)), at_64 = resized(at_128, square_input(64));
   torch::manual_seed(3);
   models::GraspNet a = build_model(big.model), b = build_model(small.model);
   {
@@ -303,9 +303,9 @@ TEST(TrainStep, ProgressiveEpochsTrainAsTheModelAtTheSmallerSizeWould) {
   }
   a->train(), b->train();
   TrainStep progressive(big, a, nullptr, torch::kCPU, 2), smaller(small, b, nullptr, torch::kCPU, 2);
-  EXPECT_EQ(progressive.input_size(1), 64);
-  EXPECT_EQ(progressive.input_size(2), 128);
-  EXPECT_EQ(smaller.input_size(1), 64);
+  EXPECT_EQ(progressive.input_size(1), square_input(64));
+  EXPECT_EQ(progressive.input_size(2), square_input(128));
+  EXPECT_EQ(smaller.input_size(1), square_input(64));
   const StepLosses p = progressive.run(at_128, 1, 0), s = smaller.run(at_64, 1, 0);
   EXPECT_NEAR(p.total, s.total, 1e-6 * s.total);
   EXPECT_NEAR(p.pos, s.pos, 1e-6 * s.pos);
@@ -419,6 +419,62 @@ TEST(Trainer, HeaderAndResultsSayHowTheRunStartedAndWhatChoseItsCheckpoint) {
   EXPECT_NE(json.at("selection").get<std::string>().find("never the test images"), std::string::npos);
   const std::string md = test::read_file(result.run_dir + "/results.md");
   EXPECT_NE(md.find("Weights: from scratch"), std::string::npos) << md;
+}
+
+// A 4:3 input as a user runs it: prepare at 128x96 (the 640 x 480 scenes without padding), train, evaluate,
+// export and detect; every step takes the shape from the config or the prepared set.
+TEST(Trainer, ANonSquareInputRunsFromPrepareToDetection) {
+  const testing::TinyTrainingSet& tiny = testing::TinyTrainingSet::get();
+  const std::string root = tiny.root + "/runs-128x96", prepared = root + "/prepared";
+  const std::string config = testing::tiny_config(root, 1);
+  std::string yaml = test::read_file(config);
+  yaml.replace(yaml.find("input_size: 64"), 14, "input_size: [128, 96]");
+  std::ofstream(config) << yaml;
+
+  const test::CliRun prepare =
+      test::run_ragrasp("prepare '" + tiny.root + "/raw' '" + prepared + "' --input-size 128x96 --test-per-subset 2");
+  ASSERT_EQ(prepare.code, 0) << prepare.output;
+  EXPECT_EQ(test::read_json_file(prepared + "/dataset.json").at("input_size"), nlohmann::json::array({128, 96}));
+  const cv::Mat image = cv::imread(prepared + "/images/single-simple/000000r.png");
+  EXPECT_EQ(image.size(), cv::Size(128, 96));
+
+  const test::CliRun train =
+      test::run_ragrasp("train '" + config + "' --data '" + prepared + "' --out '" + root + "/runs' --threads 2");
+  ASSERT_EQ(train.code, 0) << train.output;
+  EXPECT_NE(train.output.find("at 128x96 px"), std::string::npos) << train.output;
+  ASSERT_TRUE(fs::is_directory(root + "/runs")) << train.output;
+  const std::string run = fs::directory_iterator(root + "/runs")->path().string();  // the one run folder
+  ASSERT_TRUE(fs::is_regular_file(run + "/best.ckpt")) << train.output;
+  EXPECT_EQ(test::read_json_file(run + "/results.json").at("training").at("input_size"),
+            nlohmann::json::array({128, 96}));
+  EXPECT_EQ(read_checkpoint_meta(run + "/best.ckpt").input_size, (ImageSize{128, 96}));
+
+  const test::CliRun evaluate = test::run_ragrasp("evaluate --checkpoint '" + run + "/best.ckpt' --data '" + prepared +
+                                                  "' --json '" + root + "/eval.json'");
+  ASSERT_EQ(evaluate.code, 0) << evaluate.output;
+  // At 64 px the same checkpoint is refused, naming both sizes.
+  const test::CliRun other = test::run_ragrasp("evaluate --checkpoint '" + run + "/best.ckpt' --data '" +
+                                               tiny.prepared + "' --json '" + root + "/other.json'");
+  EXPECT_NE(other.code, 0);
+  EXPECT_NE(other.output.find("prepared at 64 px, but"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("takes 128x96 px"), std::string::npos) << other.output;
+
+  const test::CliRun exported = test::run_ragrasp("export '" + config + "' --weights '" + run + "/best.ckpt' --out '" +
+                                                  root + "/net.pt' --decode");
+  ASSERT_EQ(exported.code, 0) << exported.output;
+  EXPECT_NE(exported.output.find("forward(images [N, 3, 96, 128])"), std::string::npos) << exported.output;
+  const std::string scene = tiny.root + "/raw/img/single-complex/000007r.png";
+  const test::CliRun detect =
+      test::run_ragrasp("detect --config '" + config + "' --weights '" + run + "/best.ckpt' --image '" + scene +
+                        "' --min-confidence 0 --json '" + root + "/grasps.json' --out '" + root + "/grasps.png'");
+  ASSERT_EQ(detect.code, 0) << detect.output;
+  const auto grasps = test::read_json_file(root + "/grasps.json").at("detections");
+  ASSERT_FALSE(grasps.empty()) << detect.output;
+  for (const auto& g : grasps) {  // in the scene's own 640 x 480 pixels
+    EXPECT_GE(g.at("cx").get<double>(), 0);
+    EXPECT_LE(g.at("cx").get<double>(), 640);
+    EXPECT_LE(g.at("cy").get<double>(), 480);
+  }
 }
 
 // train --pretrained: the backbone starts from the ImageNet file, and the run header, run.json and results.md

@@ -41,7 +41,7 @@ TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
   SyntheticDefault synthetic = small_default(dir, 3, 5);
 
   std::ostringstream first;
-  const std::string prepared = resolve_training_data("", 64, first, synthetic);
+  const std::string prepared = resolve_training_data("", square_input(64), first, synthetic);
   EXPECT_EQ(prepared, dir / "synthetic/prepared-64");
   EXPECT_NE(first.str().find("generating 3 SSS + 5 NSS"), std::string::npos) << first.str();
   EXPECT_EQ(files_in(dir / "synthetic/img/single-simple"), 3u);
@@ -51,14 +51,14 @@ TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
   EXPECT_EQ(counts(prepared, "single-complex"), Counts(3, 1));
 
   std::ostringstream again;
-  EXPECT_EQ(resolve_training_data("", 64, again, synthetic), prepared);
+  EXPECT_EQ(resolve_training_data("", square_input(64), again, synthetic), prepared);
   EXPECT_EQ(again.str().find("generating"), std::string::npos) << again.str();
   EXPECT_NE(again.str().find("prepared earlier"), std::string::npos) << again.str();
 
   // Other counts: the old scenes go, so that they cannot mix with the new ones.
   synthetic.nss_images = 4;
   std::ostringstream changed;
-  EXPECT_EQ(resolve_training_data("", 64, changed, synthetic), prepared);
+  EXPECT_EQ(resolve_training_data("", square_input(64), changed, synthetic), prepared);
   EXPECT_NE(changed.str().find("generating 3 SSS + 4 NSS"), std::string::npos) << changed.str();
   EXPECT_EQ(files_in(dir / "synthetic/img/single-complex"), 4u);
   EXPECT_EQ(counts(prepared, "single-complex"), Counts(2, 1));
@@ -75,7 +75,7 @@ TEST(TrainingData, ProcessesResolvingAtOnceMakeTheSetOnce) {
   for (int r = 0; r < 3; ++r)
     ranks.emplace_back([&, r] {
       try {
-        results[r] = resolve_training_data("", 64, logs[r], synthetic);
+        results[r] = resolve_training_data("", square_input(64), logs[r], synthetic);
       } catch (const std::exception& e) {
         errors[r] = e.what();
       }

@@ -14,7 +14,7 @@ ModelConfig slim_ragt() {
   ModelConfig m;
   m.name = "SLIM-RAGT/3";
   m.architecture = Architecture::kRagt3;
-  m.input_size = 64;
+  m.input_size = square_input(64);
   m.head = head_defaults(Architecture::kRagt3);
   for (auto& [key, width] : m.head) width = 32;
   m.head["ffn_dim"] = 64;

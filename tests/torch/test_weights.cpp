@@ -21,7 +21,7 @@ const std::string kConfigs = std::string(RAGRASP_TEST_DATA) + "/../../configs";
 
 ModelConfig small(const std::string& name) {
   auto c = load_config(kConfigs + "/" + name + ".yaml").model;
-  c.input_size = 160;
+  c.input_size = square_input(160);
   return c;
 }
 
@@ -168,6 +168,20 @@ TEST(Weights, CheckpointRoundTripAndRefusals) {
   EXPECT_THROW(load_weights(copy, cut, "RAST-3"), std::runtime_error);
   fs::remove(path);
   fs::remove(cut);
+}
+
+// A non-square input is recorded as it is (format 3 adds the height beside input_size, the width).
+TEST(Weights, CheckpointRecordsANonSquareInput) {
+  auto config = small("rast-3");
+  config.input_size = {160, 128};
+  auto net = build_model(config);
+  CheckpointMeta meta = checkpoint_meta_of(Config{"", config, {}});
+  const std::string path = temp_path("rast3-160x128.ckpt");
+  save_checkpoint(path, net, nullptr, meta);
+  EXPECT_EQ(read_checkpoint_meta(path).input_size, (ImageSize{160, 128}));
+  auto copy = build_model(config);
+  EXPECT_EQ(load_checkpoint(path, copy, nullptr, "RAST-3").input_size, (ImageSize{160, 128}));
+  fs::remove(path);
 }
 
 TEST(Weights, ParityCheckpointRefusesAnotherModel) {

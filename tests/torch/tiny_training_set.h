@@ -36,7 +36,7 @@ class TinyTrainingSet {
     synth.sss = synth.nss = 7;
     generate_synthetic_nbmod(root + "/raw", synth);
     PrepareOptions options;
-    options.input_size = kTinyInput;
+    options.input_size = square_input(kTinyInput);
     options.test_per_subset = 2;
     prepared = root + "/prepared";
     prepare_dataset(root + "/raw", prepared, options);

@@ -1,0 +1,3 @@
+base: ../../../configs/quick/ragt-3-3.yaml
+model:
+  input_size: [256, 192]

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "datasets/letterbox.h"
+
 namespace ragrasp {
 
 torch::Tensor eigen_cam(const torch::Tensor& activation) {
@@ -26,12 +28,9 @@ cv::Mat overlay_heatmap(const cv::Mat& bgr, const torch::Tensor& heatmap, double
   const auto map = heatmap.to(torch::kCPU, torch::kFloat).contiguous();
   const cv::Mat small(static_cast<int>(map.size(0)), static_cast<int>(map.size(1)), CV_32F, map.data_ptr<float>());
   // The map covers the letterbox's canvas: the image padded at the bottom or right to the map's shape.
-  const bool wide = static_cast<int64_t>(bgr.cols) * small.rows >= static_cast<int64_t>(bgr.rows) * small.cols;
-  const cv::Size canvas =
-      wide ? cv::Size(bgr.cols,
-                      std::max(bgr.rows, static_cast<int>(std::lround(1.0 * bgr.cols * small.rows / small.cols))))
-           : cv::Size(std::max(bgr.cols, static_cast<int>(std::lround(1.0 * bgr.rows * small.cols / small.rows))),
-                      bgr.rows);
+  const double scale = letterbox_for({bgr.cols, bgr.rows}, {small.cols, small.rows}).scale;
+  const cv::Size canvas(std::max(bgr.cols, static_cast<int>(std::lround(small.cols / scale))),
+                        std::max(bgr.rows, static_cast<int>(std::lround(small.rows / scale))));
   cv::Mat padded, levels, colours, out;
   cv::resize(small, padded, canvas, 0, 0, cv::INTER_LINEAR);
   padded(cv::Rect(0, 0, bgr.cols, bgr.rows)).convertTo(levels, CV_8U, 255.0);

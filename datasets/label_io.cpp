@@ -93,8 +93,9 @@ void check_object_ids(const std::string& path, size_t grasps, const std::vector<
 
 }  // namespace
 
-XmlLabels read_xml_labels(const std::string& path) {
-  const std::string text = read_text_file(path);
+XmlLabels read_xml_labels(const std::string& path) { return parse_xml_labels(read_text_file(path), path); }
+
+XmlLabels parse_xml_labels(const std::string& text, const std::string& path) {
   tinyxml2::XMLDocument doc;
   if (doc.Parse(text.c_str(), text.size()) != tinyxml2::XML_SUCCESS)
     throw error(path, fmt::format("malformed XML at line {}: {}", doc.ErrorLineNum(), doc.ErrorStr()));
@@ -136,6 +137,10 @@ XmlLabels read_xml_labels(const std::string& path) {
 }
 
 void write_xml_labels(const std::string& path, const XmlLabels& labels) {
+  write_file_atomically(path, format_xml_labels(labels, path));
+}
+
+std::string format_xml_labels(const XmlLabels& labels, const std::string& path) {
   check_writable(path, labels.grasps, labels.centre_offsets);
   check_object_ids(path, labels.grasps.size(), labels.object_ids);
   // "{}" prints the shortest text that reads back to the same double, so a round trip is exact.
@@ -160,7 +165,7 @@ void write_xml_labels(const std::string& path, const XmlLabels& labels) {
     xml += "  </object>\n";
   }
   xml += "</annotation>\n";
-  write_file_atomically(path, xml);
+  return xml;
 }
 
 std::vector<std::string> grasp_problems(const std::vector<Grasp>& grasps, ImageSize image) {

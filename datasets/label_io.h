@@ -31,10 +31,14 @@ struct XmlLabels {
 // outside [0, 1], an object id that is not a non-negative integer, or centre offsets or object ids on some
 // objects only).
 XmlLabels read_xml_labels(const std::string& path);
+// The same, of a file's text; errors name `path`.
+XmlLabels parse_xml_labels(const std::string& text, const std::string& path);
 // Writes a roLabelImg XML file atomically (temporary file, then rename). Throws std::runtime_error naming the
 // file, and writes nothing, when a value would not read back: a non-finite one, a centre offset outside [0, 1],
 // a negative object id, or centre offsets or object ids that are not one per grasp.
 void write_xml_labels(const std::string& path, const XmlLabels& labels);
+// The text write_xml_labels writes; throws as it does, naming `path`.
+std::string format_xml_labels(const XmlLabels& labels, const std::string& path);
 
 // What is wrong with a set of grasps labelled on an image of `size`: no grasps at all, a non-finite value, a
 // side that is not positive, or a centre outside [0, width] x [0, height]; one sentence per problem ("object 3:

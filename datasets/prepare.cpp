@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <set>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -33,23 +34,15 @@ void create_folder(const fs::path& dir) {
   if (ec) throw std::runtime_error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
 }
 
-// Writes one sample of the prepared set and returns its labels in model space.
-std::vector<Grasp> prepare_sample(const NbmodSample& s, const std::string& out_root, ImageSize input_size) {
-  const cv::Mat image = read_image(s.image_path);
-  write_image(prepared_image_path(out_root, s.subset, s.stem), letterbox_image(image, input_size, cv::INTER_AREA));
+// Reads the raw files of a scanned sample.
+SampleImages read_sample_images(const NbmodSample& s) {
+  SampleImages images;
+  images.image = read_image(s.image_path);
   if (!s.depth_path.empty()) {
-    const cv::Mat depth = read_image(s.depth_path, cv::IMREAD_UNCHANGED);
-    // INTER_NEAREST_EXACT samples at pixel centres, like the area resize of the RGB image; plain
-    // INTER_NEAREST takes floor(x / scale), which shifts the depth by up to a source pixel.
-    write_image(prepared_depth_path(out_root, s.subset, s.stem, fs::path(s.depth_path).extension().string()),
-                letterbox_image(depth, input_size, cv::INTER_NEAREST_EXACT));
+    images.depth = read_image(s.depth_path, cv::IMREAD_UNCHANGED);
+    images.depth_extension = fs::path(s.depth_path).extension().string();
   }
-  const Letterbox box = letterbox_for(s.image_size, input_size);
-  std::vector<Grasp> grasps;
-  grasps.reserve(s.grasps.size());
-  for (const Grasp& g : s.grasps) grasps.push_back(to_model_space(g, box));
-  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), grasps, &s.centre_offsets);
-  return grasps;
+  return images;
 }
 
 nlohmann::json issues_json(const std::vector<DataIssue>& issues) {
@@ -59,6 +52,32 @@ nlohmann::json issues_json(const std::vector<DataIssue>& issues) {
 }
 
 }  // namespace
+
+std::vector<Grasp> prepare_sample(const NbmodSample& s, const SampleImages& images, const std::string& out_root,
+                                  ImageSize input_size) {
+  write_image(prepared_image_path(out_root, s.subset, s.stem),
+              letterbox_image(images.image, input_size, cv::INTER_AREA));
+  if (!images.depth.empty())
+    // INTER_NEAREST_EXACT samples at pixel centres, like the area resize of the RGB image; plain
+    // INTER_NEAREST takes floor(x / scale), which shifts the depth by up to a source pixel.
+    write_image(prepared_depth_path(out_root, s.subset, s.stem, images.depth_extension),
+                letterbox_image(images.depth, input_size, cv::INTER_NEAREST_EXACT));
+  const Letterbox box = letterbox_for(s.image_size, input_size);
+  std::vector<Grasp> grasps;
+  grasps.reserve(s.grasps.size());
+  for (const Grasp& g : s.grasps) grasps.push_back(to_model_space(g, box));
+  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), grasps, &s.centre_offsets);
+  return grasps;
+}
+
+void create_prepared_folders(const std::string& out_root, const std::vector<std::string>& subsets,
+                             const std::set<std::string>& with_depth) {
+  for (const std::string& subset : subsets) {
+    create_folder(fs::path(out_root) / "images" / subset);
+    create_folder(fs::path(out_root) / "labels" / subset);
+  }
+  for (const std::string& subset : with_depth) create_folder(fs::path(out_root) / "depth" / subset);
+}
 
 std::string prepared_image_path(const std::string& root, const std::string& subset, const std::string& stem) {
   return (fs::path(root) / "images" / subset / (stem + ".png")).string();
@@ -81,12 +100,16 @@ std::string find_prepared_depth(const std::string& root, const std::string& subs
   return "";
 }
 
-PrepareResult prepare_dataset(const std::string& raw_root, const std::string& out_root, const PrepareOptions& options) {
+void check_prepare_options(const PrepareOptions& options) {
   if (options.input_size.width <= 0 || options.input_size.height <= 0)
     throw std::invalid_argument("prepare: input_size must be positive");
   if (options.subsets.empty()) throw std::invalid_argument("prepare: no subsets");
   if (!(options.test_share >= 0 && options.test_share < 1))
     throw std::invalid_argument(fmt::format("prepare: a test share of {} (allowed: [0, 1))", options.test_share));
+}
+
+PrepareResult prepare_dataset(const std::string& raw_root, const std::string& out_root, const PrepareOptions& options) {
+  check_prepare_options(options);
   const GraspSetFormat format = options.format ? *options.format : detect_format(raw_root);
   std::vector<std::string> subsets;
   NbmodScan scan;
@@ -104,22 +127,11 @@ PrepareResult prepare_dataset(const std::string& raw_root, const std::string& ou
     subsets = {name_of(format)};
   }
 
-  std::map<std::string, std::vector<std::string>> stems;
-  for (const std::string& subset : subsets) stems[subset];
-  for (const NbmodSample& s : scan.samples) stems[s.subset].push_back(s.stem);
-  SplitOptions split_options;
-  split_options.seed = options.seed;
-  split_options.test_per_subset = options.test_per_subset;
-  split_options.test_share = options.test_share;
-  split_options.validation_share = options.validation_share;
-  const Split split = make_split(stems, split_options);
-
-  for (const std::string& subset : subsets) {
-    create_folder(fs::path(out_root) / "images" / subset);
-    create_folder(fs::path(out_root) / "labels" / subset);
-  }
+  const Split split = split_samples(scan.samples, subsets, options);
+  std::set<std::string> with_depth;
   for (const NbmodSample& s : scan.samples)
-    if (!s.depth_path.empty()) create_folder(fs::path(out_root) / "depth" / s.subset);
+    if (!s.depth_path.empty()) with_depth.insert(s.subset);
+  create_prepared_folders(out_root, subsets, with_depth);
 
   // Each iteration writes only its own files and its own slot: the output does not depend on the schedule.
   const long n = static_cast<long>(scan.samples.size());
@@ -129,7 +141,8 @@ PrepareResult prepare_dataset(const std::string& raw_root, const std::string& ou
 #pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
   for (long i = 0; i < n; ++i) {
     try {
-      model_grasps[i] = prepare_sample(scan.samples[i], out_root, options.input_size);
+      model_grasps[i] =
+          prepare_sample(scan.samples[i], read_sample_images(scan.samples[i]), out_root, options.input_size);
     } catch (const std::exception& e) {
       errors[i] = e.what();
     }
@@ -137,10 +150,31 @@ PrepareResult prepare_dataset(const std::string& raw_root, const std::string& ou
   for (const std::string& e : errors)
     if (!e.empty()) throw std::runtime_error(fmt::format("prepare {} -> {}: {}", raw_root, out_root, e));
 
+  return finish_prepared_set(std::move(scan), split, model_grasps, raw_root, name_of(format), out_root, options);
+}
+
+Split split_samples(const std::vector<NbmodSample>& samples, const std::vector<std::string>& subsets,
+                    const PrepareOptions& options) {
+  std::map<std::string, std::vector<std::string>> stems;
+  for (const std::string& subset : subsets) stems[subset];
+  for (const NbmodSample& s : samples) stems[s.subset].push_back(s.stem);
+  SplitOptions split_options;
+  split_options.seed = options.seed;
+  split_options.test_per_subset = options.test_per_subset;
+  split_options.test_share = options.test_share;
+  split_options.validation_share = options.validation_share;
+  return make_split(stems, split_options);
+}
+
+PrepareResult finish_prepared_set(NbmodScan scan, const Split& split,
+                                  const std::vector<std::vector<Grasp>>& model_grasps, const std::string& source,
+                                  const std::string& format, const std::string& out_root,
+                                  const PrepareOptions& options) {
+  const long n = static_cast<long>(scan.samples.size());
   DatasetInfo info;
   info.input_size = options.input_size;
-  info.source = raw_root;
-  info.format = name_of(format);
+  info.source = source;
+  info.format = format;
   info.skipped = scan.report.issues;
   double sum_w = 0, sum_h = 0;
   std::size_t n_train = 0;
@@ -164,7 +198,7 @@ PrepareResult prepare_dataset(const std::string& raw_root, const std::string& ou
   }
   if (n_train == 0)
     throw std::runtime_error(
-        fmt::format("prepare {}: no training labels left to compute the anchors from (test_per_subset {})", raw_root,
+        fmt::format("prepare {}: no training labels left to compute the anchors from (test_per_subset {})", source,
                     options.test_per_subset));
   info.anchor_w = sum_w / static_cast<double>(n_train);
   info.anchor_h = sum_h / static_cast<double>(n_train);

@@ -17,8 +17,11 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
+
+#include <opencv2/core.hpp>
 
 #include "datasets/data_issues.h"
 #include "datasets/realdata_reader.h"
@@ -75,6 +78,33 @@ struct PrepareResult {
 // training label is left to compute anchors from, or when a file cannot be written.
 PrepareResult prepare_dataset(const std::string& raw_root, const std::string& out_root,
                               const PrepareOptions& options = {});
+
+// The steps of prepare_dataset, for a source that holds its samples' images in memory (datasets/synthetic_set.h).
+// A sample's decoded images: RGB in OpenCV's BGR order, and its depth (empty: none), written with depth_extension.
+struct SampleImages {
+  cv::Mat image, depth;
+  std::string depth_extension = ".png";
+};
+// Throws std::invalid_argument for options that no set can be prepared by (a size or test share out of range, no
+// subsets).
+void check_prepare_options(const PrepareOptions& options);
+// The seeded split of the samples' stems (datasets/split.h); every subset listed has an entry.
+Split split_samples(const std::vector<NbmodSample>& samples, const std::vector<std::string>& subsets,
+                    const PrepareOptions& options);
+// images/ and labels/ for each subset, depth/ for those in with_depth.
+void create_prepared_folders(const std::string& out_root, const std::vector<std::string>& subsets,
+                             const std::set<std::string>& with_depth);
+// Writes one sample's letterboxed image, depth and model-space labels; returns those labels. The sample's
+// grasps are in the pixels of its image_size. Thread-safe across samples.
+std::vector<Grasp> prepare_sample(const NbmodSample& s, const SampleImages& images, const std::string& out_root,
+                                  ImageSize input_size);
+// Once prepare_sample has written every sample of scan (model_grasps[i] what it returned for scan.samples[i]):
+// the anchors and counts, split.json, objects.json, the drawings, and dataset.json last. `source` and `format`
+// go into dataset.json.
+PrepareResult finish_prepared_set(NbmodScan scan, const Split& split,
+                                  const std::vector<std::vector<Grasp>>& model_grasps, const std::string& source,
+                                  const std::string& format, const std::string& out_root,
+                                  const PrepareOptions& options);
 
 void write_dataset_info(const std::string& path, const DatasetInfo& info);
 DatasetInfo read_dataset_info(const std::string& path);

@@ -566,24 +566,35 @@ SynthScene render_scene(SynthSubset subset, int index, uint64_t seed) {
   return SceneBuilder(subset, rng, workspace).build();
 }
 
-SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOptions& options) {
-  namespace fs = std::filesystem;
-  struct Job {
-    SynthSubset subset;
-    int index;
-    std::string stem;
-  };
-  std::vector<Job> jobs;
+std::vector<SynthImage> synth_images(const SynthOptions& options) {
+  std::vector<SynthImage> images;
   const std::pair<SynthSubset, int> counts[] = {{SynthSubset::SingleSimple, options.sss},
                                                 {SynthSubset::SingleComplex, options.nss},
                                                 {SynthSubset::MultiObject, options.mos}};
   for (const auto& [subset, n] : counts) {
     if (n < 0) throw std::invalid_argument("synth: negative image count");
-    if (n == 0) continue;
-    for (const char* dir : {"img", "label"}) fs::create_directories(fs::path(root) / dir / synth_subset_folder(subset));
-    fs::create_directories(fs::path(root) / options.depth_dir / synth_subset_folder(subset));
-    for (int i = 0; i < n; ++i) jobs.push_back({subset, i, stem_for(static_cast<int>(jobs.size()))});
+    for (int i = 0; i < n; ++i) images.push_back({subset, i, stem_for(static_cast<int>(images.size()))});
   }
+  return images;
+}
+
+XmlLabels synth_labels(const SynthScene& scene, const std::string& stem) {
+  XmlLabels labels;
+  labels.filename = stem;
+  labels.size = {kSynthWidth, kSynthHeight};
+  labels.grasps = scene.grasps();
+  labels.centre_offsets = scene.centre_offsets();
+  for (size_t f = 0; f < scene.fruits.size(); ++f)  // each label's fruit, in the order of scene.grasps()
+    labels.object_ids.insert(labels.object_ids.end(), scene.fruits[f].grasps.size(), static_cast<int>(f));
+  return labels;
+}
+
+SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOptions& options) {
+  namespace fs = std::filesystem;
+  const std::vector<SynthImage> jobs = synth_images(options);
+  for (const SynthImage& job : jobs)
+    for (const std::string& dir : {std::string("img"), std::string("label"), options.depth_dir})
+      fs::create_directories(fs::path(root) / dir / synth_subset_folder(job.subset));
   struct Stats {
     int fruits = 0, grasps = 0;
     double w = 0, h = 0;
@@ -596,7 +607,7 @@ SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOption
 #pragma omp parallel for schedule(dynamic) num_threads(threads)
   for (size_t j = 0; j < jobs.size(); ++j) {
     try {
-      const Job& job = jobs[j];
+      const SynthImage& job = jobs[j];
       const SynthScene scene = render_scene(job.subset, job.index, options.seed);
       const fs::path sub = synth_subset_folder(job.subset);
       cv::Mat bgr;
@@ -604,13 +615,7 @@ SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOption
       write_image((fs::path(root) / "img" / sub / (job.stem + ".png")).string(), bgr);
       const std::string depth_stem = job.stem.substr(0, job.stem.size() - 1) + options.depth_suffix;
       write_image((fs::path(root) / options.depth_dir / sub / (depth_stem + ".png")).string(), scene.depth);
-      XmlLabels labels;
-      labels.filename = job.stem;
-      labels.size = {kSynthWidth, kSynthHeight};
-      labels.grasps = scene.grasps();
-      labels.centre_offsets = scene.centre_offsets();
-      for (size_t f = 0; f < scene.fruits.size(); ++f)  // each label's fruit, in the order of scene.grasps()
-        labels.object_ids.insert(labels.object_ids.end(), scene.fruits[f].grasps.size(), static_cast<int>(f));
+      const XmlLabels labels = synth_labels(scene, job.stem);
       write_xml_labels((fs::path(root) / "label" / sub / (job.stem + ".xml")).string(), labels);
       Stats& s = stats[j];
       s.fruits = static_cast<int>(scene.fruits.size());

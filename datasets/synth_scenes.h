@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "datasets/fruit_shapes.h"
+#include "datasets/label_io.h"
 #include "ragrasp/core/grasp.h"
 #include "ragrasp/core/grasp_pose.h"
 
@@ -69,12 +70,26 @@ struct SynthSummary {
   double mean_w = 0, mean_h = 0;  // raw-image pixels (x 0.65 for the 416 model input)
 };
 
+// One image of a generated set: the scene it shows and its file stem.
+struct SynthImage {
+  SynthSubset subset;
+  int index;  // within its subset: render_scene(subset, index, seed)
+  std::string stem;
+};
+
+// The images that options ask for, in file order. Stems number them across subsets, six digits and 'r':
+// single-simple 000000r.., then single-complex, then multi-object. Throws std::invalid_argument for a
+// negative count.
+std::vector<SynthImage> synth_images(const SynthOptions& options);
+
+// The label file of a rendered scene: its grasps (raw pixels, fruit by fruit), their centre offsets and, as
+// each grasp's object id, the index of its fruit in SynthScene::fruits.
+XmlLabels synth_labels(const SynthScene& scene, const std::string& stem);
+
 // Writes the NBMOD layout under root: img/<subset>/<stem>.png (8-bit RGB), the depth images (16-bit
-// millimetres) and label/<subset>/<stem>.xml (roLabelImg, radians, raw pixels, each grasp's centre offset
-// and, as its object id, the index of its fruit in SynthScene::fruits). Stems number the images across subsets,
-// six digits and 'r': single-simple 000000r.., then single-complex, then multi-object. The files do not depend on
-// the number of threads. Throws std::runtime_error when a file cannot be written.
-// <root>/camera.yaml, written once with save_camera, is the camera of every depth image (SynthScene::camera).
+// millimetres) and label/<subset>/<stem>.xml (roLabelImg, radians: synth_labels), stems as synth_images
+// gives them. The files do not depend on the number of threads. Throws std::runtime_error when a file cannot be
+// written. <root>/camera.yaml, written once with save_camera, is the camera of every depth image (SynthScene::camera).
 SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOptions& options);
 
 }  // namespace ragrasp

@@ -14,7 +14,7 @@
 #include <ostream>
 
 #include "datasets/prepare.h"
-#include "datasets/synth_scenes.h"
+#include "datasets/synthetic_set.h"
 #include "ragrasp/core/files.h"
 
 namespace ragrasp {
@@ -47,8 +47,7 @@ bool is_prepared(const fs::path& dir) { return fs::is_regular_file(dir / "datase
 bool is_raw(const fs::path& dir) { return fs::is_directory(dir / "img") && fs::is_directory(dir / "label"); }
 
 // DIR/prepared-<size>, made from the raw tree in DIR unless an earlier run finished it.
-std::string prepared_from_raw(const fs::path& raw, ImageSize input_size, std::size_t test_per_subset,
-                              std::ostream& log) {
+std::string prepared_from_raw(const fs::path& raw, ImageSize input_size, std::ostream& log) {
   const fs::path out = raw / fmt::format("prepared-{}", input_size_name(input_size));
   const PreparationLock lock(out.string() + ".lock");
   if (is_prepared(out)) {
@@ -58,41 +57,54 @@ std::string prepared_from_raw(const fs::path& raw, ImageSize input_size, std::si
   log << fmt::format("data: preparing {} at {} px into {}\n", raw.string(), input_size_name(input_size), out.string());
   PrepareOptions options;
   options.input_size = input_size;
-  options.test_per_subset = test_per_subset;
   const PrepareResult result = prepare_dataset(raw.string(), out.string(), options);
   log << "bad data: " << result.report.format();
   return out.string();
 }
 
-// The synthetic tree, generated unless its record says that these very images are already there.
-void ensure_synthetic(const SyntheticDefault& s, std::ostream& log) {
-  const fs::path record = fs::path(s.root) / "synthetic.json";
-  const PreparationLock lock(fs::path(s.root).string() + ".lock");
+// DIR/prepared-<size> of the built-in scenes, rendered straight into it unless an earlier run finished it.
+// The record DIR/synthetic.json says which scenes DIR holds; other counts or another seed clear DIR first,
+// so that no set of other scenes is mistaken for these.
+std::string prepared_synthetic(const SyntheticDefault& s, ImageSize input_size, std::ostream& log) {
+  const fs::path root(s.root);
+  const fs::path out = root / fmt::format("prepared-{}", input_size_name(input_size));
+  const PreparationLock lock(root.string() + ".lock");
+  const fs::path record = root / "synthetic.json";
   const nlohmann::json wanted = {{"seed", s.seed}, {"sss", s.sss_images}, {"nss", s.nss_images}};
+  bool same_scenes = false;
   if (fs::is_regular_file(record)) {
     std::ifstream in(record);
-    if (nlohmann::json::parse(in, nullptr, false) == wanted) return;
+    same_scenes = nlohmann::json::parse(in, nullptr, false) == wanted;
   }
-  log << fmt::format("data: generating {} SSS + {} NSS synthetic NBMOD scenes into {}\n", s.sss_images, s.nss_images,
-                     s.root);
-  // Scenes of an older generation (other counts) would mix with the new ones.
-  fs::remove_all(s.root);
-  SynthOptions options;
-  options.seed = s.seed;
-  options.sss = s.sss_images;
-  options.nss = s.nss_images;
-  generate_synthetic_nbmod(s.root, options);
-  write_file_atomically(record.string(), wanted.dump() + "\n");
+  if (same_scenes && is_prepared(out)) {
+    log << fmt::format("data: {} (prepared earlier)\n", out.string());
+    return out.string();
+  }
+  if (!same_scenes) {
+    fs::remove_all(root);
+    fs::create_directories(root);
+    write_file_atomically(record.string(), wanted.dump() + "\n");
+  }
+  fs::remove_all(out);  // what a killed run left
+  log << fmt::format("data: generating {} SSS + {} NSS synthetic NBMOD scenes at {} px into {}\n", s.sss_images,
+                     s.nss_images, input_size_name(input_size), out.string());
+  SynthOptions synth;
+  synth.seed = s.seed;
+  synth.sss = s.sss_images;
+  synth.nss = s.nss_images;
+  PrepareOptions options;
+  options.input_size = input_size;
+  options.test_per_subset = s.test_per_subset;
+  const PrepareResult result = prepare_synthetic(synth, out.string(), options);
+  log << "bad data: " << result.report.format();
+  return out.string();
 }
 
 }  // namespace
 
 std::string resolve_training_data(const std::string& data, ImageSize input_size, std::ostream& log,
                                   const SyntheticDefault& synthetic) {
-  if (data.empty()) {
-    ensure_synthetic(synthetic, log);
-    return prepared_from_raw(synthetic.root, input_size, synthetic.test_per_subset, log);
-  }
+  if (data.empty()) return prepared_synthetic(synthetic, input_size, log);
   const fs::path dir(data);
   if (is_prepared(dir)) {
     const DatasetInfo info = read_dataset_info((dir / "dataset.json").string());
@@ -103,7 +115,7 @@ std::string resolve_training_data(const std::string& data, ImageSize input_size,
           data, input_size_name(info.input_size), input_size_name(input_size), input_size_name(info.input_size)));
     return data;
   }
-  if (is_raw(dir)) return prepared_from_raw(dir, input_size, PrepareOptions{}.test_per_subset, log);
+  if (is_raw(dir)) return prepared_from_raw(dir, input_size, log);
   throw std::runtime_error(
       fmt::format("{}: neither a prepared set (dataset.json) nor a raw NBMOD tree (img/ and label/)", data));
 }

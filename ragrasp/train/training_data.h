@@ -1,7 +1,8 @@
 #pragma once
 // Where `ragrasp train --data DIR` finds its prepared set: DIR itself when it is one (dataset.json), a
 // raw NBMOD tree (img/ and label/) prepared once into DIR/prepared-<size> and reused after, or, without
-// --data, the built-in default: synthetic NBMOD scenes generated into data/synthetic and prepared there.
+// --data, the built-in default: synthetic NBMOD scenes rendered straight into data/synthetic/prepared-<size>
+// (datasets/synthetic_set.h; `ragrasp synth` writes them as a raw tree).
 #include <cstddef>
 #include <iosfwd>
 #include <string>

@@ -1,7 +1,10 @@
-// The built-in data of `ragrasp train` without --data: synthetic scenes generated with each subset's own
-// count, prepared once, reused while the counts stay, made anew when they change.
+// The built-in data of `ragrasp train` without --data: synthetic scenes with each subset's own count, rendered
+// into a prepared set once per input size, reused while the counts stay, made anew when they change.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -16,6 +19,11 @@ namespace ragrasp {
 namespace {
 
 using test::files_in;
+
+std::string file_text(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
 
 using Counts = std::pair<std::size_t, std::size_t>;  // training and test images
 
@@ -43,9 +51,11 @@ TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
   std::ostringstream first;
   const std::string prepared = resolve_training_data("", square_input(64), first, synthetic);
   EXPECT_EQ(prepared, dir / "synthetic/prepared-64");
-  EXPECT_NE(first.str().find("generating 3 SSS + 5 NSS"), std::string::npos) << first.str();
-  EXPECT_EQ(files_in(dir / "synthetic/img/single-simple"), 3u);
-  EXPECT_EQ(files_in(dir / "synthetic/img/single-complex"), 5u);
+  EXPECT_NE(first.str().find("generating 3 SSS + 5 NSS synthetic NBMOD scenes at 64 px"), std::string::npos)
+      << first.str();
+  EXPECT_EQ(files_in(dir / "synthetic/prepared-64/images/single-simple"), 3u);
+  EXPECT_EQ(files_in(dir / "synthetic/prepared-64/images/single-complex"), 5u);
+  EXPECT_FALSE(std::filesystem::exists(dir / "synthetic/img"));  // no raw tree between
   // (train, test): 3 SSS = 1 test + 1 validation + 1 train, 5 NSS = 1 test + 1 validation + 3 train.
   EXPECT_EQ(counts(prepared, "single-simple"), Counts(1, 1));
   EXPECT_EQ(counts(prepared, "single-complex"), Counts(3, 1));
@@ -55,12 +65,29 @@ TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
   EXPECT_EQ(again.str().find("generating"), std::string::npos) << again.str();
   EXPECT_NE(again.str().find("prepared earlier"), std::string::npos) << again.str();
 
-  // Other counts: the old scenes go, so that they cannot mix with the new ones.
+  // Another input size: the same scenes, rendered again at that size beside the first set.
+  std::ostringstream other_size;
+  const std::string wide = resolve_training_data("", ImageSize{96, 64}, other_size, synthetic);
+  EXPECT_EQ(wide, dir / "synthetic/prepared-96x64");
+  EXPECT_NE(other_size.str().find("generating 3 SSS + 5 NSS synthetic NBMOD scenes at 96x64 px"), std::string::npos)
+      << other_size.str();
+  EXPECT_EQ(file_text(prepared + "/split.json"), file_text(wide + "/split.json"));
+  EXPECT_TRUE(std::filesystem::is_regular_file(prepared + "/dataset.json"));
+
+  // Other counts: the old scenes go, every size of them, so that they cannot mix with the new ones.
   synthetic.nss_images = 4;
   std::ostringstream changed;
   EXPECT_EQ(resolve_training_data("", square_input(64), changed, synthetic), prepared);
   EXPECT_NE(changed.str().find("generating 3 SSS + 4 NSS"), std::string::npos) << changed.str();
-  EXPECT_EQ(files_in(dir / "synthetic/img/single-complex"), 4u);
+  EXPECT_EQ(files_in(dir / "synthetic/prepared-64/images/single-complex"), 4u);
+  EXPECT_EQ(counts(prepared, "single-complex"), Counts(2, 1));
+  EXPECT_FALSE(std::filesystem::exists(wide));
+
+  // A set that a killed run left without its dataset.json is made again.
+  std::filesystem::remove(prepared + "/dataset.json");
+  std::ostringstream resumed;
+  EXPECT_EQ(resolve_training_data("", square_input(64), resumed, synthetic), prepared);
+  EXPECT_NE(resumed.str().find("generating 3 SSS + 4 NSS"), std::string::npos) << resumed.str();
   EXPECT_EQ(counts(prepared, "single-complex"), Counts(2, 1));
 }
 
@@ -88,7 +115,7 @@ TEST(TrainingData, ProcessesResolvingAtOnceMakeTheSetOnce) {
     generated += logs[r].str().find("generating") != std::string::npos;
   }
   EXPECT_EQ(generated, 1);
-  EXPECT_EQ(files_in(dir / "synthetic/img/single-complex"), 6u);
+  EXPECT_EQ(files_in(dir / "synthetic/prepared-64/images/single-complex"), 6u);
   EXPECT_EQ(counts(results[0], "single-complex"), Counts(4, 1));
 }
 

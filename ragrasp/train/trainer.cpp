@@ -407,7 +407,8 @@ class TrainingRun {
     net_->to(settings_.device);
     if (DataParallel* parallel = step_->data_parallel())
       parallel->broadcast_weights(net_, "sharing best.ckpt's weights");
-    const TestScore score = test_score(evaluate(net_, test_));
+    // Chosen at the last epoch, best.ckpt holds last.ckpt's weights: scoring them again would give the same.
+    const TestScore score = best_epoch_ == done_ ? last : test_score(evaluate(net_, test_));
     RunResults r;
     r.model = config_.model.name;
     r.run_dir = dir_;

@@ -7,17 +7,18 @@
 # - which makes bf16 autocast and no dropout usable from the first step: more steps in the time;
 # - a warm-up and a cosine decay from 3e-4, clipped gradients, lambda_reg 1;
 # - lambda_neg 10: the negatives that matter (a bin whose grasps an obstacle blocks, a distractor's cell) are
-#   a few of the grid's 108 and their mean weighs them little against the ~3 positives;
+#   a few of the grid's 144 and their mean weighs them little against the ~3 positives;
 # - an anchor holding several labels learns, at each step, the one its prediction is nearest to (any of them is
 #   right for the metric), not the last in file order: less than half the offset loss;
 # - the test scores and best.ckpt use a moving average of the weights;
-# - 192 px rather than 128 (grasps 8.8 px high instead of 5.9), on the built-in data's 3 cluttered scenes
-#   for each plain one (ragrasp/train/training_data.h): better boxes at strict thresholds;
+# - the scenes at their own 4:3 shape, 256 x 192 (scale 0.4, no letterbox padding; grasps 11.8 px high
+#   instead of 5.9 at 128 px), on the built-in data's 3 cluttered scenes for each plain one
+#   (ragrasp/train/training_data.h): 90 % on unseen scenes where 192 x 192 gave 87 (experiments/results/input-shape/);
 # - 2 epochs of 4,750 distinct scenes rather than 7 of 1,900: as accurate on unseen scenes in 0.71 of the
 #   steps (experiments/results/more-scenes/).
 base: ../ragt-3-3.yaml
 model:
-  input_size: 192   # a 6x6 grid at stride 32
+  input_size: [256, 192]   # width, height: an 8x6 grid at stride 32
   init: zero_residual
   dropout: 0
 train:

@@ -96,7 +96,7 @@ TEST(ModelZoo, QuickConfigIsRagt33WithTheMainJobsRecipe) {
   EXPECT_EQ(quick.model.architecture, paper.model.architecture);
   EXPECT_EQ(quick.model.anchors, 3);
   EXPECT_EQ(quick.model.head, paper.model.head);
-  EXPECT_EQ(quick.model.input_size, square_input(192));
+  EXPECT_EQ(quick.model.input_size, (ImageSize{256, 192}));  // the built-in scenes' 4:3, unpadded
   EXPECT_EQ(quick.train.assignment, LabelAssignment::kNearest);
   EXPECT_EQ(quick.train.schedule.decay, LrDecay::kCosine);
   EXPECT_GT(quick.train.schedule.warmup_steps, 0);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <set>
 #include <stdexcept>
 
 #include <omp.h>
@@ -592,9 +593,11 @@ XmlLabels synth_labels(const SynthScene& scene, const std::string& stem) {
 SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOptions& options) {
   namespace fs = std::filesystem;
   const std::vector<SynthImage> jobs = synth_images(options);
-  for (const SynthImage& job : jobs)
+  std::set<SynthSubset> subsets;
+  for (const SynthImage& job : jobs) subsets.insert(job.subset);
+  for (const SynthSubset subset : subsets)
     for (const std::string& dir : {std::string("img"), std::string("label"), options.depth_dir})
-      fs::create_directories(fs::path(root) / dir / synth_subset_folder(job.subset));
+      fs::create_directories(fs::path(root) / dir / synth_subset_folder(subset));
   struct Stats {
     int fruits = 0, grasps = 0;
     double w = 0, h = 0;

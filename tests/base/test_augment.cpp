@@ -375,10 +375,7 @@ TEST(Augment, ConfigValidationAndNames) {
       std::invalid_argument);
 }
 
-std::string file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using test::file_bytes;
 
 TEST(Augment, OfflineWritesTheEightfoldTrainingSetAndKeepsValidationAndTest) {
   test::TempDir raw("aug_raw"), prepared("aug_prepared"), augmented("aug_out"), again("aug_again");

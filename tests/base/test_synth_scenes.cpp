@@ -21,6 +21,7 @@
 #include "datasets/letterbox.h"
 #include "datasets/synth_scenes.h"
 #include "ragrasp/core/config.h"
+#include "tiny_nbmod_tree.h"
 
 namespace ragrasp {
 namespace {
@@ -82,10 +83,7 @@ class TempDir {
   fs::path path_;
 };
 
-std::string file_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using test::file_bytes;
 
 TEST(SynthScenes, TwentyFruitKindsRoundOnesFirst) {
   const auto& kinds = fruit_kinds();

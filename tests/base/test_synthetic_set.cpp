@@ -1,8 +1,6 @@
 // The built-in scenes rendered straight into a prepared set: every file the same as generating the raw tree
 // and preparing it.
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -16,11 +14,7 @@ namespace ragrasp {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string file_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using test::file_bytes;
 
 TEST(SyntheticSet, IsTheGeneratedTreePrepared) {
   const test::TempDir dir("synthetic_set");

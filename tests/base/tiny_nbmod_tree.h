@@ -40,6 +40,12 @@ inline std::size_t files_in(const std::string& dir) {
       std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator{}));
 }
 
+// A file's bytes ("" when it cannot be read).
+inline std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 inline void write_text(const std::string& path, const std::string& text) {
   std::filesystem::create_directories(std::filesystem::path(path).parent_path());
   std::ofstream(path, std::ios::binary) << text;

@@ -3,8 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -19,11 +17,6 @@ namespace ragrasp {
 namespace {
 
 using test::files_in;
-
-std::string file_text(const std::string& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 
 using Counts = std::pair<std::size_t, std::size_t>;  // training and test images
 
@@ -71,7 +64,7 @@ TEST(TrainingData, SyntheticDefaultHasEachSubsetsCountAndIsMadeOnce) {
   EXPECT_EQ(wide, dir / "synthetic/prepared-96x64");
   EXPECT_NE(other_size.str().find("generating 3 SSS + 5 NSS synthetic NBMOD scenes at 96x64 px"), std::string::npos)
       << other_size.str();
-  EXPECT_EQ(file_text(prepared + "/split.json"), file_text(wide + "/split.json"));
+  EXPECT_EQ(test::file_bytes(prepared + "/split.json"), test::file_bytes(wide + "/split.json"));
   EXPECT_TRUE(std::filesystem::is_regular_file(prepared + "/dataset.json"));
 
   // Other counts: the old scenes go, every size of them, so that they cannot mix with the new ones.

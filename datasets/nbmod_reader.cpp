@@ -131,6 +131,12 @@ std::string nbmod_subset_folder(const std::string& name_or_code) {
   return name_or_code;
 }
 
+std::vector<std::string> nbmod_subset_folders(const std::vector<std::string>& names_or_codes) {
+  std::vector<std::string> folders;
+  for (const std::string& s : names_or_codes) folders.push_back(nbmod_subset_folder(s));
+  return folders;
+}
+
 std::string subset_code(const std::string& folder) {
   for (std::size_t i = 0; i < nbmod_subsets().size(); ++i)
     if (folder == nbmod_subsets()[i]) return kSubsetCodes[i];

@@ -17,6 +17,8 @@ namespace ragrasp {
 const std::vector<std::string>& nbmod_subsets();
 // Maps the paper's codes SSS, NSS, MOS to folder names; any other name is returned unchanged.
 std::string nbmod_subset_folder(const std::string& name_or_code);
+// The same for each of a list, in its order.
+std::vector<std::string> nbmod_subset_folders(const std::vector<std::string>& names_or_codes);
 // The inverse: "single-simple" -> "SSS", "single-complex" -> "NSS", "multi-object" -> "MOS"; other names
 // unchanged.
 std::string subset_code(const std::string& folder);

@@ -115,8 +115,7 @@ PrepareResult prepare_dataset(const std::string& raw_root, const std::string& ou
   NbmodScan scan;
   if (format == GraspSetFormat::kNbmod) {
     NbmodReaderOptions scan_options;
-    scan_options.subsets.clear();
-    for (const std::string& s : options.subsets) scan_options.subsets.push_back(nbmod_subset_folder(s));
+    scan_options.subsets = nbmod_subset_folders(options.subsets);
     scan_options.depth_pattern = options.depth_pattern;
     scan_options.policy = options.policy;
     scan_options.threads = options.threads;
@@ -258,8 +257,6 @@ DatasetInfo read_dataset_info(const std::string& path) {
       throw std::runtime_error(fmt::format("{}: input_size and anchors must be positive", path));
     return info;
   } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(fmt::format("{}: not a dataset.json: {}", path, e.what()));
-  } catch (const std::invalid_argument& e) {
     throw std::runtime_error(fmt::format("{}: not a dataset.json: {}", path, e.what()));
   }
 }

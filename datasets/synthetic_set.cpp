@@ -23,8 +23,7 @@ std::string synthetic_source(const SynthOptions& synth) {
 
 PrepareResult prepare_synthetic(const SynthOptions& synth, const std::string& out_root, const PrepareOptions& options) {
   check_prepare_options(options);
-  std::vector<std::string> subsets;
-  for (const std::string& s : options.subsets) subsets.push_back(nbmod_subset_folder(s));
+  const std::vector<std::string> subsets = nbmod_subset_folders(options.subsets);
   // The subsets listed, in their order (stems are in file order within each), as a raw tree's scan lists them.
   const std::vector<SynthImage> all = synth_images(synth);
   std::vector<SynthImage> images;

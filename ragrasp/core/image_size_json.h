@@ -3,21 +3,19 @@
 // /model): one number for a square, else [width, height], as in a config.
 #include <nlohmann/json.hpp>
 
-#include <stdexcept>
 #include <vector>
 
 #include "ragrasp/core/image_size.h"
 
 namespace ragrasp {
 
-inline void to_json(nlohmann::json& j, const ImageSize& size) {
-  j = size.square() ? nlohmann::json(size.width) : nlohmann::json::array({size.width, size.height});
-}
-inline void to_json(nlohmann::ordered_json& j, const ImageSize& size) {
-  j = size.square() ? nlohmann::ordered_json(size.width) : nlohmann::ordered_json::array({size.width, size.height});
+template <typename Json>
+void to_json(Json& j, const ImageSize& size) {
+  j = size.square() ? Json(size.width) : Json::array({size.width, size.height});
 }
 
-// Throws nlohmann::json::exception on a value of another type, std::invalid_argument on a list not of two.
+// Throws nlohmann's json::exception on anything else (a type_error for a list not of two), as get<> does for
+// any other mismatch, so that a reader catches one kind of error.
 template <typename Json>
 void from_json(const Json& j, ImageSize& size) {
   if (!j.is_array()) {
@@ -26,7 +24,8 @@ void from_json(const Json& j, ImageSize& size) {
     return;
   }
   const auto sides = j.template get<std::vector<int>>();
-  if (sides.size() != 2) throw std::invalid_argument("an input size is one number or [width, height]");
+  if (sides.size() != 2)
+    throw nlohmann::detail::type_error::create(302, "an input size is one number or [width, height]", &j);
   size = {sides[0], sides[1]};
 }
 

@@ -160,8 +160,6 @@ ArchiveInfo parse_archive_info(const std::string& json, const std::string& path)
     }
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(fmt::format("{}: unreadable {} ({})", path, kArchiveInfoFile, e.what()));
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(fmt::format("{}: unreadable {} ({})", path, kArchiveInfoFile, e.what()));
   }
   return info;
 }

@@ -29,8 +29,6 @@ std::optional<BenchBest> read_bench_best(const std::string& path, const std::str
     }
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(fmt::format("{}: not a ragrasp bench file ({})", path, e.what()));
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(fmt::format("{}: not a ragrasp bench file ({})", path, e.what()));
   }
   if (!same_model(measured, model))
     throw std::runtime_error(fmt::format("{}: the bench of {}, not of {}", path, measured, model));

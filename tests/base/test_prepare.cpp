@@ -9,6 +9,7 @@
 #include <random>
 #include <set>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -254,6 +255,24 @@ TEST(Prepare, LoadPreparedReturnsSplitSamplesAndAnchors) {
   std::filesystem::remove(out / ("labels/single-simple/" + sss_test[0].stem + ".txt"));
   EXPECT_THROW(load_prepared(out.str()), std::runtime_error);
   EXPECT_THROW(load_prepared(out / "nothing-here"), std::runtime_error);
+}
+
+TEST(Prepare, DatasetJsonWithAnInputSizeOfThreeSidesIsRefusedByName) {
+  TempDir raw("prep_size_raw"), out("prep_size_out");
+  write_tree(raw.str());
+  prepare_dataset(raw.str(), out.str(), tiny_options());
+  const std::string path = out / "dataset.json";
+  nlohmann::json json = nlohmann::json::parse(test::file_bytes(path));
+  ASSERT_TRUE(json.contains("input_size"));
+  json["input_size"] = {256, 192, 3};
+  test::write_text(path, json.dump(2));
+  try {
+    read_dataset_info(path);
+    FAIL() << "an input size of three sides was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": not a dataset.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("one number or [width, height]"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Split, Mt19937_64IsTheStandardEngine) {

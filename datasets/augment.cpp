@@ -107,13 +107,6 @@ void create_folder(const fs::path& dir) {
 
 }  // namespace
 
-const std::vector<Transform>& all_transforms() {
-  static const std::vector<Transform> all = {Transform::rot90,         Transform::rot180, Transform::rot270,
-                                             Transform::hflip,         Transform::vflip,  Transform::pca_lighting,
-                                             Transform::gaussian_noise};
-  return all;
-}
-
 bool is_geometric(Transform t) { return t != Transform::pca_lighting && t != Transform::gaussian_noise; }
 
 double quarter_turn_fit(ImageSize size) {
@@ -190,6 +183,13 @@ cv::Mat gaussian_noise(const cv::Mat& image, std::mt19937_64& rng, double sigma)
   cv::Mat out;
   noisy.convertTo(out, image.type());
   return out;
+}
+
+AugmentConfig online_augmentation(const std::vector<Transform>& transforms) {
+  AugmentConfig config{AugmentMode::online};
+  config.steps.clear();
+  for (Transform t : transforms) config.steps.push_back({t, 1.0 / static_cast<double>(transforms.size() + 1)});
+  return config;
 }
 
 void validate(const AugmentConfig& config) {

@@ -20,23 +20,10 @@
 #include "datasets/split.h"
 #include "ragrasp/core/choices.h"
 #include "ragrasp/core/grasp.h"
+#include "ragrasp/core/transforms.h"
 
 namespace ragrasp {
 
-enum class Transform { rot90, rot180, rot270, hflip, vflip, pca_lighting, gaussian_noise };
-// The names are also the file-name suffixes of augment_offline.
-constexpr std::array<Choice<Transform>, 7> choice_names(Transform) {
-  return {{{Transform::rot90, "rot90"},
-           {Transform::rot180, "rot180"},
-           {Transform::rot270, "rot270"},
-           {Transform::hflip, "hflip"},
-           {Transform::vflip, "vflip"},
-           {Transform::pca_lighting, "pca"},
-           {Transform::gaussian_noise, "noise"}}};
-}
-
-// The authors' seven, in the order above.
-const std::vector<Transform>& all_transforms();
 bool is_geometric(Transform t);
 
 // The factor by which a quarter turn shrinks a W x H image to fit it back into W x H: 1 for a square.
@@ -85,6 +72,10 @@ struct AugmentConfig {
   double noise_sigma = 25.0;
   std::uint64_t seed = 42;  // augment_offline's per-image streams; online mode uses the caller's RNG
 };
+
+// Online augmentation whose views, the sample as it is and each of `transforms` (in their order), are equally
+// likely: for the authors' seven, the defaults above.
+AugmentConfig online_augmentation(const std::vector<Transform>& transforms);
 
 // Throws std::invalid_argument: probabilities outside [0, 1] or summing to more than 1, a repeated
 // transform, pca_std or noise_sigma negative.

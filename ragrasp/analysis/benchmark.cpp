@@ -114,9 +114,10 @@ class BenchData {
 
 // Decoding, online augmentation and conversion to a tensor, one image after another on this thread: what
 // a data worker does per image.
-double data_ms_per_image(const BenchData& data, const BenchOptions& o, ImageSize input_size) {
+double data_ms_per_image(const BenchData& data, const BenchOptions& o, const Config& config) {
+  const ImageSize input_size = config.model.input_size;
   const std::vector<PreparedSample> samples = data.samples(std::max(o.data_images, 1));
-  const AugmentConfig augment{AugmentMode::online};
+  const AugmentConfig augment = online_augmentation(config.train.transforms);
   torch::Tensor buffer = torch::empty({3, input_size.height, input_size.width});
   // One untimed pass warms the page cache, as a training epoch after the first would find it.
   for (const auto& s : samples) {
@@ -146,7 +147,7 @@ std::vector<double> training_step_ms(const Config& config, models::GraspNet& wei
   BatchOptions batch_options;
   batch_options.batch_size = o.train_batch;
   batch_options.shuffle = false;
-  batch_options.augment = AugmentConfig{AugmentMode::online};
+  batch_options.augment = online_augmentation(config.train.transforms);
   GraspBatches batches(data.samples(o.train_batch), batch_options);
   batches.start_epoch(1);
   Batch batch = *batches.next();
@@ -328,7 +329,7 @@ BenchReport run_benchmark(const Config& config, const std::string& weights, cons
   if (o.train_batch > 0 || o.data_images > 0) {
     const BenchData data(config, o, log);
     report.data = o.data.empty() ? "synthetic scenes" : data.root();
-    if (o.data_images > 0) report.data_ms_per_image = data_ms_per_image(data, o, size);
+    if (o.data_images > 0) report.data_ms_per_image = data_ms_per_image(data, o, config);
     if (o.train_batch > 0) {
       report.train_batch = o.train_batch;
       Config train_config = config;

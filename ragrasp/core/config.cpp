@@ -48,6 +48,7 @@ Check<double> in_unit_interval() {
 // cannot drift apart. A visitor V has:
 //   value(key, field, check, allowed)   a scalar; `check` and `allowed` are for the reader
 //   choice(key, field)                  an enum, by its names (ragrasp/core/choices.h)
+//   choices(key, field)                 a list of distinct values of an enum, by their names
 //   section(key, visit)                 a nested mapping, walked by visit(V&)
 //   kReads                              whether the walk fills the config (the reader) or reads it
 template <typename V>
@@ -89,6 +90,7 @@ void visit_train(V& v, TrainConfig& t) {
   });
   v.choice("assignment", t.assignment);
   v.choice("epoch_views", t.epoch_views);
+  v.choices("transforms", t.transforms);
   v.value("sync_batchnorm", t.sync_batchnorm, Check<bool>(), "");
   v.section("optimizer", [&](V& o) {
     o.value("lr", t.optimizer.lr, positive<double>(), "a positive learning rate");
@@ -140,6 +142,12 @@ class Writer {
   void choice(const std::string& key, const E& value) {
     out_ << YAML::Key << key << YAML::Value << name_of(value);
   }
+  template <typename E>
+  void choices(const std::string& key, const std::vector<E>& values) {
+    out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (const E& value : values) out_ << name_of(value);
+    out_ << YAML::EndSeq;
+  }
 
   void section(const std::string& key, const std::function<void(Writer&)>& visit) {
     out_ << YAML::Key << key << YAML::Value << YAML::BeginMap;
@@ -164,6 +172,10 @@ class KeyLister {
   }
   template <typename E>
   void choice(const std::string& key, const E&) {
+    keys_.push_back(prefix_ + key);
+  }
+  template <typename E>
+  void choices(const std::string& key, const std::vector<E>&) {
     keys_.push_back(prefix_ + key);
   }
   void section(const std::string& key, const std::function<void(KeyLister&)>& visit) {

@@ -18,6 +18,7 @@
 #include "ragrasp/core/image_size.h"
 #include "ragrasp/core/label_weighting.h"
 #include "ragrasp/core/lr_schedule.h"
+#include "ragrasp/core/transforms.h"
 
 namespace ragrasp {
 
@@ -168,6 +169,9 @@ struct TrainConfig {
   LabelWeighting label_weights;  // off unless the config turns it on
   LabelAssignment assignment = LabelAssignment::kLast;
   EpochViews epoch_views = EpochViews::kAll;  // with online augmentation
+  // The views of online augmentation besides the image as it is, each as likely as that: the authors' seven by
+  // default. Without rot90 and rot270 no view of a non-square input is letterboxed smaller (datasets/augment.h).
+  std::vector<Transform> transforms = all_transforms();
   // Data-parallel runs: BatchNorm normalises with the statistics of the whole global batch (reduced across the
   // ranks) instead of each rank's share.
   bool sync_batchnorm = false;

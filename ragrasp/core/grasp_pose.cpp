@@ -19,7 +19,7 @@ namespace ragrasp {
 namespace {
 
 using Vec3 = std::array<double, 3>;
-using Transform = std::array<double, 16>;
+using RigidTransform = std::array<double, 16>;
 
 // Below this many valid pixels the central square does not say where the object is.
 constexpr int kMinSquarePixels = 5;
@@ -102,20 +102,20 @@ double unit_median(std::vector<double>& values) {
   return m - 0.5 + (values.size() / 2.0 - static_cast<double>(below)) / static_cast<double>(at);
 }
 
-Vec3 rotate(const Transform& t, const Vec3& v) {
+Vec3 rotate(const RigidTransform& t, const Vec3& v) {
   Vec3 out{};
   for (int r = 0; r < 3; ++r) out[r] = t[4 * r] * v[0] + t[4 * r + 1] * v[1] + t[4 * r + 2] * v[2];
   return out;
 }
 
-Vec3 transform_point(const Transform& t, const Vec3& p) {
+Vec3 transform_point(const RigidTransform& t, const Vec3& p) {
   Vec3 out = rotate(t, p);
   for (int r = 0; r < 3; ++r) out[r] += t[4 * r + 3];
   return out;
 }
 
 // What is wrong with a camera-to-robot transform, or "" when nothing is.
-std::string transform_problem(const Transform& t) {
+std::string transform_problem(const RigidTransform& t) {
   if (t[12] != 0 || t[13] != 0 || t[14] != 0 || t[15] != 1)
     return fmt::format("has the last row {} {} {} {}: a rigid transform's is 0 0 0 1", t[12], t[13], t[14], t[15]);
   for (int i = 0; i < 3; ++i)
@@ -156,7 +156,7 @@ Camera camera_of(const YAML::Node& root, const std::string& origin) {
     if (!value) top.fail(key, "is missing: every camera file gives fx, fy, cx and cy");
   camera.fx = *fx, camera.fy = *fy, camera.cx = *cx, camera.cy = *cy;
   if (transform) {
-    Transform t{};
+    RigidTransform t{};
     std::copy(transform->begin(), transform->end(), t.begin());
     const std::string problem = transform_problem(t);
     if (!problem.empty()) top.fail("camera_to_robot", problem);
@@ -222,7 +222,7 @@ GraspPose grasp_pose(const Grasp& grasp_in_image, const cv::Mat& depth, const Ca
   pose.closing_axis_camera = {ax / norm, ay / norm, 0};
   pose.rotation_deg = wrap_180(std::atan2(ay, ax) * 180 / kPi);
   if (camera.camera_to_robot) {
-    const Transform& t = *camera.camera_to_robot;
+    const RigidTransform& t = *camera.camera_to_robot;
     pose.centre_robot = transform_point(t, pose.centre_camera);
     pose.closing_axis_robot = rotate(t, pose.closing_axis_camera);
     pose.approach_axis_robot = rotate(t, {0, 0, 1});

@@ -2,6 +2,7 @@
 // Reading a YAML mapping key by key with errors that name the file and the key (the config reader's,
 // ragrasp/core/config.h, and camera.yaml's, ragrasp/core/grasp_pose.h). Every error is a ConfigError
 // "<file>: key '<dotted.key>' <problem>"; a key that no reader asked for is an unknown key.
+#include <algorithm>
 #include <functional>
 #include <optional>
 #include <set>
@@ -76,6 +77,27 @@ class Section {
     this->value<std::string>(
         key, name, [](const std::string& n) { return is_choice<E>(n); }, choice_list<E>());
     value = parse_choice<E>(name, key);
+  }
+
+  // A list of distinct values of an enum, by their names ([] is allowed: none).
+  template <typename E>
+  void choices(const std::string& key, std::vector<E>& values) {
+    known_.insert(key);
+    const YAML::Node item = get(key);
+    if (!item.IsDefined()) return;
+    if (!item.IsSequence())
+      fail(path(key), "has the wrong type: expected a list, each entry one of " + choice_list<E>());
+    std::vector<E> read;
+    for (const YAML::Node& entry : item) {
+      const std::string name = entry.IsScalar() ? entry.Scalar() : std::string();
+      if (!is_choice<E>(name))
+        fail(path(key), fmt::format("holds '{}', which is not allowed: {}", name, choice_list<E>()));
+      const E value = parse_choice<E>(name, key);
+      if (std::find(read.begin(), read.end(), value) != read.end())
+        fail(path(key), fmt::format("holds '{}' twice", name));
+      read.push_back(value);
+    }
+    values = read;
   }
 
   // A nested mapping, read by visit; its unknown keys are reported when visit returns.

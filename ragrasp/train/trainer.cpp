@@ -125,7 +125,7 @@ class TrainingRun {
     options.batch_size = config_.train.batch_size;
     options.seed = config_.train.seed;
     options.workers = settings_.workers;
-    if (record_.augment) options.augment = AugmentConfig{AugmentMode::online};
+    if (record_.augment) options.augment = online_augmentation(config_.train.transforms);
     options.all_views = config_.train.epoch_views == EpochViews::kAll;
     if (group()) {
       options.shard = group()->rank();
@@ -240,10 +240,22 @@ class TrainingRun {
   // What an epoch is made of, for the run header and results.
   std::string epoch_contents() const {
     if (!record_.augment) return fmt::format("{} training images as stored, no online augmentation", train_.size());
+    if (config_.train.transforms.empty())
+      return fmt::format("{} training images as stored (train.transforms: [])", train_.size());
     if (batches_->views() > 1)
-      return fmt::format("{} training images x {} views: as stored and the authors' 7 transforms", train_.size(),
-                         batches_->views());
-    return fmt::format("{} training images, one view each drawn online", train_.size());
+      return fmt::format("{} training images x {} views: as stored and each of {}", train_.size(), batches_->views(),
+                         transform_names());
+    return fmt::format("{} training images, one view each drawn online: as stored or one of {}", train_.size(),
+                       transform_names());
+  }
+
+  // "the authors' 7 transforms", or those train.transforms lists instead.
+  std::string transform_names() const {
+    const std::vector<Transform>& listed = config_.train.transforms;
+    if (listed == all_transforms()) return "the authors' 7 transforms";
+    std::vector<std::string> names;
+    for (Transform t : listed) names.push_back(std::string(name_of(t)));
+    return fmt::format("{} (train.transforms)", fmt::join(names, ", "));
   }
 
   // The weights that are scored and saved as the run's result: the average when the config keeps one.

@@ -354,6 +354,27 @@ TEST(Augment, OnlineDrawsAtMostOneStepWithItsProbability) {
   EXPECT_EQ(cv::norm(augment_online(sample_of(scene), none, rng).image, scene.image, cv::NORM_INF), 0);
 }
 
+// The views of train.transforms: the image as it is and each listed transform, equally likely; the authors'
+// seven give the defaults, the authors' 1/8 each.
+TEST(Augment, OnlineAugmentationMakesEveryViewEquallyLikely) {
+  const AugmentConfig authors = online_augmentation(all_transforms());
+  const AugmentConfig defaults;
+  ASSERT_EQ(authors.steps.size(), defaults.steps.size());
+  for (std::size_t i = 0; i < authors.steps.size(); ++i) {
+    EXPECT_EQ(authors.steps[i].transform, defaults.steps[i].transform);
+    EXPECT_EQ(authors.steps[i].probability, 0.125);
+  }
+  EXPECT_EQ(authors.mode, AugmentMode::online);
+  const AugmentConfig two = online_augmentation({Transform::vflip, Transform::pca_lighting});
+  ASSERT_EQ(two.steps.size(), 2u);
+  EXPECT_EQ(two.steps[0].transform, Transform::vflip);
+  EXPECT_EQ(two.steps[1].transform, Transform::pca_lighting);
+  EXPECT_DOUBLE_EQ(two.steps[0].probability, 1.0 / 3);
+  EXPECT_DOUBLE_EQ(two.steps[1].probability, 1.0 / 3);
+  EXPECT_NO_THROW(validate(two));
+  EXPECT_TRUE(online_augmentation({}).steps.empty());
+}
+
 TEST(Augment, ConfigValidationAndNames) {
   AugmentConfig too_much;
   too_much.steps = {{Transform::rot90, 0.6}, {Transform::hflip, 0.6}};

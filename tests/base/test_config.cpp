@@ -85,6 +85,29 @@ TEST_F(ConfigFiles, LabelWeightsAreOffByDefaultAndChecked) {
             std::string::npos);
 }
 
+TEST_F(ConfigFiles, TransformsAreTheAuthorsSevenByDefaultAndChecked) {
+  const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
+  EXPECT_EQ(plain.train.transforms, all_transforms());
+  const auto c = load_config(
+      write("t.yaml", "base: base.yaml\nmodel:\n  name: X\ntrain:\n  transforms: [noise, rot180, hflip]\n"));
+  EXPECT_EQ(c.train.transforms,
+            (std::vector<Transform>{Transform::gaussian_noise, Transform::rot180, Transform::hflip}));
+  EXPECT_EQ(load_config(write("r.yaml", config_to_yaml(c))).train.transforms, c.train.transforms);
+  const auto none = load_config(write("n.yaml", "base: base.yaml\nmodel:\n  name: X\ntrain:\n  transforms: []\n"));
+  EXPECT_TRUE(none.train.transforms.empty());
+  EXPECT_TRUE(load_config(write("nr.yaml", config_to_yaml(none))).train.transforms.empty());
+  EXPECT_NE(error_of("u.yaml", "model:\n  name: X\ntrain:\n  transforms: [hflip, rot45]\n")
+                .find("u.yaml: key 'train.transforms' holds 'rot45', which is not allowed: rot90, rot180, rot270, "
+                      "hflip, vflip, pca or noise"),
+            std::string::npos);
+  EXPECT_NE(error_of("d.yaml", "model:\n  name: X\ntrain:\n  transforms: [hflip, vflip, hflip]\n")
+                .find("d.yaml: key 'train.transforms' holds 'hflip' twice"),
+            std::string::npos);
+  EXPECT_NE(error_of("s.yaml", "model:\n  name: X\ntrain:\n  transforms: hflip\n")
+                .find("s.yaml: key 'train.transforms' has the wrong type: expected a list"),
+            std::string::npos);
+}
+
 TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecked) {
   const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
   EXPECT_EQ(plain.train.ema_decay, 0);

@@ -150,6 +150,33 @@ TEST(GraspBatches, AllViewsListEverySampleInEachOfItsEightViews) {
   EXPECT_EQ(one.items(), samples.size());
 }
 
+// train.transforms lists fewer: all views are then the image as it is and those, in their order.
+TEST(GraspBatches, AllViewsOfFewerTransformsAreTheImageAndThose) {
+  const auto samples = training_samples();
+  BatchOptions options = augmented(2, 4);
+  options.augment = online_augmentation({Transform::rot180, Transform::vflip});
+  options.all_views = true;
+  GraspBatches batches(samples, options);
+  ASSERT_EQ(batches.views(), 3);
+  EXPECT_EQ(batches.items(), 3 * samples.size());
+  std::map<std::size_t, std::vector<int>> views_of;
+  for (const Batch& b : epoch(batches, 1))
+    for (std::size_t j = 0; j < b.indices.size(); ++j) {
+      const PreparedSample& s = samples[b.indices[j]];
+      views_of[b.indices[j]].push_back(b.views[j]);
+      if (b.views[j] != 2) continue;
+      const cv::Mat stored = read_image(s.image_path);
+      cv::Mat flipped;
+      cv::flip(stored, flipped, 0);
+      EXPECT_TRUE(torch::equal(b.images[static_cast<int64_t>(j)], image_to_tensor(flipped))) << s.stem;
+    }
+  ASSERT_EQ(views_of.size(), samples.size());
+  for (auto& [index, views] : views_of) {
+    std::sort(views.begin(), views.end());
+    EXPECT_EQ(views, (std::vector<int>{0, 1, 2})) << samples[index].stem;
+  }
+}
+
 // A batch at another size (train.progressive): each smaller pixel the mean of the block it covers, the labels'
 // centres and sizes scaled, angles, centre offsets and the rest as they were; the batch itself unchanged.
 TEST(GraspBatches, ResizedBatchAveragesPixelsAndScalesLabels) {

@@ -406,11 +406,12 @@ TEST(Trainer, HeaderAndResultsSayHowTheRunStartedAndWhatChoseItsCheckpoint) {
   std::ostringstream log;
   const TrainResult result = train_new_run(load_config(path), tiny_record(), quiet_settings(root, log));
   const std::string text = log.str();
-  for (const char* part : {"weights: from scratch (model.init authors), no ImageNet backbone",
-                           "epoch: 48 images (6 training images x 8 views: as stored and the authors' 7 transforms)",
-                           "AdamW beta (0.9, 0.999), weight decay 0.01",
-                           "best.ckpt is chosen on the validation images of the prepared split (2, a 5 % share)",
-                           "| validation NSS", "test (2 images): best.ckpt (epoch 1, chosen on validation)"})
+  for (const char* part :
+       {"weights: from scratch (model.init authors), no ImageNet backbone",
+        "epoch: 48 images (6 training images x 8 views: as stored and each of the authors' 7 transforms)",
+        "AdamW beta (0.9, 0.999), weight decay 0.01",
+        "best.ckpt is chosen on the validation images of the prepared split (2, a 5 % share)", "| validation NSS",
+        "test (2 images): best.ckpt (epoch 1, chosen on validation)"})
     EXPECT_NE(text.find(part), std::string::npos) << part << "\n" << text;
   const auto json = test::read_json_file(result.run_dir + "/results.json");
   EXPECT_EQ(json.at("weights_start"), "from scratch (model.init authors), no ImageNet backbone");
@@ -429,7 +430,7 @@ TEST(Trainer, ANonSquareInputRunsFromPrepareToDetection) {
   const std::string config = testing::tiny_config(root, 1);
   std::string yaml = test::read_file(config);
   yaml.replace(yaml.find("input_size: 64"), 14, "input_size: [128, 96]");
-  std::ofstream(config) << yaml;
+  std::ofstream(config) << yaml << "  transforms: [rot180, hflip]\n";  // no quarter turn: each view at full size
 
   const test::CliRun prepare =
       test::run_ragrasp("prepare '" + tiny.root + "/raw' '" + prepared + "' --input-size 128x96 --test-per-subset 2");
@@ -442,6 +443,9 @@ TEST(Trainer, ANonSquareInputRunsFromPrepareToDetection) {
       test::run_ragrasp("train '" + config + "' --data '" + prepared + "' --out '" + root + "/runs' --threads 2");
   ASSERT_EQ(train.code, 0) << train.output;
   EXPECT_NE(train.output.find("at 128x96 px"), std::string::npos) << train.output;
+  EXPECT_NE(train.output.find("one view each drawn online: as stored or one of rot180, hflip (train.transforms)"),
+            std::string::npos)
+      << train.output;
   ASSERT_TRUE(fs::is_directory(root + "/runs")) << train.output;
   const std::string run = fs::directory_iterator(root + "/runs")->path().string();  // the one run folder
   ASSERT_TRUE(fs::is_regular_file(run + "/best.ckpt")) << train.output;

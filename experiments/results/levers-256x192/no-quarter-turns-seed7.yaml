@@ -1,0 +1,3 @@
+base: no-quarter-turns.yaml
+train:
+  seed: 7

@@ -34,6 +34,15 @@ std::vector<Batch> epoch(GraspBatches& batches, int e) {
   return out;
 }
 
+// Each sample's views over an epoch's batches, sorted.
+std::map<std::size_t, std::vector<int>> views_by_sample(const std::vector<Batch>& batches) {
+  std::map<std::size_t, std::vector<int>> views;
+  for (const Batch& b : batches)
+    for (std::size_t j = 0; j < b.indices.size(); ++j) views[b.indices[j]].push_back(b.views.at(j));
+  for (auto& [index, v] : views) std::sort(v.begin(), v.end());
+  return views;
+}
+
 bool same_labels(const std::vector<Grasp>& a, const std::vector<Grasp>& b) {
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i)
@@ -113,13 +122,12 @@ TEST(GraspBatches, AllViewsListEverySampleInEachOfItsEightViews) {
   ASSERT_EQ(batches.views(), 8);
   EXPECT_EQ(batches.items(), 8 * samples.size());
   EXPECT_EQ(batches.batches(), (8 * samples.size() + 4) / 5);
-  std::map<std::size_t, std::vector<int>> views_of;
-  for (const Batch& b : epoch(batches, 2)) {
+  const std::vector<Batch> all = epoch(batches, 2);
+  for (const Batch& b : all) {
     ASSERT_EQ(b.views.size(), b.indices.size());
     for (std::size_t j = 0; j < b.indices.size(); ++j) {
       const PreparedSample& s = samples[b.indices[j]];
       const int view = b.views[j];
-      views_of[b.indices[j]].push_back(view);
       const cv::Mat stored = read_image(s.image_path);
       const auto image = b.images[static_cast<int64_t>(j)];
       if (view == 0) {
@@ -139,11 +147,10 @@ TEST(GraspBatches, AllViewsListEverySampleInEachOfItsEightViews) {
       if (!is_geometric(t)) EXPECT_FALSE(torch::equal(image, image_to_tensor(stored))) << s.stem << " " << name_of(t);
     }
   }
+  const auto views_of = views_by_sample(all);
   ASSERT_EQ(views_of.size(), samples.size());
-  for (auto& [index, views] : views_of) {
-    std::sort(views.begin(), views.end());
+  for (const auto& [index, views] : views_of)
     EXPECT_EQ(views, (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7})) << samples[index].stem;
-  }
   // One view per sample otherwise.
   GraspBatches one(samples, augmented(2, 5));
   EXPECT_EQ(one.views(), 1);
@@ -159,22 +166,19 @@ TEST(GraspBatches, AllViewsOfFewerTransformsAreTheImageAndThose) {
   GraspBatches batches(samples, options);
   ASSERT_EQ(batches.views(), 3);
   EXPECT_EQ(batches.items(), 3 * samples.size());
-  std::map<std::size_t, std::vector<int>> views_of;
-  for (const Batch& b : epoch(batches, 1))
+  const std::vector<Batch> all = epoch(batches, 1);
+  for (const Batch& b : all)
     for (std::size_t j = 0; j < b.indices.size(); ++j) {
       const PreparedSample& s = samples[b.indices[j]];
-      views_of[b.indices[j]].push_back(b.views[j]);
-      if (b.views[j] != 2) continue;
+      if (b.views.at(j) != 2) continue;
       const cv::Mat stored = read_image(s.image_path);
       cv::Mat flipped;
       cv::flip(stored, flipped, 0);
       EXPECT_TRUE(torch::equal(b.images[static_cast<int64_t>(j)], image_to_tensor(flipped))) << s.stem;
     }
+  const auto views_of = views_by_sample(all);
   ASSERT_EQ(views_of.size(), samples.size());
-  for (auto& [index, views] : views_of) {
-    std::sort(views.begin(), views.end());
-    EXPECT_EQ(views, (std::vector<int>{0, 1, 2})) << samples[index].stem;
-  }
+  for (const auto& [index, views] : views_of) EXPECT_EQ(views, (std::vector<int>{0, 1, 2})) << samples[index].stem;
 }
 
 // A batch at another size (train.progressive): each smaller pixel the mean of the block it covers, the labels'

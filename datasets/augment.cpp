@@ -185,10 +185,15 @@ cv::Mat gaussian_noise(const cv::Mat& image, std::mt19937_64& rng, double sigma)
   return out;
 }
 
+std::vector<AugmentStep> equally_likely_steps(const std::vector<Transform>& transforms) {
+  std::vector<AugmentStep> steps;
+  for (Transform t : transforms) steps.push_back({t, 1.0 / static_cast<double>(transforms.size() + 1)});
+  return steps;
+}
+
 AugmentConfig online_augmentation(const std::vector<Transform>& transforms) {
   AugmentConfig config{AugmentMode::online};
-  config.steps.clear();
-  for (Transform t : transforms) config.steps.push_back({t, 1.0 / static_cast<double>(transforms.size() + 1)});
+  config.steps = equally_likely_steps(transforms);
   return config;
 }
 

@@ -60,21 +60,21 @@ constexpr std::array<Choice<AugmentMode>, 2> choice_names(AugmentMode) {
   return {{{AugmentMode::offline, "offline"}, {AugmentMode::online, "online"}}};
 }
 
+// Each of `transforms` with probability 1 / (count + 1), so that it and the sample as it is are equally likely.
+std::vector<AugmentStep> equally_likely_steps(const std::vector<Transform>& transforms);
+
 struct AugmentConfig {
   AugmentMode mode = AugmentMode::offline;
   // Default: the authors' seven at 1/8 each, so that online mode draws from the same distribution as
   // sampling the offline 8x set (identity with the remaining 1/8).
-  std::vector<AugmentStep> steps = {{Transform::rot90, 0.125},         {Transform::rot180, 0.125},
-                                    {Transform::rot270, 0.125},        {Transform::hflip, 0.125},
-                                    {Transform::vflip, 0.125},         {Transform::pca_lighting, 0.125},
-                                    {Transform::gaussian_noise, 0.125}};
+  std::vector<AugmentStep> steps = equally_likely_steps(all_transforms());
   double pca_std = 0.08;
   double noise_sigma = 25.0;
   std::uint64_t seed = 42;  // augment_offline's per-image streams; online mode uses the caller's RNG
 };
 
 // Online augmentation whose views, the sample as it is and each of `transforms` (in their order), are equally
-// likely: for the authors' seven, the defaults above.
+// likely (equally_likely_steps): for the authors' seven, the defaults above.
 AugmentConfig online_augmentation(const std::vector<Transform>& transforms);
 
 // Throws std::invalid_argument: probabilities outside [0, 1] or summing to more than 1, a repeated

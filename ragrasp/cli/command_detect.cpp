@@ -63,7 +63,8 @@ void run(const DetectArgs& args) {
   const cv::Mat depth = args.depth.empty() ? cv::Mat() : read_image(args.depth, cv::IMREAD_UNCHANGED);
   if (!depth.empty()) check_depth_matches(depth, image.size(), args.depth);
 
-  Predictor predictor(load_config(args.config), args.weights, args.flags.options(args.weights));
+  const Config config = load_config(args.config);
+  Predictor predictor(config, args.weights, args.flags.options(args.weights, true, config.model));
   std::cout << fmt::format("weights: {} ({} tensors loaded, {} ignored) from {}\n", predictor.weights().kind,
                            predictor.weights().loaded, predictor.weights().ignored.size(), args.weights);
   std::cout << "inference: " << predictor.engine().description() << "\n";

@@ -35,7 +35,6 @@ struct EvaluateArgs {
   // Checkpoint mode: a run folder or a ragrasp checkpoint, on a prepared set.
   std::string checkpoint, data;
   std::string images = "test";
-  bool flip_average = false;
   // Multi-object mode: a checkpoint on the scenes of an NBMOD-layout root.
   std::string multi_object;
   NmsOptions nms;
@@ -219,9 +218,6 @@ void add_evaluate_command(CLI::App& app) {
                   "With --checkpoint --data: test (the set's test split) or all (every image: a cross-dataset score)")
       ->check(CLI::IsMember({"test", "all"}))
       ->capture_default_str();
-  cmd->add_flag("--flip-average", args->flip_average,
-                "With --checkpoint: average each image's raw output with those of its three flips (four passes "
-                "per image; ragrasp's test-time augmentation, not the paper's method)");
   cmd->add_option("--multi-object", args->multi_object,
                   "With --checkpoint: score its top 1-5 grasps after NMS per object on the multi-object scenes of "
                   "this NBMOD-layout root (img/multi-object, label/multi-object)");
@@ -238,10 +234,10 @@ void add_evaluate_command(CLI::App& app) {
                         {"--multi-object", args->multi_object}});
     if (!args->multi_object.empty()) {
       if (args->checkpoint.empty()) throw CLI::ValidationError("--multi-object needs --checkpoint");
-      if (!args->predictions.empty() || !args->data.empty() || args->flip_average)
+      if (!args->predictions.empty() || !args->data.empty() || args->flags.flip_average)
         throw CLI::ValidationError(
             "--multi-object reads its own scenes and scores the top grasps after NMS: give none of --predictions, "
-            "--data, --flip-average");
+            "--data, --flip-average, --no-flip-average");
       run_multi_object_mode(*args);
       return;
     }
@@ -250,7 +246,7 @@ void add_evaluate_command(CLI::App& app) {
       EvalOptions options;
       options.inference = args->flags.options(args->checkpoint);
       options.device = options.inference.device;
-      options.flip_average = args->flip_average;
+      options.flip_average = args->flags.flip_average;
       if (args->images == "all" && args->data.empty())
         throw CLI::ValidationError(
             "--images all needs --data (every image of a run's own set includes its training images)");
@@ -258,7 +254,7 @@ void add_evaluate_command(CLI::App& app) {
       const CheckpointEvaluation e = evaluate_checkpoint(args->checkpoint, args->data, options, whole_set);
       std::cout << "inference: " << e.engine << "\n";
       std::string notes;
-      nlohmann::ordered_json extra = {{"flip_average", args->flip_average}};
+      nlohmann::ordered_json extra = {{"flip_average", e.flip_average}};
       if (e.precision != Precision::kFloat32) {
         // The cost of the narrower numbers: the same images through the fp32 torchscript path.
         EvalOptions reference = options;
@@ -271,13 +267,14 @@ void add_evaluate_command(CLI::App& app) {
       }
       report(e.metric, *args,
              fmt::format("{} ({}, epoch {}) on {} of {}{}", e.checkpoint, e.model, e.epoch, e.images, e.data,
-                         args->flip_average ? ", each averaged with its three flips" : ""),
+                         e.flip_average ? ", each averaged with its three flips" : ""),
              notes, extra);
       return;
     }
     if (args->predictions.empty() || args->labels.empty())
       throw CLI::ValidationError("give --predictions and --labels");
-    if (args->flip_average) throw CLI::ValidationError("--flip-average runs a model: it needs --checkpoint");
+    if (args->flags.flip_average)
+      throw CLI::ValidationError("--flip-average and --no-flip-average run a model: they need --checkpoint");
     report_predictions(run_predictions_mode(*args), *args);
   });
 }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -17,6 +18,7 @@
 #include "ragrasp/deploy/torchscript_nms.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/weights.h"
+#include "ragrasp/ram/flip_average.h"
 #include "ragrasp/ram/registry.h"
 #include "ragrasp/runtime/device.h"
 
@@ -35,6 +37,7 @@ struct ExportArgs {
   bool no_check = false;
   std::string precision = "fp32";
   std::string calibrate;
+  std::optional<bool> flip_average;
 };
 
 // The archive, loaded back as a user would, against the eager model on two random images. An archive with NMS
@@ -51,7 +54,9 @@ double check_against_eager(const Config& config, const ArchiveInfo& info, const 
   torch::jit::Module loaded = load_archive(archive);
   loaded.eval();
   torch::InferenceMode guard;
-  torch::Tensor want = net->forward(images);
+  torch::Tensor want = info.flip_average ? flip_averaged_raw([&](const torch::Tensor& x) { return net->forward(x); },
+                                                             images, anchors.anchors)
+                                         : net->forward(images);
   if (info.decoded) want = decode(want, anchors);
   const torch::Tensor got = (info.selection ? loaded.attr("net").toModule() : loaded).forward({images}).toTensor();
   if (!got.sizes().equals(want.sizes()))
@@ -71,6 +76,7 @@ void run(const ExportArgs& args) {
   ExportOptions options;
   options.decode = args.decode;
   options.freeze = !args.no_freeze;
+  options.flip_average = args.flip_average.value_or(config.model.flip_average);
   if (args.nms) options.selection = args.grasps.options().nms;
   options.precision = parse_choice<Precision>(args.precision, "--precision");
   const bool int8 = options.precision == Precision::kInt8;
@@ -80,15 +86,16 @@ void run(const ExportArgs& args) {
     std::cout << "calibrating on " << options.calibration.source << "\n";
   }
   const ArchiveInfo info = export_archive(config, args.weights, args.out, options);
-  std::cout << fmt::format(
-      "export: {} ({}{}) -> {} ({:.1f} MB): forward(images [N, 3, {}, {}]) returns {}\n", info.model,
-      info.frozen ? "frozen, BatchNorm folded" : "weights as attributes", int8 ? ", int8" : "", args.out,
-      static_cast<double>(std::filesystem::file_size(args.out)) / 1e6, info.input_size.height, info.input_size.width,
-      info.selection ? fmt::format("[N, {}, 6] grasps after NMS (confidence, cx, cy, w, h, "
-                                   "theta_deg), rows of zeros after the last",
-                                   info.selection->max_grasps)
-      : info.decoded ? "[N, Hg*Wg*k, 6] boxes (confidence, cx, cy, w, h, theta_deg)"
-                     : "the raw head output [N, 6k, Hg, Wg]");
+  std::cout << fmt::format("export: {} ({}{}{}) -> {} ({:.1f} MB): forward(images [N, 3, {}, {}]) returns {}\n",
+                           info.model, info.frozen ? "frozen, BatchNorm folded" : "weights as attributes",
+                           int8 ? ", int8" : "", info.flip_average ? ", each image averaged with its three flips" : "",
+                           args.out, static_cast<double>(std::filesystem::file_size(args.out)) / 1e6,
+                           info.input_size.height, info.input_size.width,
+                           info.selection ? fmt::format("[N, {}, 6] grasps after NMS (confidence, cx, cy, w, h, "
+                                                        "theta_deg), rows of zeros after the last",
+                                                        info.selection->max_grasps)
+                           : info.decoded ? "[N, Hg*Wg*k, 6] boxes (confidence, cx, cy, w, h, theta_deg)"
+                                          : "the raw head output [N, 6k, Hg, Wg]");
   if (args.no_check) return;
   const double diff = check_against_eager(config, info, args.weights, args.out);
   if (int8) {
@@ -127,6 +134,7 @@ void add_export_command(CLI::App& app) {
       ->check(CLI::IsMember({"fp32", "int8"}))
       ->capture_default_str();
   cmd->add_option("--calibrate", args->calibrate, kCalibrateHelp);
+  add_flip_average_flags(cmd, args->flip_average);
   cmd->add_flag("--no-check", args->no_check, "Skip loading the archive back and comparing it with the eager model");
   cmd->callback([args] { run(*args); });
 }

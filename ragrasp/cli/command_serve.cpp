@@ -44,7 +44,8 @@ void run(ServeArgs args) {
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  Predictor predictor(load_config(args.config), args.weights, args.flags.options(args.weights));
+  const Config config = load_config(args.config);
+  Predictor predictor(config, args.weights, args.flags.options(args.weights, true, config.model));
   GraspServer server(predictor, args.server);
   const int port = server.bind();
   std::cout << fmt::format(

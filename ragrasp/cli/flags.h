@@ -79,6 +79,17 @@ struct DeviceFlags {
   }
 };
 
+// --flip-average / --no-flip-average into `flip_average`; neither: unset, the model's own (model.flip_average).
+inline void add_flip_average_flags(CLI::App* cmd, std::optional<bool>& flip_average) {
+  auto* on = cmd->add_flag_callback(
+      "--flip-average", [&flip_average] { flip_average = true; },
+      "Average each image's output with those of its three flips (four passes an image; ragrasp's, not the "
+      "paper's); default: the config's model.flip_average");
+  auto* off = cmd->add_flag_callback(
+      "--no-flip-average", [&flip_average] { flip_average = false; }, "One pass an image, whatever the config says");
+  on->excludes(off);
+}
+
 inline constexpr const char* kCalibrateHelp =
     "int8: calibrate on these images (a folder, or a prepared set's training images); default: the training "
     "images of the checkpoint's run";
@@ -88,10 +99,13 @@ struct InferenceFlags {
   std::string precision = "fp32";
   std::string channels_last = "auto";
   std::string calibrate;  // int8: a folder of images or a prepared set; empty: the run's training images
+  std::optional<bool> flip_average;
   DeviceFlags runtime;
 
-  // Registers the flags on `cmd`; with_path false leaves out --path (bench measures every path).
+  // Registers the flags on `cmd`; with_path false leaves out --path and the flip flags (bench measures every
+  // path, one pass an image).
   void add_to(CLI::App* cmd, bool with_path = true) {
+    if (with_path) add_flip_average_flags(cmd, flip_average);
     if (with_path)
       cmd->add_option("--path", path, "Inference path: " + choice_list<InferencePath>())->capture_default_str();
     runtime.add_to(cmd);
@@ -106,9 +120,11 @@ struct InferenceFlags {
 
   // Parses the flags (std::invalid_argument names a bad value) and sets torch's thread count. `weights` (a
   // checkpoint or run folder; empty: random weights) is what int8 calibrates for; without_calibration leaves
-  // the calibration for the caller to choose.
-  InferenceOptions options(const std::string& weights = "", bool with_calibration = true) const {
+  // the calibration for the caller to choose. Flip averaging: the flags', else `model`'s.
+  InferenceOptions options(const std::string& weights = "", bool with_calibration = true,
+                           const ModelConfig& model = {}) const {
     InferenceOptions o;
+    o.flip_average = flip_average.value_or(model.flip_average);
     o.path = parse_choice<InferencePath>(path, "inference path");
     o.device = runtime.apply();
     o.precision = parse_choice<Precision>(precision, "precision");

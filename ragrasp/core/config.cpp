@@ -63,6 +63,7 @@ void visit_model(V& v, ModelConfig& m) {
   v.value("dropout", m.dropout, in_unit_interval(), "in [0, 1)");
   v.value("pretrained", m.pretrained, Check<std::string>(), "");
   v.choice("init", m.init);
+  v.value("flip_average", m.flip_average, Check<bool>(), "");
   // The architecture decides which head keys there are; the reader has read it by now.
   if constexpr (V::kReads) m.head = head_defaults(m.architecture);
   v.section("head", [&](V& head) {

@@ -126,6 +126,10 @@ struct ModelConfig {
   double dropout = kAuthorsDropout;
   std::string pretrained;  // ImageNet MobileViT-S checkpoint for the backbone, optional
   Initialisation init = Initialisation::kAuthors;
+  // Predict each image as the mean of its four flips' outputs (ragrasp/ram/flip_average.h; docs/method.md §5.5):
+  // what the trainer's test scores, evaluate, detect, serve and export do unless told otherwise. Off, the
+  // paper's: one pass per image.
+  bool flip_average = false;
   std::map<std::string, int> head;  // architecture-specific widths: the keys of head_defaults(architecture)
 };
 

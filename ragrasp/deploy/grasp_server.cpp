@@ -141,6 +141,7 @@ std::string GraspServer::model_json() const {
                                     {"stride", a.stride},
                                     {"precision", name_of(predictor_.engine().options().precision)},
                                     {"device", predictor_.engine().device().str()},
+                                    {"flip_average", predictor_.engine().options().flip_average},
                                     {"inference", predictor_.engine().description()},
                                     {"weights", predictor_.weights().kind},
                                     {"batch_size", options_.batch_size},

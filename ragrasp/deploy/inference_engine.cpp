@@ -18,6 +18,7 @@
 #include "ragrasp/deploy/fused_attention.h"
 #include "ragrasp/deploy/int8_quantization.h"
 #include "ragrasp/deploy/torchscript_export.h"
+#include "ragrasp/ram/flip_average.h"
 #include "ragrasp/ram/registry.h"
 #include "ragrasp/runtime/device.h"
 #include "ragrasp/runtime/mixed_precision.h"
@@ -194,7 +195,9 @@ InferenceEngine::~InferenceEngine() = default;
 std::string InferenceEngine::description() const {
   std::string precision = name_of(options_.precision);
   if (!precision_fallback_.empty()) precision += " (" + precision_fallback_ + ")";
-  return fmt::format("{}; {}; {}; {} threads", what_, precision, options_.device.str(), torch::get_num_threads());
+  return fmt::format("{}{}; {}; {}; {} threads", what_,
+                     options_.flip_average ? "; each image averaged with its three flips (model.flip_average)" : "",
+                     precision, options_.device.str(), torch::get_num_threads());
 }
 
 torch::Tensor InferenceEngine::prepare_input(const torch::Tensor& images) const {
@@ -213,6 +216,12 @@ torch::Tensor InferenceEngine::prepare_input(const torch::Tensor& images) const 
 torch::Tensor InferenceEngine::raw(const torch::Tensor& images) {
   torch::InferenceMode guard;
   const DenormalsFlushed flushed(options_.path != InferencePath::kEager && options_.device.is_cpu());
+  if (!options_.flip_average) return single_pass(images);
+  return flip_averaged_raw([this](const torch::Tensor& x) { return single_pass(x); }, images.to(options_.device),
+                           anchors_.anchors);
+}
+
+torch::Tensor InferenceEngine::single_pass(const torch::Tensor& images) {
   const torch::Tensor x = prepare_input(images);
   torch::Tensor out;
   if (script_) {

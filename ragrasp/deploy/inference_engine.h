@@ -45,6 +45,9 @@ struct InferenceOptions {
   // -1: where it pays (on a GPU; on the CPU for eager-optimized and bf16, since the fp32 torchscript path's
   // oneDNN groups have a blocked layout of their own), 0: off, 1: on.
   int channels_last = -1;
+  // Each image's output is the mean of its four flips' (ragrasp/ram/flip_average.h), on every path: four
+  // passes per image, one batch of 4N.
+  bool flip_average = false;
 };
 
 class InferenceEngine {
@@ -59,7 +62,8 @@ class InferenceEngine {
   InferenceEngine& operator=(const InferenceEngine&) = delete;
 
   // The raw head output [N, 6k, Hg, Wg], float32 on the engine's device, of model-ready images [N, 3, S, S]
-  // (any device). The torchscript path takes S = the config's input size only.
+  // (any device), averaged over the flips with options().flip_average. The torchscript path takes S = the
+  // config's input size only.
   torch::Tensor raw(const torch::Tensor& images);
   // decode(raw(images)): [N, Hg*Wg*k, 6].
   torch::Tensor decoded(const torch::Tensor& images);
@@ -73,6 +77,7 @@ class InferenceEngine {
 
  private:
   torch::Tensor prepare_input(const torch::Tensor& images) const;
+  torch::Tensor single_pass(const torch::Tensor& images);
 
   InferenceOptions options_;
   AnchorConfig anchors_;

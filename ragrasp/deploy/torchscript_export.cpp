@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -21,6 +22,7 @@
 #include "ragrasp/deploy/tracing_guard.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/weights.h"
+#include "ragrasp/ram/flip_average.h"
 #include "ragrasp/ram/registry.h"
 
 namespace ragrasp {
@@ -76,6 +78,48 @@ torch::jit::Module trace_grasp_net(models::GraspNet& net, const AnchorConfig& an
   return self;
 }
 
+namespace {
+
+// `fn` traced on `example` into a module of its own named `name`, forward(input).
+torch::jit::Module traced_function(const std::string& name, const torch::Tensor& example,
+                                   const std::function<torch::Tensor(const torch::Tensor&)>& fn) {
+  auto cu = std::make_shared<torch::jit::CompilationUnit>();
+  torch::jit::Module m(c10::QualifiedName("__torch__.ragrasp." + name), cu, /*shouldMangle=*/true);
+  m.register_attribute("training", c10::BoolType::get(), false);
+  const std::shared_ptr<torch::jit::Graph> graph =
+      torch::jit::tracer::trace(
+          {example}, [&](torch::jit::Stack in) -> torch::jit::Stack { return {fn(in[0].toTensor())}; },
+          [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/true,
+          /*force_outplace=*/false, &m, {"input"})
+          .first->graph;
+  m.type()->addMethod(cu->create_function(c10::QualifiedName(*m.type()->name(), "forward"), graph));
+  return m;
+}
+
+}  // namespace
+
+torch::jit::Module with_flip_averaging(const torch::jit::Module& raw_net, const AnchorConfig& anchors) {
+  torch::NoGradGuard no_grad;
+  const int k = anchors.anchors;
+  // Traced at a batch of 2 (8 views), so that no size the tracer reads is the batch's.
+  torch::jit::Module views = traced_function(
+      "FlipViews", torch::zeros({2, 3, anchors.input_size.height, anchors.input_size.width}), flip_views);
+  torch::jit::Module average =
+      traced_function("FlipAverage", torch::zeros({8, 6 * k, anchors.grid_height(), anchors.grid_width()}),
+                      [k](const torch::Tensor& raw) { return average_flip_views(raw, k); });
+  torch::jit::Module m("__torch__.ragrasp.FlipAveragingGraspNet");
+  m.register_module("net", raw_net);
+  m.register_module("views", views);
+  m.register_module("average", average);
+  m.register_attribute("training", c10::BoolType::get(), false);
+  m.define(R"(
+def forward(self, images):
+    return self.average.forward(self.net.forward(self.views.forward(images)))
+)");
+  m.eval();
+  return m;
+}
+
 void rewrite_silu(const std::shared_ptr<torch::jit::Graph>& graph) {
   torch::jit::SubgraphRewriter rewriter;
   rewriter.RegisterRewritePattern(R"IR(
@@ -114,6 +158,7 @@ std::string archive_info_json(const ArchiveInfo& info) {
       {"precision", info.precision},
       {"calibration", info.calibration},
       {"int8_key", info.int8_key},
+      {"flip_average", info.flip_average},
       {"selection", info.selection ? nlohmann::ordered_json{{"max_grasps", info.selection->max_grasps},
                                                             {"min_confidence", info.selection->min_confidence},
                                                             {"nms_iou", info.selection->iou},
@@ -149,6 +194,7 @@ ArchiveInfo parse_archive_info(const std::string& json, const std::string& path)
     info.precision = j.value("precision", "fp32");
     info.calibration = j.value("calibration", "");
     info.int8_key = j.value("int8_key", "");
+    info.flip_average = j.value("flip_average", false);
     if (j.contains("selection") && !j["selection"].is_null()) {
       const auto& sel = j["selection"];
       NmsOptions nms;
@@ -215,17 +261,22 @@ ArchiveInfo export_archive(const Config& config, const std::string& weights, con
   const bool decode = options.decode || options.selection.has_value();
   ArchiveInfo info = archive_info_of(config.model.name, anchors);
   torch::jit::Module traced;
+  // Decoding is traced with the network unless something comes between the two (flips) or the network is
+  // not traced here (int8).
+  const bool decode_apart = decode && (int8 || options.flip_average);
   if (int8) {
     traced = quantise_int8(config.model, net, anchors, calibration_tensors(options.calibration, anchors.input_size));
     info.int8_key = int8_key(net, options.calibration.images);
     info.calibration = options.calibration.source;
     info.precision = "int8";
-    if (decode) traced = with_decoding(traced, anchors);
   } else {
-    traced = trace_grasp_net(net, anchors, decode);
+    traced = trace_grasp_net(net, anchors, decode && !decode_apart);
     if (options.freeze) traced = freeze_grasp_module(traced);
   }
+  if (options.flip_average) traced = with_flip_averaging(traced, anchors);
+  if (decode_apart) traced = with_decoding(traced, anchors);
   if (options.selection) traced = with_grasp_selection(traced, *options.selection);
+  info.flip_average = options.flip_average;
   info.decoded = decode;
   info.frozen = options.freeze || int8;
   info.selection = options.selection;

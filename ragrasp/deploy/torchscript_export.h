@@ -37,6 +37,9 @@ struct ArchiveInfo {
   std::string int8_key;            // int8: int8_key of the weights and images it was calibrated from
   // Set when forward returns the selected grasps [N, max_grasps, 6] (ragrasp/deploy/torchscript_nms.h).
   std::optional<NmsOptions> selection;
+  // forward runs each image with its three flips and averages the raw outputs before anything else
+  // (ragrasp/ram/flip_average.h): four passes an image.
+  bool flip_average = false;
 };
 inline constexpr const char* kArchiveInfoFile = "ragrasp.json";
 
@@ -44,6 +47,10 @@ inline constexpr const char* kArchiveInfoFile = "ragrasp.json";
 // module's forward(images) returns the raw head output, or with `decode` the decoded boxes. The net's
 // training mode and requires_grad flags are left as they were; its tensors are shared, not copied.
 torch::jit::Module trace_grasp_net(models::GraspNet& net, const AnchorConfig& anchors, bool decode);
+
+// A module whose forward(images) is raw_net's raw output averaged over each image's four flips: the views
+// (flip_views) as one batch of 4N through raw_net, then average_flip_views. Any batch size.
+torch::jit::Module with_flip_averaging(const torch::jit::Module& raw_net, const AnchorConfig& anchors);
 
 // torch::jit::freeze: the weights become constants, BatchNorms fold into the convolutions; then SiLU is
 // written as x * sigmoid(x) (rewrite_silu). The result serialises (torch::jit::optimize_for_inference's oneDNN
@@ -78,6 +85,7 @@ struct ExportOptions {
   bool freeze = true;   // false: weights stay attributes under the eager names, BatchNorms unfolded
   // forward returns each image's grasps after confidence filtering and rotated NMS (implies decode).
   std::optional<NmsOptions> selection;
+  bool flip_average = false;  // forward averages each image's output over its flips (model.flip_average)
   // int8: the graph quantised (ragrasp/deploy/int8_quantization.h) after calibration on `calibration`'s images
   // (always frozen). fp32 otherwise; fp16 / bf16 archives are not written (InferenceEngine casts at load).
   Precision precision = Precision::kFloat32;

@@ -46,9 +46,7 @@ std::vector<Detection> best_detections(const RawForward& forward, const std::vec
   torch::NoGradGuard no_grad;
   batches.start_epoch(0);
   while (auto batch = batches.next()) {
-    const torch::Tensor raw =
-        options.flip_average ? flip_averaged_raw(forward, batch->images, anchors.anchors) : forward(batch->images);
-    const torch::Tensor decoded = decode(raw, anchors).cpu();
+    const torch::Tensor decoded = decode(forward(batch->images), anchors).cpu();
     for (std::size_t i = 0; i < batch->indices.size(); ++i)
       out[batch->indices[i]] = select_detections(decoded[static_cast<int64_t>(i)], 1).front();
   }
@@ -58,8 +56,13 @@ std::vector<Detection> best_detections(const RawForward& forward, const std::vec
 std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
                                        const AnchorConfig& anchors, const EvalOptions& options) {
   net->eval();
-  return best_detections([&](const torch::Tensor& images) { return net->forward(images.to(options.device)); }, samples,
-                         anchors, options);
+  const RawForward single = [&](const torch::Tensor& images) { return net->forward(images.to(options.device)); };
+  if (!options.flip_average.value_or(false)) return best_detections(single, samples, anchors, options);
+  return best_detections(
+      [&](const torch::Tensor& images) {
+        return flip_averaged_raw(single, images.to(options.device), anchors.anchors);
+      },
+      samples, anchors, options);
 }
 
 namespace {
@@ -76,13 +79,6 @@ MetricAccumulator score(const std::vector<Detection>& best, const std::vector<Pr
 MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
                                  const AnchorConfig& anchors, const EvalOptions& options) {
   return score(best_detections(net, samples, anchors, options), samples);
-}
-
-MetricAccumulator evaluate_model(InferenceEngine& engine, const std::vector<PreparedSample>& samples,
-                                 const AnchorConfig& anchors, const EvalOptions& options) {
-  return score(
-      best_detections([&](const torch::Tensor& images) { return engine.raw(images); }, samples, anchors, options),
-      samples);
 }
 
 std::vector<std::string> write_detection_images(models::GraspNet& net, const std::vector<PreparedSample>& samples,
@@ -152,9 +148,11 @@ CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const s
   const AnchorConfig anchors = anchors_of_weights(config.model, out.checkpoint);
   InferenceOptions inference = options.inference;
   inference.device = options.device;
+  inference.flip_average = options.flip_average.value_or(config.model.flip_average);
   InferenceEngine engine(config.model, net, anchors, inference);
   out.engine = engine.description();
   out.precision = engine.options().precision;
+  out.flip_average = inference.flip_average;
   const std::vector<PreparedSample> images = whole_set ? set.all()
                                              : record  ? split_for_run(set, *record).test
                                                        : set.test;

@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,22 +24,23 @@ struct EvalOptions {
   // path. The functions that take a GraspNet run it eagerly, as the trainer does between epochs.
   InferenceOptions inference{};
   // Average each image's raw output with those of its three flips (ragrasp/ram/flip_average.h): four passes
-  // per image, ragrasp's test-time augmentation, not the paper's method.
-  bool flip_average = false;
+  // per image, ragrasp's test-time augmentation, not the paper's method. Unset: the functions that take a
+  // GraspNet run one pass, evaluate_checkpoint what the checkpoint's config says (model.flip_average).
+  std::optional<bool> flip_average;
 };
 
 // The raw head output [N, 6k, Hg, Wg] of a batch of model-ready images.
 using RawForward = std::function<torch::Tensor(const torch::Tensor& images)>;
 
-// The most confident grasp of each sample, in the samples' order (the model is put in eval mode).
+// The most confident grasp of each sample, in the samples' order (the model is put in eval mode). `forward`
+// is run as it is (an InferenceEngine averages over flips by its own options); `net`, flip-averaged when
+// options.flip_average says so.
 std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
                                        const AnchorConfig& anchors, const EvalOptions& options);
 std::vector<Detection> best_detections(const RawForward& forward, const std::vector<PreparedSample>& samples,
                                        const AnchorConfig& anchors, const EvalOptions& options);
 
 MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
-                                 const AnchorConfig& anchors, const EvalOptions& options);
-MetricAccumulator evaluate_model(InferenceEngine& engine, const std::vector<PreparedSample>& samples,
                                  const AnchorConfig& anchors, const EvalOptions& options);
 
 // Draws `count` samples spread over the list (every subset gets its share), the labels thin and grey, the
@@ -60,6 +62,7 @@ struct CheckpointEvaluation {
   MetricAccumulator metric;
   std::vector<Detection> best;                // each scored image's most confident grasp, in the order of the images
   Precision precision = Precision::kFloat32;  // what the engine ran in
+  bool flip_average = false;                  // whether each image was averaged with its flips
 };
 // The checkpoint a run folder (its best.ckpt) or a file names; throws std::runtime_error when there is none.
 std::string checkpoint_of_run(const std::string& run_or_file);

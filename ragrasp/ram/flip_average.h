@@ -16,9 +16,16 @@ namespace ragrasp {
 // the stride, as every model input here is. Each mapping is its own inverse, and the two commute.
 torch::Tensor unflip_raw(const torch::Tensor& raw, int anchors, bool horizontal, bool vertical);
 
-// The mean, over the images and their three flips, of the raw outputs in the images' frame: the four views run
-// as one batch of 4N through `forward` (a model in eval mode). Flipping the input flips the result:
-// flip_averaged_raw(f, flip(x)) = unflip_raw(flip_averaged_raw(f, x)) for either flip, whatever f is.
+// The four views of images [N, 3, H, W] as one batch [4N, 3, H, W]: as they are, flipped horizontally,
+// vertically, and both.
+torch::Tensor flip_views(const torch::Tensor& images);
+// The raw outputs [4N, 6k, Hg, Wg] of flip_views(images), each brought to the images' frame, averaged: [N, ...].
+// Every size but N is read from `raw_views`'s shape, none from N, so that a trace of it takes any batch.
+torch::Tensor average_flip_views(const torch::Tensor& raw_views, int anchors);
+
+// The mean, over the images and their three flips, of the raw outputs in the images' frame:
+// average_flip_views(forward(flip_views(images))), `forward` a model in eval mode. Flipping the input flips the
+// result: flip_averaged_raw(f, flip(x)) = unflip_raw(flip_averaged_raw(f, x)) for either flip, whatever f is.
 torch::Tensor flip_averaged_raw(const std::function<torch::Tensor(const torch::Tensor&)>& forward,
                                 const torch::Tensor& images, int anchors);
 

@@ -19,6 +19,13 @@ nlohmann::ordered_json score_json(const SweepResult& sss, const SweepResult& nss
       {"sss", sweep_json(sss)}, {"nss", sweep_json(nss)}, {"mean", sweep_json(mean)}, {"overall", sweep_json(overall)}};
 }
 
+nlohmann::ordered_json score_json(const TestScore& s) { return score_json(s.sss, s.nss, s.mean, s.overall); }
+
+TestScore score_from_json(const nlohmann::json& j) {
+  return TestScore{sweep_from_json(j.at("sss")), sweep_from_json(j.at("nss")), sweep_from_json(j.at("mean")),
+                   sweep_from_json(j.at("overall"))};
+}
+
 std::string percent(double fraction) { return fmt::format("{:.1f}", 100 * fraction); }
 
 }  // namespace
@@ -32,11 +39,16 @@ void write_results(const std::string& run_dir, const RunResults& r) {
   md += nbmod ? fmt::format("Test images: SSS {}, NSS {}; the most confident grasp of each.\n\n", r.sss.images,
                             r.nss.images)
               : fmt::format("Test images: {}; the most confident grasp of each.\n\n", r.overall.images);
+  if (r.single_pass)
+    md +=
+        "Each image averaged with its three flips (model.flip_average: four passes an image, ragrasp's "
+        "test-time augmentation, not the paper's); the row marked one pass is best.ckpt the paper's way.\n\n";
   for (const std::string& note : r.notes) md += "Note: " + note + "\n\n";
   md += "## Accuracy (angle <= 30 deg, IoU >= 0.25)\n\n";
   if (nbmod) {
     std::vector<ModelResults> rows = {{r.model, r.sss, r.nss}};  // best.ckpt: the run's result
     if (r.last) rows.push_back({fmt::format("{}, last.ckpt (epoch {})", r.model, r.epochs), r.last->sss, r.last->nss});
+    if (r.single_pass) rows.push_back({r.model + ", best.ckpt in one pass", r.single_pass->sss, r.single_pass->nss});
     md += accuracy_table_markdown(rows) + "\n";
     md += "## Angle sweep (IoU >= 0.25), best.ckpt\n\n" + angle_sweep_markdown(r.sss, r.nss) + "\n";
     md += "## IoU sweep (angle <= 30 deg), best.ckpt\n\n" + iou_sweep_markdown(r.sss, r.nss);
@@ -46,6 +58,9 @@ void write_results(const std::string& run_dir, const RunResults& r) {
     if (r.last)
       md += fmt::format("| last.ckpt (epoch {}) | {} | {} |\n", r.epochs, r.last->overall.images,
                         percent(r.last->overall.accuracy()));
+    if (r.single_pass)
+      md += fmt::format("| best.ckpt in one pass | {} | {} |\n", r.single_pass->overall.images,
+                        percent(r.single_pass->overall.accuracy()));
   }
   write_file_atomically((fs::path(run_dir) / "results.md").string(), md);
 
@@ -53,7 +68,9 @@ void write_results(const std::string& run_dir, const RunResults& r) {
       {"model", r.model},   {"run", r.run_dir},         {"checkpoint", r.checkpoint},      {"epoch", r.epoch},
       {"epochs", r.epochs}, {"selection", r.selection}, {"weights_start", r.weights_start}};
   json.update(score_json(r.sss, r.nss, r.mean, r.overall));
-  if (r.last) json["last"] = score_json(r.last->sss, r.last->nss, r.last->mean, r.last->overall);
+  if (r.last) json["last"] = score_json(*r.last);
+  json["flip_average"] = r.single_pass.has_value();
+  if (r.single_pass) json["single_pass"] = score_json(*r.single_pass);
   json["training"] = r.training;
   json["notes"] = r.notes;
   write_file_atomically((fs::path(run_dir) / "results.json").string(), json.dump(1) + "\n");
@@ -76,11 +93,8 @@ RunResults read_results(const std::string& run_dir) {
     r.nss = sweep_from_json(json.at("nss"));
     if (json.contains("mean")) r.mean = sweep_from_json(json.at("mean"));
     if (json.contains("overall")) r.overall = sweep_from_json(json.at("overall"));
-    if (json.contains("last")) {
-      const auto& l = json.at("last");
-      r.last = TestScore{sweep_from_json(l.at("sss")), sweep_from_json(l.at("nss")), sweep_from_json(l.at("mean")),
-                         sweep_from_json(l.at("overall"))};
-    }
+    if (json.contains("last")) r.last = score_from_json(json.at("last"));
+    if (json.contains("single_pass")) r.single_pass = score_from_json(json.at("single_pass"));
     if (json.contains("training")) r.training = json.at("training");
     if (json.contains("notes")) r.notes = json.at("notes").get<std::vector<std::string>>();
     return r;

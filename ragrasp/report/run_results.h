@@ -23,10 +23,13 @@ struct RunResults {
   int epochs = 0;                          // epochs trained in all
   SweepResult sss, nss, mean, overall;     // best.ckpt on the test images
   std::optional<TestScore> last;           // last.ckpt on the same images, when scored
-  std::string selection;                   // what chose best.ckpt (validation images, or the test images)
-  std::string weights_start;               // how the weights started (from scratch, an ImageNet backbone)
-  nlohmann::ordered_json training;         // anything else worth recording (anchors, speed, data)
-  std::vector<std::string> notes;          // sentences results.md shows under its heading (e.g. a precision fallback)
+  // Set when the scores above average each image over its flips (model.flip_average): best.ckpt in one pass
+  // an image, the paper's way, on the same images.
+  std::optional<TestScore> single_pass;
+  std::string selection;            // what chose best.ckpt (validation images, or the test images)
+  std::string weights_start;        // how the weights started (from scratch, an ImageNet backbone)
+  nlohmann::ordered_json training;  // anything else worth recording (anchors, speed, data)
+  std::vector<std::string> notes;   // sentences results.md shows under its heading (e.g. a precision fallback)
 };
 
 // <run_dir>/results.md and <run_dir>/results.json, each atomically.

@@ -195,7 +195,7 @@ class TrainingRun {
         "{} threads, {} workers{} -> {}\n"
         "  weights: {}\n"
         "  epoch: {} images ({}), AdamW beta ({}, {}), weight decay {}\n"
-        "  best.ckpt is chosen on {}\n",
+        "  best.ckpt is chosen on {}{}\n",
         config_.model.name, train_.size(), validation_is_test_ ? 0 : validation_.size(), test_.size(), input_sizes(),
         config_.train.batch_size, anchors_.anchor_w, anchors_.anchor_h, settings_.device.str(),
         name_of(config_.train.precision),
@@ -207,7 +207,10 @@ class TrainingRun {
                 : "",
         dir_, record_.weights_start.empty() ? "as recorded before weights_start existed" : record_.weights_start,
         batches_->items(), epoch_contents(), config_.train.optimizer.beta1, config_.train.optimizer.beta2,
-        config_.train.optimizer.weight_decay, selection_);
+        config_.train.optimizer.weight_decay, selection_,
+        config_.model.flip_average ? " in one pass an image; the test images are scored with each image averaged "
+                                     "with its three flips (model.flip_average), and in one pass beside"
+                                   : "");
     double images = 0, seconds = 0;
     for (int epoch = done_ + 1; epoch <= config_.train.epochs; ++epoch) {
       const EpochRow row = run_epoch(epoch);
@@ -288,9 +291,10 @@ class TrainingRun {
                       group()->rank(), differ, config_.path, record_.data));
   }
 
-  // The metric of `samples`: with ranks, each scores every size()-th image and the counts are added up.
-  MetricAccumulator evaluate(models::GraspNet& model, const std::vector<PreparedSample>& samples) {
-    if (!group()) return evaluate_model(model, samples, anchors_, eval_options());
+  // The metric of `samples`, with each image averaged over its flips when `flips`: with ranks, each scores
+  // every size()-th image and the counts are added up.
+  MetricAccumulator evaluate(models::GraspNet& model, const std::vector<PreparedSample>& samples, bool flips = false) {
+    if (!group()) return evaluate_model(model, samples, anchors_, eval_options(flips));
     std::vector<PreparedSample> mine;
     std::set<std::string> names;
     for (std::size_t i = 0; i < samples.size(); ++i) {
@@ -299,7 +303,7 @@ class TrainingRun {
     }
     const std::vector<std::string> subsets(names.begin(), names.end());
     MetricAccumulator local;
-    if (!mine.empty()) local = evaluate_model(model, mine, anchors_, eval_options());
+    if (!mine.empty()) local = evaluate_model(model, mine, anchors_, eval_options(flips));
     auto counts = torch::tensor(local.counts(subsets), torch::kDouble);
     group()->all_reduce_sum({counts}, "adding up the evaluation");
     MetricAccumulator pooled;
@@ -308,7 +312,14 @@ class TrainingRun {
     return pooled;
   }
 
-  EvalOptions eval_options() const { return {config_.train.batch_size, settings_.workers, settings_.device}; }
+  EvalOptions eval_options(bool flips = false) const {
+    EvalOptions o;
+    o.batch_size = config_.train.batch_size;
+    o.workers = settings_.workers;
+    o.device = settings_.device;
+    o.flip_average = flips;
+    return o;
+  }
 
   CheckpointMeta meta(int epoch) const {
     CheckpointMeta m = checkpoint_meta_of(config_);
@@ -409,9 +420,11 @@ class TrainingRun {
   }
 
   // The test images, scored once at the end: best.ckpt (the run's result) and last.ckpt, for results.md /
-  // results.json; then a few of best.ckpt's detections drawn.
+  // results.json, as the model predicts (model.flip_average), and best.ckpt in one pass beside when that
+  // averages over flips; then a few of best.ckpt's detections drawn.
   TrainResult finish() {
-    const TestScore last = test_score(evaluate(scored(), test_));
+    const bool flips = config_.model.flip_average;
+    const TestScore last = test_score(evaluate(scored(), test_, flips));
     const std::string best = path("best.ckpt");
     CheckpointMeta meta;
     meta.epoch = best_epoch_;
@@ -420,7 +433,7 @@ class TrainingRun {
     if (DataParallel* parallel = step_->data_parallel())
       parallel->broadcast_weights(net_, "sharing best.ckpt's weights");
     // Chosen at the last epoch, best.ckpt holds last.ckpt's weights: scoring them again would give the same.
-    const TestScore score = best_epoch_ == done_ ? last : test_score(evaluate(net_, test_));
+    const TestScore score = best_epoch_ == done_ ? last : test_score(evaluate(net_, test_, flips));
     RunResults r;
     r.model = config_.model.name;
     r.run_dir = dir_;
@@ -429,6 +442,7 @@ class TrainingRun {
     r.epochs = done_;
     r.sss = score.sss, r.nss = score.nss, r.mean = score.mean, r.overall = score.overall;
     r.last = last;
+    if (flips) r.single_pass = test_score(evaluate(net_, test_));
     r.selection = selection_;
     r.weights_start = record_.weights_start;
     double speed = 0;
@@ -455,13 +469,20 @@ class TrainingRun {
                                     smaller_epochs(), input_size_name(config_.model.input_size)));
     if (writes()) {
       write_results(dir_, r);
-      write_detection_images(net_, test_, anchors_, path("detections"), settings_.detection_images, eval_options());
+      write_detection_images(net_, test_, anchors_, path("detections"), settings_.detection_images,
+                             eval_options(flips));
     }
     log_ << fmt::format(
-        "test ({} images): best.ckpt (epoch {}, chosen on {}) mean {:.1f}% (SSS {:.1f}% NSS {:.1f}%); last.ckpt mean "
-        "{:.1f}% -> {}\n",
-        test_.size(), meta.epoch, validation_is_test_ ? "the test images" : "validation", 100 * r.mean.accuracy(),
-        100 * r.sss.accuracy(), 100 * r.nss.accuracy(), 100 * last.mean.accuracy(), path("results.md"));
+        "test ({} images{}): best.ckpt (epoch {}, chosen on {}) mean {:.1f}% (SSS {:.1f}% NSS {:.1f}%); last.ckpt mean "
+        "{:.1f}%{} -> {}\n",
+        test_.size(), flips ? ", each averaged with its three flips" : "", meta.epoch,
+        validation_is_test_ ? "the test images" : "validation", 100 * r.mean.accuracy(), 100 * r.sss.accuracy(),
+        100 * r.nss.accuracy(), 100 * last.mean.accuracy(),
+        r.single_pass ? fmt::format("; best.ckpt in one pass mean {:.1f}% (SSS {:.1f}% NSS {:.1f}%)",
+                                    100 * r.single_pass->mean.accuracy(), 100 * r.single_pass->sss.accuracy(),
+                                    100 * r.single_pass->nss.accuracy())
+                      : "",
+        path("results.md"));
     TrainResult result;
     result.run_dir = dir_;
     result.epochs = done_;

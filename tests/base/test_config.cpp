@@ -108,22 +108,25 @@ TEST_F(ConfigFiles, TransformsAreTheAuthorsSevenByDefaultAndChecked) {
             std::string::npos);
 }
 
-TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecked) {
+TEST_F(ConfigFiles, InitFlipsAssignmentAverageAndPrecisionArePapersByDefaultAndChecked) {
   const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
   EXPECT_EQ(plain.train.ema_decay, 0);
   EXPECT_EQ(plain.train.precision, Precision::kFloat32);
   EXPECT_EQ(plain.train.fp32_epochs, 0);
   EXPECT_EQ(plain.model.init, Initialisation::kAuthors);
+  EXPECT_FALSE(plain.model.flip_average);
   EXPECT_EQ(plain.train.assignment, LabelAssignment::kLast);
   EXPECT_EQ(plain.train.epoch_views, EpochViews::kAll);
   EXPECT_DOUBLE_EQ(plain.train.optimizer.beta2, 0.999);
   const auto c = load_config(write("a.yaml",
-                                   "base: base.yaml\nmodel:\n  name: X\n  init: zero_residual\ntrain:\n"
+                                   "base: base.yaml\nmodel:\n  name: X\n  init: zero_residual\n  flip_average: true\n"
+                                   "train:\n"
                                    "  ema_decay: 0.995\n  precision: bf16\n  fp32_epochs: 4\n  assignment: central\n"
                                    "  epoch_views: one\n"));
   EXPECT_EQ(c.train.epoch_views, EpochViews::kOne);
   EXPECT_EQ(c.train.assignment, LabelAssignment::kCentral);
   EXPECT_EQ(c.model.init, Initialisation::kZeroResidual);
+  EXPECT_TRUE(c.model.flip_average);
   EXPECT_EQ(c.train.ema_decay, 0.995);
   EXPECT_EQ(c.train.precision, Precision::kBFloat16);
   EXPECT_EQ(c.train.fp32_epochs, 4);
@@ -132,6 +135,7 @@ TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecke
   EXPECT_EQ(again.train.precision, Precision::kBFloat16);
   EXPECT_EQ(again.train.fp32_epochs, 4);
   EXPECT_EQ(again.model.init, Initialisation::kZeroResidual);
+  EXPECT_TRUE(again.model.flip_average);
   EXPECT_EQ(again.train.assignment, LabelAssignment::kCentral);
   EXPECT_EQ(again.train.epoch_views, EpochViews::kOne);
   const auto nearest =
@@ -144,6 +148,9 @@ TEST_F(ConfigFiles, InitAssignmentAverageAndPrecisionArePapersByDefaultAndChecke
   EXPECT_NE(error_of("i.yaml", "model:\n  name: X\n  init: kaiming\n")
                 .find("i.yaml: key 'model.init' is not allowed: pytorch, authors or zero_residual"),
             std::string::npos);
+  EXPECT_NE(error_of("v.yaml", "model:\n  name: X\n  flip_average: 4\n").find("v.yaml: key 'model.flip_average'"),
+            std::string::npos)
+      << error_of("v.yaml", "model:\n  name: X\n  flip_average: 4\n");
   EXPECT_NE(error_of("g.yaml", "model:\n  name: X\ntrain:\n  fp32_epochs: -1\n")
                 .find("g.yaml: key 'train.fp32_epochs' is not allowed: a number of epochs >= 0"),
             std::string::npos);

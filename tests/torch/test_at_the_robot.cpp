@@ -326,6 +326,7 @@ TEST(GraspServer, AnswersGoodRequestsAndRefusesBadOnesWithJsonErrors) {
   EXPECT_EQ(m["input_size"], kSize);
   EXPECT_EQ(m["anchors"], 3);
   EXPECT_EQ(m["precision"], "fp32");
+  EXPECT_EQ(m["flip_average"], false);  // the paper config's one pass
 
   auto good = client.Post("/v1/grasps", png, "image/png");
   ASSERT_TRUE(good);

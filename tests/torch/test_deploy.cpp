@@ -25,6 +25,7 @@
 #include "ragrasp/deploy/torchscript_export.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/image_tensor.h"
+#include "ragrasp/ram/flip_average.h"
 #include "ragrasp/ram/registry.h"
 #include "ragrasp/runtime/device.h"
 #include "ragrasp/runtime/mixed_precision.h"
@@ -178,6 +179,38 @@ TEST_P(EveryHead, EveryInferencePathMatchesEager) {
     // The single image of a batch of one as well (the engine was warmed up at batch 1, measured at 2).
     EXPECT_LT(max_diff(engine.raw(x.narrow(0, 1, 1)), want.narrow(0, 1, 1)), kTolerance) << engine.description();
   }
+}
+
+// With flip averaging every path gives the eager model's flip average, and so does the traced wrapper that
+// export writes, at a batch other than its own trace's, after a save and a plain torch::jit::load.
+TEST(FlipAveraging, EveryPathAndTheArchiveAverageAsTheEagerModelDoes) {
+  const Config config = small_config("ragt-3-3");
+  models::GraspNet net = random_net(config.model);
+  const AnchorConfig anchors = anchor_config_of(config.model);
+  const auto x = torch::rand({3, 3, 160, 160});
+  const torch::Tensor want =
+      flip_averaged_raw([&](const torch::Tensor& v) { return eager_raw(net, v); }, x, anchors.anchors);
+  EXPECT_GT(max_diff(want, eager_raw(net, x)), 1e-3);  // the flips do change the output
+  for (auto path : {InferencePath::kEager, InferencePath::kEagerOptimized, InferencePath::kTorchScript}) {
+    InferenceOptions options;
+    options.path = path;
+    options.flip_average = true;
+    InferenceEngine engine(config.model, net, anchors, options);
+    EXPECT_LT(max_diff(engine.raw(x), want), kTolerance) << engine.description();
+    EXPECT_NE(engine.description().find("averaged with its three flips"), std::string::npos) << engine.description();
+  }
+  const torch::jit::Module averaging =
+      with_flip_averaging(freeze_grasp_module(trace_grasp_net(net, anchors, /*decode=*/false)), anchors);
+  ArchiveInfo info = archive_info_of(config.model.name, anchors);
+  info.flip_average = true;
+  const std::string out = temp("flips.pt");
+  save_archive(averaging, info, out);
+  ArchiveInfo read;
+  torch::jit::Module loaded = load_archive(out, &read);
+  EXPECT_TRUE(read.flip_average);
+  torch::NoGradGuard no_grad;
+  EXPECT_LT(max_diff(loaded.forward({x}).toTensor(), want), kTolerance);
+  EXPECT_LT(max_diff(loaded.forward({x.narrow(0, 1, 1)}).toTensor(), want.narrow(0, 1, 1)), kTolerance);
 }
 
 // The fused CPU attention computes what the traced graph does, for MobileViT's [B, 4, N, d] and

@@ -16,6 +16,7 @@
 #include "imagenet_checkpoint.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/deploy/predictor.h"
+#include "ragrasp/deploy/torchscript_export.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/grasp_batches.h"
 #include "ragrasp/io/run_split.h"
@@ -191,8 +192,67 @@ TEST(Trainer, ResumedRunEqualsUninterruptedOneAndTheRunFolderIsComplete) {
   const test::CliRun refused =
       test::run_ragrasp("evaluate --predictions x.txt --labels . --flip-average --json '" + json + "'");
   EXPECT_NE(refused.code, 0);
-  EXPECT_NE(refused.output.find("--flip-average runs a model: it needs --checkpoint"), std::string::npos)
+  EXPECT_NE(refused.output.find("--flip-average and --no-flip-average run a model: they need --checkpoint"),
+            std::string::npos)
       << refused.output;
+}
+
+// A model that predicts with flip averaging (model.flip_average) is scored so at the end of its run, with
+// best.ckpt's one pass beside; evaluate, detect and export follow its config unless a flag says otherwise.
+TEST(Trainer, AFlipAveragedModelIsScoredAndUsedAsItPredicts) {
+  const testing::TinyTrainingSet& tiny = testing::TinyTrainingSet::get();
+  const std::string root = tiny.root + "/runs-flips";
+  std::ostringstream log;
+  const std::string config = testing::tiny_config(root, 1, "  flip_average: true\n");
+  const std::string run = train_new_run(load_config(config), tiny_record(), quiet_settings(root, log)).run_dir;
+  EXPECT_NE(log.str().find("in one pass an image; the test images are scored with each image averaged with its three "
+                           "flips (model.flip_average), and in one pass beside"),
+            std::string::npos)
+      << log.str();
+  EXPECT_NE(log.str().find("test (2 images, each averaged with its three flips)"), std::string::npos) << log.str();
+  EXPECT_NE(log.str().find("; best.ckpt in one pass mean"), std::string::npos) << log.str();
+  const auto results = test::read_json_file(run + "/results.json");
+  EXPECT_EQ(results.at("flip_average"), true);
+  EXPECT_EQ(results.at("single_pass").at("overall").at("images"), 2);
+  const std::string md = test::read_file(fs::path(run) / "results.md");
+  for (const char* part : {"| TINY-RAGT/3, best.ckpt in one pass |", "Each image averaged with its three flips"})
+    EXPECT_NE(md.find(part), std::string::npos) << part << "\n" << md;
+
+  // evaluate scores as the config says, and in one pass when told: the run's two figures.
+  const std::string json = root + "/evaluate.json";
+  const test::CliRun flipped = test::run_ragrasp("evaluate --checkpoint '" + run + "' --json '" + json + "'");
+  ASSERT_EQ(flipped.code, 0) << flipped.output;
+  EXPECT_NE(flipped.output.find("each image averaged with its three flips (model.flip_average)"), std::string::npos)
+      << flipped.output;
+  EXPECT_EQ(test::read_json_file(json).at("flip_average"), true);
+  EXPECT_EQ(test::read_json_file(json).at("angle_sweep"), results.at("overall").at("angle_sweep"));
+  const test::CliRun single =
+      test::run_ragrasp("evaluate --checkpoint '" + run + "' --no-flip-average --json '" + json + "'");
+  ASSERT_EQ(single.code, 0) << single.output;
+  EXPECT_EQ(test::read_json_file(json).at("flip_average"), false);
+  EXPECT_EQ(test::read_json_file(json).at("angle_sweep"), results.at("single_pass").at("overall").at("angle_sweep"));
+  const test::CliRun both =
+      test::run_ragrasp("evaluate --checkpoint '" + run + "' --flip-average --no-flip-average --json '" + json + "'");
+  EXPECT_NE(both.code, 0) << both.output;
+
+  // detect and export say how they predict.
+  const std::string scene = tiny.root + "/raw/img/single-complex/000007r.png";
+  const std::string detect = "detect --config '" + run + "/config.yaml' --weights '" + run + "/best.ckpt' --image '" +
+                             scene + "' --out '" + root + "/grasps.png'";
+  const test::CliRun detected = test::run_ragrasp(detect);
+  ASSERT_EQ(detected.code, 0) << detected.output;
+  EXPECT_NE(detected.output.find("averaged with its three flips"), std::string::npos) << detected.output;
+  const test::CliRun detected_once = test::run_ragrasp(detect + " --no-flip-average");
+  ASSERT_EQ(detected_once.code, 0) << detected_once.output;
+  EXPECT_EQ(detected_once.output.find("averaged with its three flips"), std::string::npos) << detected_once.output;
+  const test::CliRun exported = test::run_ragrasp("export '" + run + "/config.yaml' --weights '" + run +
+                                                  "/best.ckpt' --out '" + root + "/net.pt' --decode");
+  ASSERT_EQ(exported.code, 0) << exported.output;
+  EXPECT_NE(exported.output.find("each image averaged with its three flips"), std::string::npos) << exported.output;
+  ArchiveInfo info;
+  load_archive(root + "/net.pt", &info);
+  EXPECT_TRUE(info.flip_average);
+  EXPECT_TRUE(info.decoded);
 }
 
 // With a weight average and bf16 autocast: the checkpoints hold the average as their weights and the raw

@@ -15,12 +15,16 @@
 #   instead of 5.9 at 128 px), on the built-in data's 3 cluttered scenes for each plain one
 #   (ragrasp/train/training_data.h): 90 % on unseen scenes where 192 x 192 gave 87 (experiments/results/input-shape/);
 # - 2 epochs of 4,750 distinct scenes rather than 7 of 1,900: as accurate on unseen scenes in 0.71 of the
-#   steps (experiments/results/more-scenes/).
+#   steps (experiments/results/more-scenes/);
+# - the model predicts each image as the mean of its four flips (model.flip_average, four passes an image;
+#   ragrasp's test-time augmentation, not the paper's): 1.2-1.8 points on unseen scenes in fp32, and the
+#   trainer prints the one-pass figure beside it (experiments/results/flip-average-256x192/).
 base: ../ragt-3-3.yaml
 model:
   input_size: [256, 192]   # width, height: an 8x6 grid at stride 32
   init: zero_residual
   dropout: 0
+  flip_average: true  # at test time, in evaluate, detect, serve and export; validation runs one pass
 train:
   batch_size: 8
   epochs: 2         # of the built-in data's training images (docs/data.md)

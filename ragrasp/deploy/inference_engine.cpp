@@ -196,8 +196,8 @@ std::string InferenceEngine::description() const {
   std::string precision = name_of(options_.precision);
   if (!precision_fallback_.empty()) precision += " (" + precision_fallback_ + ")";
   return fmt::format("{}{}; {}; {}; {} threads", what_,
-                     options_.flip_average ? "; each image averaged with its three flips (model.flip_average)" : "",
-                     precision, options_.device.str(), torch::get_num_threads());
+                     options_.flip_average ? "; each image averaged with its three flips" : "", precision,
+                     options_.device.str(), torch::get_num_threads());
 }
 
 torch::Tensor InferenceEngine::prepare_input(const torch::Tensor& images) const {

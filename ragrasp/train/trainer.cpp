@@ -208,8 +208,8 @@ class TrainingRun {
         dir_, record_.weights_start.empty() ? "as recorded before weights_start existed" : record_.weights_start,
         batches_->items(), epoch_contents(), config_.train.optimizer.beta1, config_.train.optimizer.beta2,
         config_.train.optimizer.weight_decay, selection_,
-        config_.model.flip_average ? " in one pass an image; the test images are scored with each image averaged "
-                                     "with its three flips (model.flip_average), and in one pass beside"
+        config_.model.flip_average ? "\n  test scores: each image averaged with its three flips (model.flip_average), "
+                                     "best.ckpt in one pass beside; validation runs one pass"
                                    : "");
     double images = 0, seconds = 0;
     for (int epoch = done_ + 1; epoch <= config_.train.epochs; ++epoch) {

@@ -97,6 +97,8 @@ TEST(ModelZoo, QuickConfigIsRagt33WithTheMainJobsRecipe) {
   EXPECT_EQ(quick.model.anchors, 3);
   EXPECT_EQ(quick.model.head, paper.model.head);
   EXPECT_EQ(quick.model.input_size, (ImageSize{256, 192}));  // the built-in scenes' 4:3, unpadded
+  EXPECT_TRUE(quick.model.flip_average);                     // the job's figure is what its model predicts
+  EXPECT_FALSE(paper.model.flip_average);
   EXPECT_EQ(quick.train.assignment, LabelAssignment::kNearest);
   EXPECT_EQ(quick.train.schedule.decay, LrDecay::kCosine);
   EXPECT_GT(quick.train.schedule.warmup_steps, 0);

@@ -205,8 +205,8 @@ TEST(Trainer, AFlipAveragedModelIsScoredAndUsedAsItPredicts) {
   std::ostringstream log;
   const std::string config = testing::tiny_config(root, 1, "  flip_average: true\n");
   const std::string run = train_new_run(load_config(config), tiny_record(), quiet_settings(root, log)).run_dir;
-  EXPECT_NE(log.str().find("in one pass an image; the test images are scored with each image averaged with its three "
-                           "flips (model.flip_average), and in one pass beside"),
+  EXPECT_NE(log.str().find("\n  test scores: each image averaged with its three flips (model.flip_average), best.ckpt "
+                           "in one pass beside; validation runs one pass\n"),
             std::string::npos)
       << log.str();
   EXPECT_NE(log.str().find("test (2 images, each averaged with its three flips)"), std::string::npos) << log.str();
@@ -222,8 +222,7 @@ TEST(Trainer, AFlipAveragedModelIsScoredAndUsedAsItPredicts) {
   const std::string json = root + "/evaluate.json";
   const test::CliRun flipped = test::run_ragrasp("evaluate --checkpoint '" + run + "' --json '" + json + "'");
   ASSERT_EQ(flipped.code, 0) << flipped.output;
-  EXPECT_NE(flipped.output.find("each image averaged with its three flips (model.flip_average)"), std::string::npos)
-      << flipped.output;
+  EXPECT_NE(flipped.output.find("each image averaged with its three flips; fp32"), std::string::npos) << flipped.output;
   EXPECT_EQ(test::read_json_file(json).at("flip_average"), true);
   EXPECT_EQ(test::read_json_file(json).at("angle_sweep"), results.at("overall").at("angle_sweep"));
   const test::CliRun single =

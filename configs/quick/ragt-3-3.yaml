@@ -17,7 +17,7 @@
 # - 2 epochs of 4,750 distinct scenes rather than 7 of 1,900: as accurate on unseen scenes in 0.71 of the
 #   steps (experiments/results/more-scenes/);
 # - the model predicts each image as the mean of its four flips (model.flip_average, four passes an image;
-#   ragrasp's test-time augmentation, not the paper's): 1.2-1.8 points on unseen scenes in fp32, and the
+#   ragrasp's test-time augmentation, not the paper's): 0.6-1.8 points on scenes no run trained on, and the
 #   trainer prints the one-pass figure beside it (experiments/results/flip-average-256x192/).
 base: ../ragt-3-3.yaml
 model:

@@ -7,7 +7,6 @@
 #include <set>
 #include <stdexcept>
 
-#include <torch/csrc/jit/frontend/tracer.h>
 #include <torch/csrc/jit/passes/dead_code_elimination.h>
 #include <torch/csrc/jit/passes/freeze_module.h>
 #include <torch/csrc/jit/passes/quantization/finalize.h>
@@ -276,17 +275,9 @@ Int8InProcess optimise_int8_for_this_process(torch::jit::Module& quantised) {
 }
 
 torch::jit::Module with_decoding(const torch::jit::Module& raw_net, const AnchorConfig& anchors) {
-  auto cu = std::make_shared<tj::CompilationUnit>();
-  tj::Module decoder(c10::QualifiedName("__torch__.ragrasp.GraspDecoder"), cu, /*shouldMangle=*/true);
-  decoder.register_attribute("training", c10::BoolType::get(), false);
-  const std::shared_ptr<tj::Graph> graph =
-      tj::tracer::trace(
-          {torch::zeros({1, 6 * anchors.anchors, anchors.grid_height(), anchors.grid_width()})},
-          [&](tj::Stack in) -> tj::Stack { return {decode(in[0].toTensor(), anchors)}; },
-          [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/true,
-          /*force_outplace=*/false, &decoder, {"raw"})
-          .first->graph;
-  decoder.type()->addMethod(cu->create_function(c10::QualifiedName(*decoder.type()->name(), "forward"), graph));
+  tj::Module decoder = traced_function(
+      "GraspDecoder", "raw", torch::zeros({1, 6 * anchors.anchors, anchors.grid_height(), anchors.grid_width()}),
+      [&anchors](const torch::Tensor& raw) { return decode(raw, anchors); });
   tj::Module m("__torch__.ragrasp.DecodingGraspNet");
   m.register_module("net", raw_net);
   m.register_module("decoder", decoder);

@@ -78,11 +78,9 @@ torch::jit::Module trace_grasp_net(models::GraspNet& net, const AnchorConfig& an
   return self;
 }
 
-namespace {
-
-// `fn` traced on `example` into a module of its own named `name`, forward(input).
-torch::jit::Module traced_function(const std::string& name, const torch::Tensor& example,
+torch::jit::Module traced_function(const std::string& name, const std::string& input_name, const torch::Tensor& example,
                                    const std::function<torch::Tensor(const torch::Tensor&)>& fn) {
+  torch::NoGradGuard no_grad;
   auto cu = std::make_shared<torch::jit::CompilationUnit>();
   torch::jit::Module m(c10::QualifiedName("__torch__.ragrasp." + name), cu, /*shouldMangle=*/true);
   m.register_attribute("training", c10::BoolType::get(), false);
@@ -90,22 +88,20 @@ torch::jit::Module traced_function(const std::string& name, const torch::Tensor&
       torch::jit::tracer::trace(
           {example}, [&](torch::jit::Stack in) -> torch::jit::Stack { return {fn(in[0].toTensor())}; },
           [](const torch::autograd::Variable&) { return std::string(); }, /*strict=*/true,
-          /*force_outplace=*/false, &m, {"input"})
+          /*force_outplace=*/false, &m, {input_name})
           .first->graph;
   m.type()->addMethod(cu->create_function(c10::QualifiedName(*m.type()->name(), "forward"), graph));
   return m;
 }
-
-}  // namespace
 
 torch::jit::Module with_flip_averaging(const torch::jit::Module& raw_net, const AnchorConfig& anchors) {
   torch::NoGradGuard no_grad;
   const int k = anchors.anchors;
   // Traced at a batch of 2 (8 views), so that no size the tracer reads is the batch's.
   torch::jit::Module views = traced_function(
-      "FlipViews", torch::zeros({2, 3, anchors.input_size.height, anchors.input_size.width}), flip_views);
+      "FlipViews", "images", torch::zeros({2, 3, anchors.input_size.height, anchors.input_size.width}), flip_views);
   torch::jit::Module average =
-      traced_function("FlipAverage", torch::zeros({8, 6 * k, anchors.grid_height(), anchors.grid_width()}),
+      traced_function("FlipAverage", "raw", torch::zeros({8, 6 * k, anchors.grid_height(), anchors.grid_width()}),
                       [k](const torch::Tensor& raw) { return average_flip_views(raw, k); });
   torch::jit::Module m("__torch__.ragrasp.FlipAveragingGraspNet");
   m.register_module("net", raw_net);

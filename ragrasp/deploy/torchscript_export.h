@@ -10,6 +10,7 @@
 #include <torch/csrc/jit/api/module.h>
 #include <torch/torch.h>
 
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -47,6 +48,11 @@ inline constexpr const char* kArchiveInfoFile = "ragrasp.json";
 // module's forward(images) returns the raw head output, or with `decode` the decoded boxes. The net's
 // training mode and requires_grad flags are left as they were; its tensors are shared, not copied.
 torch::jit::Module trace_grasp_net(models::GraspNet& net, const AnchorConfig& anchors, bool decode);
+
+// `fn` traced without gradients on `example` into a module of its own, `__torch__.ragrasp.<name>`, whose
+// forward takes one tensor called `input_name`: a tensor function as a part of an archive.
+torch::jit::Module traced_function(const std::string& name, const std::string& input_name, const torch::Tensor& example,
+                                   const std::function<torch::Tensor(const torch::Tensor&)>& fn);
 
 // A module whose forward(images) is raw_net's raw output averaged over each image's four flips: the views
 // (flip_views) as one batch of 4N through raw_net, then average_flip_views. Any batch size.

@@ -138,8 +138,10 @@ double data_ms_per_image(const BenchData& data, const BenchOptions& o, const Con
 // The training step that `ragrasp train` runs with this config (ragrasp/train/train_step.h), timed at one
 // batch size on one batch of the data, in the configured precision at the model's input size (an epoch after
 // train.fp32_epochs and train.progressive's).
+// With o.profile_top, two more steps run under the profiler into `report`'s train_phases and train_operators.
 std::vector<double> training_step_ms(const Config& config, models::GraspNet& weights, const BenchData& data,
-                                     const BenchOptions& o, const torch::Device& device, std::ostream& log) {
+                                     const BenchOptions& o, const torch::Device& device, BenchReport& report,
+                                     std::ostream& log) {
   models::GraspNet net = clone_model(config.model, weights);
   models::GraspNet average{nullptr};
   if (config.train.ema_decay > 0) average = clone_model(config.model, weights);
@@ -164,6 +166,22 @@ std::vector<double> training_step_ms(const Config& config, models::GraspNet& wei
     if (i > 0) ms.push_back(ms_since(t));
     log << fmt::format("  training step {}/{} at batch {}: {:.0f} ms{}\n", i, o.train_steps, o.train_batch, ms_since(t),
                        i <= 0 ? " (warm-up)" : "");
+  }
+  if (o.profile_top > 0) {
+    std::int64_t next = o.train_steps;
+    const std::vector<OperatorTime> ops = profile_operators([&] { step.run(batch, epoch, ++next); }, 2);
+    const auto phase = [](const OperatorTime& op) {
+      return std::find_if(step_phase::kAll.begin(), step_phase::kAll.end(),
+                          [&](const char* name) { return op.name == name; }) -
+             step_phase::kAll.begin();
+    };
+    for (const OperatorTime& op : ops)
+      if (phase(op) < static_cast<std::ptrdiff_t>(step_phase::kAll.size()))
+        report.train_phases.push_back(op);
+      else if (static_cast<int>(report.train_operators.size()) < o.profile_top)
+        report.train_operators.push_back(op);
+    std::sort(report.train_phases.begin(), report.train_phases.end(),
+              [&](const OperatorTime& a, const OperatorTime& b) { return phase(a) < phase(b); });
   }
   return ms;
 }
@@ -337,7 +355,7 @@ BenchReport run_benchmark(const Config& config, const std::string& weights, cons
       train_config.train.precision = precision.precision;
       report.train_precision = name_of(precision.precision);
       if (!precision.fallback.empty()) log << "  train.precision: " << precision.fallback << "\n";
-      std::vector<double> ms = training_step_ms(train_config, net, data, o, device, log);
+      std::vector<double> ms = training_step_ms(train_config, net, data, o, device, report, log);
       std::sort(ms.begin(), ms.end());
       report.train_ms_per_step = quantile(ms, 0.5);
       report.train_images_per_s = report.train_ms_per_step > 0 ? 1000.0 * o.train_batch / report.train_ms_per_step : 0;
@@ -345,6 +363,17 @@ BenchReport run_benchmark(const Config& config, const std::string& weights, cons
   }
   return report;
 }
+
+namespace {
+
+nlohmann::ordered_json operators_json(const std::vector<OperatorTime>& ops) {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const OperatorTime& op : ops)
+    list.push_back({{"name", op.name}, {"self_ms", op.self_ms}, {"total_ms", op.total_ms}, {"calls", op.calls}});
+  return list;
+}
+
+}  // namespace
 
 nlohmann::ordered_json bench_json(const BenchReport& r) {
   nlohmann::ordered_json rows = nlohmann::ordered_json::array();
@@ -375,13 +404,12 @@ nlohmann::ordered_json bench_json(const BenchReport& r) {
                                 {"paths", r.descriptions}};
   if (!r.profiles.empty()) {
     nlohmann::ordered_json profiles = nlohmann::ordered_json::object();
-    for (const auto& [path, ops] : r.profiles) {
-      nlohmann::ordered_json list = nlohmann::ordered_json::array();
-      for (const OperatorTime& op : ops)
-        list.push_back({{"name", op.name}, {"self_ms", op.self_ms}, {"total_ms", op.total_ms}, {"calls", op.calls}});
-      profiles[path] = list;
-    }
+    for (const auto& [path, ops] : r.profiles) profiles[path] = operators_json(ops);
     out["profiles"] = profiles;
+  }
+  if (!r.train_phases.empty()) {
+    out["train_profile"] = {{"phases", operators_json(r.train_phases)},
+                            {"operators", operators_json(r.train_operators)}};
   }
   return out;
 }
@@ -429,6 +457,19 @@ std::string bench_table(const BenchReport& r) {
     out += fmt::format("\nlargest operators, {} at batch 1 (self time per forward pass):\n", path);
     out += "| operator | self ms | calls |\n|---|---:|---:|\n";
     for (const OperatorTime& op : ops) out += fmt::format("| {} | {:.2f} | {:.0f} |\n", op.name, op.self_ms, op.calls);
+  }
+  if (!r.train_phases.empty()) {
+    out +=
+        fmt::format("\na training step at batch {} ({}), by phase (ms per step):\n", r.train_batch, r.train_precision);
+    out += "| phase | ms | share of the phases |\n|---|---:|---:|\n";
+    double sum = 0;
+    for (const OperatorTime& op : r.train_phases) sum += op.total_ms;
+    for (const OperatorTime& op : r.train_phases)
+      out += fmt::format("| {} | {:.1f} | {:.1f} % |\n", op.name, op.total_ms, sum > 0 ? 100 * op.total_ms / sum : 0.0);
+    out += "\nlargest operators of a training step (self time per step):\n";
+    out += "| operator | self ms | calls |\n|---|---:|---:|\n";
+    for (const OperatorTime& op : r.train_operators)
+      out += fmt::format("| {} | {:.2f} | {:.0f} |\n", op.name, op.self_ms, op.calls);
   }
   return out;
 }

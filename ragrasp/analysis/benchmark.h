@@ -40,7 +40,7 @@ struct BenchOptions {
   int train_steps = 3;   // timed, after two warm-up steps
   std::string data;      // prepared set or raw NBMOD tree for the data pipeline; empty: a few synthetic scenes
   int data_images = 16;  // timed through the data pipeline
-  int profile_top = 0;   // > 0: profile every path at batch 1 and keep its largest operators
+  int profile_top = 0;   // > 0: profile every path at batch 1, and the training step, and keep their largest operators
   int peak_size = 2048;  // side of the square float matrix product that measures the machine's peak; 0: none
   std::uint64_t seed = 42;
 };
@@ -72,6 +72,9 @@ struct BenchReport {
   double peak_gmacs_per_s = 0;
   int peak_size = 0;
   std::map<std::string, std::vector<OperatorTime>> profiles;  // path -> operators by self time
+  // With a profile: a training step's phases (ragrasp/train/train_step.h, step_phase) in step order, with
+  // their total times, and its largest operators by self time; per step.
+  std::vector<OperatorTime> train_phases, train_operators;
 };
 
 // A name of BenchOptions::paths: "torchscript:int8" -> {"torchscript", int8}; "eager" -> {"eager", none}.

@@ -92,7 +92,8 @@ void add_bench_command(CLI::App& app) {
       ->check(at_least(0))
       ->capture_default_str();
   cmd->add_option("--profile", args->options.profile_top,
-                  "Profile each path at batch 1 and list its N largest operators (0: no profile)")
+                  "Profile each path at batch 1 and a training step (its phases too) and list their N largest "
+                  "operators (0: no profile)")
       ->check(at_least(0))
       ->capture_default_str();
   cmd->add_option("--peak-size", args->options.peak_size,

@@ -1,5 +1,6 @@
 #include "ragrasp/train/train_step.h"
 
+#include <ATen/record_function.h>
 #include <fmt/format.h>
 
 #include <cmath>
@@ -76,8 +77,11 @@ StepLosses TrainStep::run(const Batch& model_size_batch, int epoch, std::int64_t
     for (std::size_t b = 0; b < batch.labels.size(); ++b)
       weights.push_back(label_weights(batch.centre_offsets[b], batch.labels[b].size(), train_.label_weights,
                                       fmt::format("training image {} of the batch", b + 1)));
-  const AnchorTargets targets =
-      encode_targets(batch.labels, anchors, train_.label_weights.enabled ? &weights : nullptr);
+  AnchorTargets targets;
+  {
+    RECORD_USER_SCOPE(step_phase::kTargets);
+    targets = encode_targets(batch.labels, anchors, train_.label_weights.enabled ? &weights : nullptr);
+  }
   // A rank's stand-in image (a short last batch) counts nothing.
   const double share = batch.counted ? 1.0 : 0.0;
   LossCounts counts;
@@ -90,30 +94,45 @@ StepLosses TrainStep::run(const Batch& model_size_batch, int epoch, std::int64_t
     parallel_->before_forward();
   }
   torch::Tensor raw;
+  LossTerms terms;
   {
-    AutocastScope autocast(precision(epoch), device_);
-    raw = net_->forward(batch.images.to(device_).contiguous(torch::MemoryFormat::ChannelsLast));
+    RECORD_USER_SCOPE(step_phase::kForward);
+    {
+      AutocastScope autocast(precision(epoch), device_);
+      raw = net_->forward(batch.images.to(device_).contiguous(torch::MemoryFormat::ChannelsLast));
+    }
+    terms = grasp_loss(raw.to(torch::kFloat), targets, train_.loss, parallel_ ? &counts : nullptr);
   }
-  const LossTerms terms = grasp_loss(raw.to(torch::kFloat), targets, train_.loss, parallel_ ? &counts : nullptr);
   StepLosses out;
   out.lr = scheduled_lr(train_.optimizer.lr, train_.schedule, step, total_steps_);
   for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(out.lr);
-  if (parallel_) {
-    // The gradients are views of the Reducer's buckets (no copy into them and back): zeroed in place, since
-    // the optimizer's zero_grad would detach them.
-    for (torch::Tensor& p : net_->parameters())
-      if (p.grad().defined()) p.mutable_grad().zero_();
-    parallel_->before_backward(raw);
-    // The Reducer averages over the ranks: times the world size, the gradients add up to the global batch's.
-    (terms.total * (share * parallel_->world_size())).backward();
-  } else {
-    optimizer_->zero_grad();
-    terms.total.backward();
+  {
+    RECORD_USER_SCOPE(step_phase::kBackward);
+    if (parallel_) {
+      // The gradients are views of the Reducer's buckets (no copy into them and back): zeroed in place, since
+      // the optimizer's zero_grad would detach them.
+      for (torch::Tensor& p : net_->parameters())
+        if (p.grad().defined()) p.mutable_grad().zero_();
+      parallel_->before_backward(raw);
+      // The Reducer averages over the ranks: times the world size, the gradients add up to the global batch's.
+      (terms.total * (share * parallel_->world_size())).backward();
+    } else {
+      optimizer_->zero_grad();
+      terms.total.backward();
+    }
   }
-  if (train_.optimizer.clip_grad_norm > 0)
+  if (train_.optimizer.clip_grad_norm > 0) {
+    RECORD_USER_SCOPE(step_phase::kClip);
     torch::nn::utils::clip_grad_norm_(net_->parameters(), train_.optimizer.clip_grad_norm);
-  optimizer_->step();
-  if (average_) update_weight_average(average_, net_, train_.ema_decay, step);
+  }
+  {
+    RECORD_USER_SCOPE(step_phase::kOptimizer);
+    optimizer_->step();
+  }
+  if (average_) {
+    RECORD_USER_SCOPE(step_phase::kWeightAverage);
+    update_weight_average(average_, net_, train_.ema_decay, step);
+  }
   auto reported =
       torch::stack({terms.total, terms.pos, terms.neg, terms.reg, terms.rank}).detach().to(torch::kCPU, torch::kDouble);
   reported = torch::cat(

@@ -14,6 +14,7 @@
 // every rank takes the step one process would take on the whole batch, and the reported losses are the batch's.
 #include <torch/torch.h>
 
+#include <array>
 #include <cstdint>
 #include <memory>
 
@@ -25,6 +26,18 @@
 #include "ragrasp/train/data_parallel.h"
 
 namespace ragrasp {
+
+// The phases of a step, profiler ranges (what `ragrasp bench --profile` splits a step's time by), in the order
+// the step runs them.
+namespace step_phase {
+inline constexpr const char* kTargets = "train_step::targets";  // the labels' anchor targets
+inline constexpr const char* kForward = "train_step::forward";  // the net and the loss
+inline constexpr const char* kBackward = "train_step::backward";
+inline constexpr const char* kClip = "train_step::clip";  // gradient clipping
+inline constexpr const char* kOptimizer = "train_step::optimizer";
+inline constexpr const char* kWeightAverage = "train_step::weight_average";
+inline constexpr std::array<const char*, 6> kAll = {kTargets, kForward, kBackward, kClip, kOptimizer, kWeightAverage};
+}  // namespace step_phase
 
 // The loss terms of one step (means over its batch) and the learning rate it ran at.
 struct StepLosses {

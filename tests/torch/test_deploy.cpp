@@ -488,6 +488,24 @@ TEST(CliBench, PrintsEveryPathAndWritesTheJson) {
   EXPECT_GT(report["data_ms_per_image"].get<double>(), 0);
   EXPECT_GT(report["peak_gmacs_per_s"].get<double>(), 0);
   EXPECT_EQ(report["peak_matmul_size"], 256);
+  // The training step's profile: its phases in the order the step runs them (clipping only where the config
+  // clips), each within the step, and its five largest operators, largest first.
+  std::vector<std::string> phases;
+  for (const auto& phase : report["train_profile"]["phases"]) {
+    phases.push_back(phase["name"].get<std::string>());
+    EXPECT_GE(phase["total_ms"].get<double>(), 0);
+  }
+  const std::vector<std::string> expected = {"train_step::targets", "train_step::forward", "train_step::backward",
+                                             "train_step::optimizer"};
+  std::vector<std::string> without_clip_and_average;
+  for (const auto& p : phases)
+    if (p != "train_step::clip" && p != "train_step::weight_average") without_clip_and_average.push_back(p);
+  EXPECT_EQ(without_clip_and_average, expected) << run.output;
+  const auto& operators = report["train_profile"]["operators"];
+  ASSERT_EQ(operators.size(), 5u);
+  for (std::size_t i = 1; i < operators.size(); ++i)
+    EXPECT_GE(operators[i - 1]["self_ms"].get<double>(), operators[i]["self_ms"].get<double>());
+  EXPECT_NE(run.output.find("| train_step::backward |"), std::string::npos) << run.output;
   fs::remove(json);
 }
 

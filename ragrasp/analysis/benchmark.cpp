@@ -170,18 +170,16 @@ std::vector<double> training_step_ms(const Config& config, models::GraspNet& wei
   if (o.profile_top > 0) {
     std::int64_t next = o.train_steps;
     const std::vector<OperatorTime> ops = profile_operators([&] { step.run(batch, epoch, ++next); }, 2);
-    const auto phase = [](const OperatorTime& op) {
-      return std::find_if(step_phase::kAll.begin(), step_phase::kAll.end(),
-                          [&](const char* name) { return op.name == name; }) -
-             step_phase::kAll.begin();
+    const auto is_phase = [](const OperatorTime& op) {
+      return std::find(step_phase::kAll.begin(), step_phase::kAll.end(), op.name) != step_phase::kAll.end();
     };
+    for (const char* name : step_phase::kAll) {
+      const auto it = std::find_if(ops.begin(), ops.end(), [&](const OperatorTime& op) { return op.name == name; });
+      if (it != ops.end()) report.train_phases.push_back(*it);
+    }
     for (const OperatorTime& op : ops)
-      if (phase(op) < static_cast<std::ptrdiff_t>(step_phase::kAll.size()))
-        report.train_phases.push_back(op);
-      else if (static_cast<int>(report.train_operators.size()) < o.profile_top)
+      if (!is_phase(op) && static_cast<int>(report.train_operators.size()) < o.profile_top)
         report.train_operators.push_back(op);
-    std::sort(report.train_phases.begin(), report.train_phases.end(),
-              [&](const OperatorTime& a, const OperatorTime& b) { return phase(a) < phase(b); });
   }
   return ms;
 }
@@ -373,6 +371,13 @@ nlohmann::ordered_json operators_json(const std::vector<OperatorTime>& ops) {
   return list;
 }
 
+// Operators by self time as a Markdown table.
+std::string operators_table(const std::vector<OperatorTime>& ops) {
+  std::string out = "| operator | self ms | calls |\n|---|---:|---:|\n";
+  for (const OperatorTime& op : ops) out += fmt::format("| {} | {:.2f} | {:.0f} |\n", op.name, op.self_ms, op.calls);
+  return out;
+}
+
 }  // namespace
 
 nlohmann::ordered_json bench_json(const BenchReport& r) {
@@ -455,8 +460,7 @@ std::string bench_table(const BenchReport& r) {
   }
   for (const auto& [path, ops] : r.profiles) {
     out += fmt::format("\nlargest operators, {} at batch 1 (self time per forward pass):\n", path);
-    out += "| operator | self ms | calls |\n|---|---:|---:|\n";
-    for (const OperatorTime& op : ops) out += fmt::format("| {} | {:.2f} | {:.0f} |\n", op.name, op.self_ms, op.calls);
+    out += operators_table(ops);
   }
   if (!r.train_phases.empty()) {
     out +=
@@ -466,10 +470,7 @@ std::string bench_table(const BenchReport& r) {
     for (const OperatorTime& op : r.train_phases) sum += op.total_ms;
     for (const OperatorTime& op : r.train_phases)
       out += fmt::format("| {} | {:.1f} | {:.1f} % |\n", op.name, op.total_ms, sum > 0 ? 100 * op.total_ms / sum : 0.0);
-    out += "\nlargest operators of a training step (self time per step):\n";
-    out += "| operator | self ms | calls |\n|---|---:|---:|\n";
-    for (const OperatorTime& op : r.train_operators)
-      out += fmt::format("| {} | {:.2f} | {:.0f} |\n", op.name, op.self_ms, op.calls);
+    out += "\nlargest operators of a training step (self time per step):\n" + operators_table(r.train_operators);
   }
   return out;
 }

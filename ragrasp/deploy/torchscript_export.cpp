@@ -95,7 +95,6 @@ torch::jit::Module traced_function(const std::string& name, const std::string& i
 }
 
 torch::jit::Module with_flip_averaging(const torch::jit::Module& raw_net, const AnchorConfig& anchors) {
-  torch::NoGradGuard no_grad;
   const int k = anchors.anchors;
   // Traced at a batch of 2 (8 views), so that no size the tracer reads is the batch's.
   torch::jit::Module views = traced_function(

@@ -56,6 +56,10 @@ add_library(ragrasp_models STATIC ${RAGRASP_MODEL_SOURCES})
 target_link_libraries(ragrasp_models PUBLIC ragrasp_core ${TORCH_LIBRARIES})
 target_compile_options(ragrasp_models PRIVATE -Wall -Wextra -Wno-unused-parameter)
 target_precompile_headers(ragrasp_models PUBLIC <torch/torch.h>)
+# The fused BatchNorm + SiLU kernels clamp before their exp; GCC if-converts (and so vectorises) a clamp only when
+# floating-point comparisons may not trap, which nothing here relies on.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/models/batch_norm_silu.cpp PROPERTIES COMPILE_OPTIONS
+                            -fno-trapping-math)
 
 ragrasp_sources(RAGRASP_LIB_SOURCES ${RAGRASP_TORCH_FOLDERS})
 add_library(ragrasp_lib STATIC ${RAGRASP_LIB_SOURCES})

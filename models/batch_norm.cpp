@@ -2,6 +2,8 @@
 
 #include <ostream>
 
+#include "models/batch_norm_silu.h"
+
 namespace ragrasp::models {
 
 SyncableBatchNorm2d batch_norm(int64_t channels) {
@@ -25,14 +27,21 @@ void SyncableBatchNorm2dImpl::reset() {
   }
 }
 
+double SyncableBatchNorm2dImpl::count_batch() {
+  num_batches_tracked.add_(1);
+  return options.momentum() ? *options.momentum() : 1.0 / num_batches_tracked.item<double>();
+}
+
+torch::Tensor SyncableBatchNorm2dImpl::forward_silu(const torch::Tensor& x) {
+  if (is_training() && !sync && options.affine() && options.track_running_stats() && batch_norm_silu_applies(x))
+    return batch_norm_silu_training(x, weight, bias, running_mean, running_var, count_batch(), options.eps());
+  return torch::silu(forward(x));
+}
+
 torch::Tensor SyncableBatchNorm2dImpl::forward(const torch::Tensor& x) {
   if (!sync || !is_training()) {
     // What torch::nn::BatchNorm2d does.
-    double momentum = options.momentum().value_or(0.0);
-    if (is_training() && options.track_running_stats()) {
-      num_batches_tracked.add_(1);
-      if (!options.momentum()) momentum = 1.0 / num_batches_tracked.item<double>();
-    }
+    const double momentum = is_training() && options.track_running_stats() ? count_batch() : 0.0;
     return torch::batch_norm(x, weight, bias, running_mean, running_var,
                              is_training() || !options.track_running_stats(), momentum, options.eps(),
                              at::globalContext().userEnabledCuDNN());
@@ -64,6 +73,18 @@ void SyncableBatchNorm2dImpl::pretty_print(std::ostream& stream) const {
   stream << std::boolalpha << "torch::nn::BatchNorm2d(" << options.num_features() << ", eps=" << options.eps()
          << ", momentum=" << options.momentum().value_or(0.1) << ", affine=" << options.affine()
          << ", track_running_stats=" << options.track_running_stats() << ")";
+}
+
+torch::Tensor forward_fusing_batch_norm_silu(const torch::nn::Sequential& seq, torch::Tensor x) {
+  auto& children = *seq.ptr();
+  for (size_t i = 0; i < children.size(); ++i) {
+    auto* norm = dynamic_cast<SyncableBatchNorm2dImpl*>(children[i].get());
+    if (norm && i + 1 < children.size() && dynamic_cast<torch::nn::SiLUImpl*>(children[i + 1].get()))
+      x = norm->forward_silu(x), ++i;
+    else
+      x = children.begin()[i].forward(x);
+  }
+  return x;
 }
 
 int set_batchnorm_sync(torch::nn::Module& model, const std::shared_ptr<BatchNormSync>& sync) {

@@ -25,16 +25,27 @@ class SyncableBatchNorm2dImpl : public torch::nn::Cloneable<SyncableBatchNorm2dI
   explicit SyncableBatchNorm2dImpl(const torch::nn::BatchNorm2dOptions& options);
   void reset() override;
   torch::Tensor forward(const torch::Tensor& x);
+  // silu(forward(x)), in one fused pass (models/batch_norm_silu.h) when training without a sync on an activation
+  // it takes.
+  torch::Tensor forward_silu(const torch::Tensor& x);
   void pretty_print(std::ostream& stream) const override;
 
   torch::nn::BatchNorm2dOptions options;
   torch::Tensor weight, bias;                                    // undefined unless options.affine()
   torch::Tensor running_mean, running_var, num_batches_tracked;  // undefined unless track_running_stats()
   std::shared_ptr<BatchNormSync> sync;                           // null: the statistics of this rank's batch
+
+ private:
+  // Counts a training batch and returns the running statistics' momentum for it (a cumulative average when
+  // options.momentum() is unset, as PyTorch's BatchNorm).
+  double count_batch();
 };
 TORCH_MODULE(SyncableBatchNorm2d);
 
 SyncableBatchNorm2d batch_norm(int64_t channels);
+
+// seq->forward(x), except that each BatchNorm followed by a SiLU runs as one (forward_silu).
+torch::Tensor forward_fusing_batch_norm_silu(const torch::nn::Sequential& seq, torch::Tensor x);
 
 // Gives every BatchNorm of `model` the sync (null: none). Returns how many it reached.
 int set_batchnorm_sync(torch::nn::Module& model, const std::shared_ptr<BatchNormSync>& sync);

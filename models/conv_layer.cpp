@@ -15,6 +15,6 @@ ConvLayerImpl::ConvLayerImpl(const ConvLayerOptions& opts) : options(opts) {
   register_module("block", block);
 }
 
-torch::Tensor ConvLayerImpl::forward(const torch::Tensor& x) { return block->forward(x); }
+torch::Tensor ConvLayerImpl::forward(const torch::Tensor& x) { return forward_fusing_batch_norm_silu(block, x); }
 
 }  // namespace ragrasp::models

@@ -27,7 +27,7 @@ ConvSetImpl::ConvSetImpl(const ConvSetOptions& o) {
   register_module("convset", convset);
 }
 
-torch::Tensor ConvSetImpl::forward(const torch::Tensor& x) { return convset->forward(x); }
+torch::Tensor ConvSetImpl::forward(const torch::Tensor& x) { return forward_fusing_batch_norm_silu(convset, x); }
 
 DownsampleConvImpl::DownsampleConvImpl(const DownsampleConvOptions& o) {
   convdownsampling = torch::nn::Sequential();
@@ -40,7 +40,9 @@ DownsampleConvImpl::DownsampleConvImpl(const DownsampleConvOptions& o) {
   register_module("convdownsampling", convdownsampling);
 }
 
-torch::Tensor DownsampleConvImpl::forward(const torch::Tensor& x) { return convdownsampling->forward(x); }
+torch::Tensor DownsampleConvImpl::forward(const torch::Tensor& x) {
+  return forward_fusing_batch_norm_silu(convdownsampling, x);
+}
 
 DetectorImpl::DetectorImpl(const DetectorOptions& o) {
   detector = torch::nn::Sequential();

@@ -12,7 +12,7 @@ RegionAttentionImpl::RegionAttentionImpl(const RegionAttentionOptions& o) {
 }
 
 torch::Tensor RegionAttentionImpl::forward(const torch::Tensor& s32) {
-  return torch::silu(bn->forward(transpose_conv->forward(conv->forward(res_block->forward(s32)))));
+  return bn->forward_silu(transpose_conv->forward(conv->forward(res_block->forward(s32))));
 }
 
 }  // namespace ragrasp::models

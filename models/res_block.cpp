@@ -11,6 +11,8 @@ ResBlockImpl::ResBlockImpl(const ResBlockOptions& opts) : options(opts) {
   register_module("res_conv_block", res_conv_block);
 }
 
-torch::Tensor ResBlockImpl::forward(const torch::Tensor& x) { return torch::silu(res_conv_block->forward(x) + x); }
+torch::Tensor ResBlockImpl::forward(const torch::Tensor& x) {
+  return torch::silu(forward_fusing_batch_norm_silu(res_conv_block, x) + x);
+}
 
 }  // namespace ragrasp::models

@@ -409,9 +409,10 @@ TEST(DataParallel, SynchronisedBatchNormSeesTheWholeGlobalBatch) {
   const Batch two = *pairs.next();
   const std::vector<Batch> ones{one_of(two, 0), one_of(two, 1)};
   const FirstStep with = compare_first_step(load_config(synced), two, ones);
-  // Rounding apart: the statistics of the whole batch, reduced by channels-last BatchNorm, against the sums of the
-  // ranks' shares.
-  EXPECT_LT(with.loss_difference, 1e-5);
+  // Rounding apart: the statistics of the whole batch, reduced by the process's fused BatchNorm + SiLU
+  // (models/batch_norm_silu.h) or LibTorch's BatchNorm, against the sums of the ranks' shares; BatchNorm over
+  // the few values a channel of two 64 px images holds at the deep layers amplifies the rounding.
+  EXPECT_LT(with.loss_difference, 3e-5);
   EXPECT_LT(with.gradient_difference, 1e-3);
   EXPECT_LT(with.statistics_difference, 1e-4);
   const FirstStep without = compare_first_step(load_config(plain), two, ones);

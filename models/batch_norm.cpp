@@ -58,10 +58,9 @@ torch::Tensor SyncableBatchNorm2dImpl::forward(const torch::Tensor& x) {
   const auto var = (stats.narrow(0, c, c) / n - mean.square()).clamp_min(0);
   if (options.track_running_stats()) {
     torch::NoGradGuard no_grad;
-    const double m = options.momentum().value_or(0.1);
+    const double m = count_batch();
     running_mean.mul_(1 - m).add_(mean.detach(), m);
     running_var.mul_(1 - m).add_(var.detach() * (n / std::max(n - 1, 1.0)), m);
-    num_batches_tracked.add_(1);
   }
   const auto shape = std::vector<int64_t>{1, c, 1, 1};
   auto y = (xf - mean.view(shape)) * torch::rsqrt(var.view(shape) + options.eps());

@@ -13,13 +13,11 @@ namespace {
 
 // The kernels see a channels-last activation as `rows` rows of `c` channels. Each loop over a row's channels is
 // written so that the compiler vectorises it (one lane a channel); the functions marked RAGRASP_AVX2 are compiled
-// for AVX2 and FMA whatever the build's flags, and run only where the CPU has both (batch_norm_silu_applies).
+// for AVX2 and FMA whatever the build's flags, and run only where the CPU has both (batch_norm_silu_available).
 #if defined(__x86_64__) && defined(__GNUC__)
 #define RAGRASP_AVX2 __attribute__((target("avx2,fma")))
-constexpr bool kCompiled = true;
 #else
 #define RAGRASP_AVX2
-constexpr bool kCompiled = false;
 #endif
 
 // Rows summed in float before they are added to the double totals: short enough that a block's float sum
@@ -52,26 +50,35 @@ RAGRASP_AVX2 inline float exp_polynomial(float v) {
 
 RAGRASP_AVX2 inline float sigmoid(float z) { return 1.0f / (1.0f + exp_polynomial(-z)); }
 
-// Adds, for each channel, the sum of (x - shift) and of its square over rows [begin, end) to sums[0, c) and
-// sums[c, 2c). Shifting by a value of the channel keeps the variance's subtraction from cancelling.
-RAGRASP_AVX2 void accumulate_moments(const float* x, int64_t c, int64_t begin, int64_t end, const float* shift,
-                                     double* sums, float* block) {
-  float* b1 = block;
-  float* b2 = block + c;
+// Adds, for each channel, the sums over rows [begin, end) of the two per-row terms that `terms(r, t1, t2)` adds
+// to t1[0, c) and t2[0, c), into sums[0, c) and sums[c, 2c): kBlockRows rows at a time in float (`block`, 2c
+// floats), each block then added in double.
+template <typename RowTerms>
+RAGRASP_AVX2 void accumulate_in_blocks(const RowTerms& terms, int64_t c, int64_t begin, int64_t end, double* sums,
+                                       float* block) {
   for (int64_t r0 = begin; r0 < end; r0 += kBlockRows) {
     std::fill(block, block + 2 * c, 0.0f);
-    for (int64_t r = r0; r < std::min(end, r0 + kBlockRows); ++r) {
-      const float* row = x + r * c;
-#pragma omp simd
-      for (int64_t j = 0; j < c; ++j) {
-        const float d = row[j] - shift[j];
-        b1[j] += d;
-        b2[j] = std::fma(d, d, b2[j]);
-      }
-    }
+    for (int64_t r = r0; r < std::min(end, r0 + kBlockRows); ++r) terms(r, block, block + c);
     for (int64_t j = 0; j < 2 * c; ++j) sums[j] += block[j];
   }
 }
+
+// The terms of the batch's moments: x - shift and its square. Shifting by a value of the channel keeps the
+// variance's subtraction from cancelling.
+struct MomentTerms {
+  const float* x;
+  const float* shift;
+  int64_t c;
+  RAGRASP_AVX2 void operator()(int64_t r, float* t1, float* t2) const {
+    const float* row = x + r * c;
+#pragma omp simd
+    for (int64_t j = 0; j < c; ++j) {
+      const float d = row[j] - shift[j];
+      t1[j] += d;
+      t2[j] = std::fma(d, d, t2[j]);
+    }
+  }
+};
 
 // y = silu(x * scale + offset), per channel.
 RAGRASP_AVX2 void normalise_activate(const float* x, float* y, int64_t c, int64_t begin, int64_t end,
@@ -94,30 +101,29 @@ RAGRASP_AVX2 inline float silu_gradient(float x, float dy, float scale, float of
   return dy * s * std::fma(z, 1.0f - s, 1.0f);
 }
 
-// Writes dz (the gradient at BatchNorm's output) to `dz` and adds, for each channel, the sum of dz and of
-// dz * (x - mean) over rows [begin, end) to sums[0, c) and sums[c, 2c).
-RAGRASP_AVX2 void output_gradient_moments(const float* x, const float* dy, float* dz, int64_t c, int64_t begin,
-                                          int64_t end, const float* scale, const float* offset, const float* mean,
-                                          double* sums, float* block) {
-  float* b1 = block;
-  float* b2 = block + c;
-  for (int64_t r0 = begin; r0 < end; r0 += kBlockRows) {
-    std::fill(block, block + 2 * c, 0.0f);
-    for (int64_t r = r0; r < std::min(end, r0 + kBlockRows); ++r) {
-      const float* in = x + r * c;
-      const float* grad = dy + r * c;
-      float* out = dz + r * c;
+// Writes dz, the gradient at BatchNorm's output, to `dz`, with the terms of BatchNorm's two reductions: dz and
+// dz * (x - mean).
+struct OutputGradientTerms {
+  const float* x;
+  const float* dy;
+  float* dz;
+  const float* scale;
+  const float* offset;
+  const float* mean;
+  int64_t c;
+  RAGRASP_AVX2 void operator()(int64_t r, float* t1, float* t2) const {
+    const float* in = x + r * c;
+    const float* grad = dy + r * c;
+    float* out = dz + r * c;
 #pragma omp simd
-      for (int64_t j = 0; j < c; ++j) {
-        const float g = silu_gradient(in[j], grad[j], scale[j], offset[j]);
-        out[j] = g;
-        b1[j] += g;
-        b2[j] = std::fma(g, in[j] - mean[j], b2[j]);
-      }
+    for (int64_t j = 0; j < c; ++j) {
+      const float g = silu_gradient(in[j], grad[j], scale[j], offset[j]);
+      out[j] = g;
+      t1[j] += g;
+      t2[j] = std::fma(g, in[j] - mean[j], t2[j]);
     }
-    for (int64_t j = 0; j < 2 * c; ++j) sums[j] += block[j];
   }
-}
+};
 
 // dz <- dz * k + x * kx + k0, per channel: BatchNorm's input gradient, its coefficients folded.
 RAGRASP_AVX2 void input_gradient(const float* x, float* dz, int64_t c, int64_t begin, int64_t end, const float* k,
@@ -165,8 +171,9 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
     const int64_t rows = x.numel() / c;
     const float* xp = x.data_ptr<float>();
     const std::vector<float> shift(xp, xp + c);  // the first row
+    const MomentTerms terms{xp, shift.data(), c};
     const auto sums = reduce_rows(rows, c, [&](int64_t begin, int64_t end, double* s, float* block) {
-      accumulate_moments(xp, c, begin, end, shift.data(), s, block);
+      accumulate_in_blocks(terms, c, begin, end, s, block);
     });
 
     const auto w = weight.contiguous();
@@ -195,7 +202,8 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
     at::parallel_for(0, rows, grain_rows(c), [&](int64_t begin, int64_t end) {
       normalise_activate(xp, yp, c, begin, end, scale.data(), offset.data());
     });
-    ctx->save_for_backward({x, w, b, channel_vector(mean), channel_vector(invstd)});
+    ctx->save_for_backward(
+        {x, w, channel_vector(mean), channel_vector(invstd), channel_vector(scale), channel_vector(offset)});
     return y;
   }
 
@@ -205,23 +213,20 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
     const auto& x = saved[0];
     const float* xp = x.data_ptr<float>();
     const float* wp = saved[1].data_ptr<float>();
-    const float* bp = saved[2].data_ptr<float>();
-    const float* mean = saved[3].data_ptr<float>();
-    const float* invstd = saved[4].data_ptr<float>();
+    const float* mean = saved[2].data_ptr<float>();
+    const float* invstd = saved[3].data_ptr<float>();
+    const float* scale = saved[4].data_ptr<float>();  // weight * invstd, rounded to float
+    const float* offset = saved[5].data_ptr<float>();
     const auto dy = grad_outputs[0].to(torch::kFloat).contiguous(torch::MemoryFormat::ChannelsLast);
     const float* dyp = dy.data_ptr<float>();
     const int64_t c = x.size(1);
     const int64_t rows = x.numel() / c;
 
-    std::vector<float> scale(c), offset(c);
-    for (int64_t j = 0; j < c; ++j) {
-      scale[j] = wp[j] * invstd[j];
-      offset[j] = bp[j] - mean[j] * scale[j];
-    }
     auto dx = torch::empty_like(x, x.options(), torch::MemoryFormat::ChannelsLast);
     float* dxp = dx.data_ptr<float>();
+    const OutputGradientTerms terms{xp, dyp, dxp, scale, offset, mean, c};
     const auto sums = reduce_rows(rows, c, [&](int64_t begin, int64_t end, double* s, float* block) {
-      output_gradient_moments(xp, dyp, dxp, c, begin, end, scale.data(), offset.data(), mean, s, block);
+      accumulate_in_blocks(terms, c, begin, end, s, block);
     });
 
     // dx = w * invstd * (dz - mean(dz) - xhat * mean(dz * xhat)), xhat = (x - mean) * invstd.
@@ -244,7 +249,9 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
   }
 };
 
-bool cpu_has_avx2_fma() {
+}  // namespace
+
+bool batch_norm_silu_available() {
 #if defined(__x86_64__) && defined(__GNUC__)
   static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   return has;
@@ -253,10 +260,8 @@ bool cpu_has_avx2_fma() {
 #endif
 }
 
-}  // namespace
-
 bool batch_norm_silu_applies(const torch::Tensor& x) {
-  return kCompiled && cpu_has_avx2_fma() && x.dim() == 4 && x.device().is_cpu() && x.scalar_type() == torch::kFloat &&
+  return batch_norm_silu_available() && x.dim() == 4 && x.device().is_cpu() && x.scalar_type() == torch::kFloat &&
          x.is_contiguous(torch::MemoryFormat::ChannelsLast) && x.size(1) > 0 && x.numel() / x.size(1) > 1;
 }
 

@@ -14,8 +14,13 @@
 
 namespace ragrasp::models {
 
-// Whether batch_norm_silu_training takes `x`: a 4-d float32 CPU tensor, channels-last contiguous, with more than
-// one value per channel, on an x86-64 CPU with AVX2 and FMA. Otherwise the caller runs BatchNorm and SiLU apart.
+// Whether this build and CPU have the fused function's kernels: built by GCC (or a compiler like it) for x86-64,
+// running on a CPU with AVX2 and FMA.
+bool batch_norm_silu_available();
+
+// Whether batch_norm_silu_training takes `x`: the kernels are available, and `x` is a 4-d float32 CPU tensor,
+// channels-last contiguous, with more than one value per channel. Otherwise the caller runs BatchNorm and SiLU
+// apart.
 bool batch_norm_silu_applies(const torch::Tensor& x);
 
 // silu(batch_norm(x, weight, bias, running_mean, running_var, training = true, momentum, eps)), differentiable in

@@ -14,6 +14,7 @@ namespace ragrasp::models {
 namespace {
 
 constexpr auto kChannelsLast = torch::MemoryFormat::ChannelsLast;
+constexpr const char* kNotAvailable = "no fused kernels in this build or on this CPU (x86-64 GCC build, AVX2 and FMA)";
 
 double silu(double z) { return z / (1 + std::exp(-z)); }
 
@@ -23,7 +24,7 @@ double max_relative_difference(const torch::Tensor& a, const torch::Tensor& b) {
 
 TEST(BatchNormSiLU, KnownValues) {
   const auto x = torch::tensor({-1.0f, 1.0f, 3.0f, 5.0f, 0.0f, 2.0f}).view({1, 3, 2, 1}).contiguous(kChannelsLast);
-  if (!batch_norm_silu_applies(x)) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  if (!batch_norm_silu_available()) GTEST_SKIP() << kNotAvailable;
   // Each channel holds two values one apart from their mean (0, 4 and 1): biased variance 1, unbiased 2. Weight
   // 2 and bias 0.5 on channel 0, weight 1 and bias 0 on channel 1, weight 100 on channel 2, far into SiLU's tails
   // (exp(-100) is past the polynomial's clamp).
@@ -73,7 +74,7 @@ TEST(BatchNormSiLU, AgreesWithBatchNormThenSiLUForwardAndBackward) {
   for (const std::vector<int64_t> shape :
        {std::vector<int64_t>{2, 5, 3, 7}, {8, 64, 24, 32}, {4, 640, 3, 4}, {1, 3, 1, 3}, {3, 37, 11, 13}}) {
     const auto x = (torch::randn(shape) * 3 + 2).contiguous(kChannelsLast);
-    if (!batch_norm_silu_applies(x)) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+    if (!batch_norm_silu_available()) GTEST_SKIP() << kNotAvailable;
     const auto w = torch::rand({shape[1]}) * 40 - 20;  // |w| up to 20: normalised values up to about +-100
     const auto b = torch::randn({shape[1]});
     const auto dy = torch::randn(shape).contiguous(kChannelsLast);
@@ -92,7 +93,11 @@ TEST(BatchNormSiLU, AgreesWithBatchNormThenSiLUForwardAndBackward) {
 
 TEST(BatchNormSiLU, AppliesToChannelsLastFloatTrainingActivationsOnly) {
   const auto x = torch::randn({2, 8, 4, 4});
-  if (!batch_norm_silu_applies(x.contiguous(kChannelsLast))) GTEST_SKIP() << "this CPU has no AVX2 and FMA";
+  if (!batch_norm_silu_available()) {
+    EXPECT_FALSE(batch_norm_silu_applies(x.contiguous(kChannelsLast)));
+    GTEST_SKIP() << kNotAvailable;
+  }
+  EXPECT_TRUE(batch_norm_silu_applies(x.contiguous(kChannelsLast)));
   EXPECT_FALSE(batch_norm_silu_applies(x));  // NCHW
   EXPECT_FALSE(batch_norm_silu_applies(x.to(torch::kBFloat16).contiguous(kChannelsLast)));
   EXPECT_FALSE(batch_norm_silu_applies(x.to(torch::kDouble).contiguous(kChannelsLast)));

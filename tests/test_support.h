@@ -1,13 +1,16 @@
 #pragma once
-// What the test suites share: where the test data and the configs are, fresh temporary folders, a file's
-// bytes, sweep results built from counts, and grasps moved and turned.
+// What the test suites share: where the test data and the configs are, fresh temporary folders (removed again
+// when the program's tests pass), a file's bytes, sweep results built from counts, and grasps moved and turned.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <array>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "ragrasp/core/metric.h"
 
@@ -16,10 +19,39 @@ namespace ragrasp::test {
 inline const std::string kTestData = RAGRASP_TEST_DATA;
 inline const std::string kConfigs = std::filesystem::absolute(kTestData + "/../../configs").lexically_normal().string();
 
+// The paths temp_path() named in this process, and the mutex that guards them.
+struct NamedTempPaths {
+  std::mutex mutex;
+  std::vector<std::string> paths;
+};
+inline NamedTempPaths& named_temp_paths() {
+  static NamedTempPaths named;
+  return named;
+}
+
+// At the end of a test program whose tests all passed, removes every path that temp_path() named; a failed
+// program keeps them to look at.
+class RemoveNamedTempPaths : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    if (!::testing::UnitTest::GetInstance()->Passed()) return;
+    NamedTempPaths& named = named_temp_paths();
+    const std::lock_guard<std::mutex> lock(named.mutex);
+    std::error_code ignored;
+    for (const std::string& path : named.paths) std::filesystem::remove_all(path, ignored);
+  }
+};
+inline const bool kNamedTempPathsRemoved = (::testing::AddGlobalTestEnvironment(new RemoveNamedTempPaths), true);
+
 // <tmp>/ragrasp_<suite>_<pid>_<name>, not created: each test process gets paths of its own.
 inline std::string temp_path(const std::string& suite, const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("ragrasp_" + suite + "_" + std::to_string(::getpid()) + "_" + name))
-      .string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("ragrasp_" + suite + "_" + std::to_string(::getpid()) + "_" + name))
+          .string();
+  NamedTempPaths& named = named_temp_paths();
+  const std::lock_guard<std::mutex> lock(named.mutex);
+  named.paths.push_back(path);
+  return path;
 }
 
 // temp_path(suite, name), emptied and created.

@@ -73,7 +73,7 @@ double matmul_gmacs_per_s(int n, const torch::Device& device) {
 }
 
 // A prepared set for the data pipeline and the training batch: the user's, or a few synthetic scenes in a
-// temporary folder (removed again by the destructor).
+// temporary folder (removed again by the destructor, with its lock file).
 class BenchData {
  public:
   BenchData(const Config& config, const BenchOptions& o, std::ostream& log) {
@@ -93,7 +93,9 @@ class BenchData {
   }
   ~BenchData() {
     std::error_code ignored;
-    if (!temp_.empty()) fs::remove_all(temp_, ignored);
+    if (temp_.empty()) return;
+    fs::remove_all(temp_, ignored);
+    fs::remove(temp_.string() + ".lock", ignored);  // the preparation's lock, beside the folder
   }
   BenchData(const BenchData&) = delete;
   BenchData& operator=(const BenchData&) = delete;

@@ -33,8 +33,9 @@ double SyncableBatchNorm2dImpl::count_batch() {
 }
 
 torch::Tensor SyncableBatchNorm2dImpl::forward_silu(const torch::Tensor& x) {
-  if (is_training() && !sync && options.affine() && options.track_running_stats() && batch_norm_silu_applies(x))
-    return batch_norm_silu_training(x, weight, bias, running_mean, running_var, count_batch(), options.eps());
+  if (is_training() && options.affine() && options.track_running_stats() && batch_norm_silu_applies(x))
+    return batch_norm_silu_training(x, weight, bias, running_mean, running_var, count_batch(), options.eps(),
+                                    sync.get());
   return torch::silu(forward(x));
 }
 

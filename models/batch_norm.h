@@ -25,8 +25,8 @@ class SyncableBatchNorm2dImpl : public torch::nn::Cloneable<SyncableBatchNorm2dI
   explicit SyncableBatchNorm2dImpl(const torch::nn::BatchNorm2dOptions& options);
   void reset() override;
   torch::Tensor forward(const torch::Tensor& x);
-  // silu(forward(x)), in one fused pass (models/batch_norm_silu.h) when training without a sync on an activation
-  // it takes.
+  // silu(forward(x)), in one fused function (models/batch_norm_silu.h) when training on an activation it takes,
+  // synchronised or not.
   torch::Tensor forward_silu(const torch::Tensor& x);
   void pretty_print(std::ostream& stream) const override;
 

@@ -1,5 +1,7 @@
 #include "models/batch_norm_silu.h"
 
+#include "models/batch_norm.h"
+
 #include <ATen/Parallel.h>
 
 #include <algorithm>
@@ -155,6 +157,19 @@ std::vector<double> reduce_rows(int64_t rows, int64_t c, const Accumulate& accum
   return total;
 }
 
+// Sums `sums` over the ranks when synchronised and returns the rows of all of them; `rows` unchanged otherwise.
+double sum_over_ranks(BatchNormSync* sync, std::vector<double>& sums, int64_t rows) {
+  if (sync == nullptr) return static_cast<double>(rows);
+  const auto n = static_cast<int64_t>(sums.size());
+  auto local = torch::empty({n + 1}, torch::kDouble);
+  std::copy(sums.begin(), sums.end(), local.data_ptr<double>());
+  local.data_ptr<double>()[n] = static_cast<double>(rows);
+  const auto total = sync->all_reduce_sum(local).contiguous();
+  const double* t = total.data_ptr<double>();
+  std::copy(t, t + n, sums.begin());
+  return t[n];
+}
+
 torch::Tensor channel_vector(const std::vector<float>& values) {
   return torch::from_blob(const_cast<float*>(values.data()), {static_cast<int64_t>(values.size())}, torch::kFloat)
       .clone();
@@ -165,16 +180,21 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& input,
                                const torch::Tensor& weight, const torch::Tensor& bias,
                                const torch::Tensor& running_mean, const torch::Tensor& running_var, double momentum,
-                               double eps) {
+                               double eps, BatchNormSync* sync) {
     const auto x = input.contiguous(torch::MemoryFormat::ChannelsLast);
     const int64_t c = x.size(1);
     const int64_t rows = x.numel() / c;
     const float* xp = x.data_ptr<float>();
-    const std::vector<float> shift(xp, xp + c);  // the first row
+    // A value of each channel: the first row, or when synchronised the running mean, which every rank holds.
+    const auto running = running_mean.contiguous();
+    const float* shift_from = sync ? running.data_ptr<float>() : xp;
+    const std::vector<float> shift(shift_from, shift_from + c);
     const MomentTerms terms{xp, shift.data(), c};
-    const auto sums = reduce_rows(rows, c, [&](int64_t begin, int64_t end, double* s, float* block) {
+    auto sums = reduce_rows(rows, c, [&](int64_t begin, int64_t end, double* s, float* block) {
       accumulate_in_blocks(terms, c, begin, end, s, block);
     });
+
+    const double n = sum_over_ranks(sync, sums, rows);
 
     const auto w = weight.contiguous();
     const auto b = bias.contiguous();
@@ -182,8 +202,8 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
     const float* bp = b.data_ptr<float>();
     std::vector<float> mean(c), invstd(c), var(c), scale(c), offset(c);
     for (int64_t j = 0; j < c; ++j) {
-      const double m = sums[j] / rows;
-      const double v = std::max(sums[c + j] / rows - m * m, 0.0);
+      const double m = sums[j] / n;
+      const double v = std::max(sums[c + j] / n - m * m, 0.0);
       mean[j] = static_cast<float>(shift[j] + m);
       var[j] = static_cast<float>(v);
       invstd[j] = static_cast<float>(1.0 / std::sqrt(v + eps));
@@ -192,7 +212,7 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
     }
     {
       const auto batch_mean = channel_vector(mean);
-      const auto unbiased_var = channel_vector(var) * (static_cast<double>(rows) / (rows - 1));
+      const auto unbiased_var = channel_vector(var) * (n / (n - 1));
       running_mean.mul_(1 - momentum).add_(batch_mean, momentum);
       running_var.mul_(1 - momentum).add_(unbiased_var, momentum);
     }
@@ -202,6 +222,7 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
     at::parallel_for(0, rows, grain_rows(c), [&](int64_t begin, int64_t end) {
       normalise_activate(xp, yp, c, begin, end, scale.data(), offset.data());
     });
+    ctx->saved_data["sync"] = reinterpret_cast<int64_t>(sync);
     ctx->save_for_backward(
         {x, w, channel_vector(mean), channel_vector(invstd), channel_vector(scale), channel_vector(offset)});
     return y;
@@ -225,19 +246,22 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
     auto dx = torch::empty_like(x, x.options(), torch::MemoryFormat::ChannelsLast);
     float* dxp = dx.data_ptr<float>();
     const OutputGradientTerms terms{xp, dyp, dxp, scale, offset, mean, c};
-    const auto sums = reduce_rows(rows, c, [&](int64_t begin, int64_t end, double* s, float* block) {
+    const auto local = reduce_rows(rows, c, [&](int64_t begin, int64_t end, double* s, float* block) {
       accumulate_in_blocks(terms, c, begin, end, s, block);
     });
+    // The weight's and bias's gradients are this rank's sums; the input's needs those of the whole batch.
+    auto sums = local;
+    const double n = sum_over_ranks(reinterpret_cast<BatchNormSync*>(ctx->saved_data["sync"].toInt()), sums, rows);
 
     // dx = w * invstd * (dz - mean(dz) - xhat * mean(dz * xhat)), xhat = (x - mean) * invstd.
     std::vector<float> dweight(c), dbias(c), k(c), kx(c), k0(c);
     for (int64_t j = 0; j < c; ++j) {
       const double is = invstd[j];
-      const double mean_dz = sums[j] / rows;
-      const double mean_dz_xhat = sums[c + j] * is / rows;
+      const double mean_dz = sums[j] / n;
+      const double mean_dz_xhat = sums[c + j] * is / n;
       const double kj = wp[j] * is;
-      dbias[j] = static_cast<float>(sums[j]);
-      dweight[j] = static_cast<float>(sums[c + j] * is);
+      dbias[j] = static_cast<float>(local[j]);
+      dweight[j] = static_cast<float>(local[c + j] * is);
       k[j] = static_cast<float>(kj);
       kx[j] = static_cast<float>(-kj * is * mean_dz_xhat);
       k0[j] = static_cast<float>(kj * (mean[j] * is * mean_dz_xhat - mean_dz));
@@ -245,7 +269,7 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
     at::parallel_for(0, rows, grain_rows(c), [&](int64_t begin, int64_t end) {
       input_gradient(xp, dxp, c, begin, end, k.data(), kx.data(), k0.data());
     });
-    return {dx, channel_vector(dweight), channel_vector(dbias), {}, {}, {}, {}};
+    return {dx, channel_vector(dweight), channel_vector(dbias), {}, {}, {}, {}, {}};
   }
 };
 
@@ -267,10 +291,10 @@ bool batch_norm_silu_applies(const torch::Tensor& x) {
 
 torch::Tensor batch_norm_silu_training(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                                        const torch::Tensor& running_mean, const torch::Tensor& running_var,
-                                       double momentum, double eps) {
+                                       double momentum, double eps, BatchNormSync* sync) {
   TORCH_CHECK(batch_norm_silu_applies(x),
               "batch_norm_silu_training: not a float32 channels-last CPU activation: ", x.sizes());
-  return BatchNormSiLU::apply(x, weight, bias, running_mean, running_var, momentum, eps);
+  return BatchNormSiLU::apply(x, weight, bias, running_mean, running_var, momentum, eps, sync);
 }
 
 }  // namespace ragrasp::models

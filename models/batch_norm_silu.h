@@ -14,6 +14,8 @@
 
 namespace ragrasp::models {
 
+class BatchNormSync;  // models/batch_norm.h
+
 // Whether this build and CPU have the fused function's kernels: built by GCC (or a compiler like it) for x86-64,
 // running on a CPU with AVX2 and FMA.
 bool batch_norm_silu_available();
@@ -24,9 +26,11 @@ bool batch_norm_silu_available();
 bool batch_norm_silu_applies(const torch::Tensor& x);
 
 // silu(batch_norm(x, weight, bias, running_mean, running_var, training = true, momentum, eps)), differentiable in
-// x, weight and bias; running_mean and running_var are updated in place. The output is channels-last.
+// x, weight and bias; running_mean and running_var are updated in place. The output is channels-last. With a
+// `sync`, the statistics are those of every rank's batch (two sums over the ranks forward, two backward), as
+// SyncableBatchNorm2d's synchronised forward computes them; the weight's and bias's gradients stay this rank's.
 torch::Tensor batch_norm_silu_training(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
                                        const torch::Tensor& running_mean, const torch::Tensor& running_var,
-                                       double momentum, double eps);
+                                       double momentum, double eps, BatchNormSync* sync = nullptr);
 
 }  // namespace ragrasp::models

@@ -1,12 +1,13 @@
 // BatchNorm + SiLU fused for channels-last float32 training (models/batch_norm_silu.h): known values, agreement
-// with LibTorch's two operators forward and backward (running statistics included), where it applies, and that
-// a ConvBNSiLU layer trains through it as it would through its Sequential.
+// with LibTorch's two operators forward and backward (running statistics included), synchronised over ranks,
+// where it applies, and that a ConvBNSiLU layer trains through it as it would through its Sequential.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include <cmath>
 #include <vector>
 
+#include "models/batch_norm.h"
 #include "models/batch_norm_silu.h"
 #include "models/conv_layer.h"
 
@@ -50,14 +51,14 @@ struct Grads {
 };
 
 Grads run(const torch::Tensor& x0, const torch::Tensor& w0, const torch::Tensor& b0, const torch::Tensor& dy,
-          bool fused) {
+          bool fused, BatchNormSync* sync = nullptr) {
   auto x = x0.clone().requires_grad_(true);
   auto w = w0.clone().requires_grad_(true);
   auto b = b0.clone().requires_grad_(true);
   Grads g;
   g.running_mean = torch::full({x0.size(1)}, 0.25);
   g.running_var = torch::full({x0.size(1)}, 2.0);
-  g.y = fused ? batch_norm_silu_training(x, w, b, g.running_mean, g.running_var, 0.1, 1e-5)
+  g.y = fused ? batch_norm_silu_training(x, w, b, g.running_mean, g.running_var, 0.1, 1e-5, sync)
               : torch::silu(torch::batch_norm(x, w, b, g.running_mean, g.running_var, true, 0.1, 1e-5, false));
   g.y.backward(dy);
   g.dx = x.grad();
@@ -89,6 +90,41 @@ TEST(BatchNormSiLU, AgreesWithBatchNormThenSiLUForwardAndBackward) {
     EXPECT_LT(max_relative_difference(got.running_mean, want.running_mean), 1e-5);
     EXPECT_LT(max_relative_difference(got.running_var, want.running_var), 1e-5);
   }
+}
+
+// Stands for a second rank whose batch is this one's: every sum over the ranks is twice this rank's.
+class TwinRank : public BatchNormSync {
+ public:
+  torch::Tensor all_reduce_sum(const torch::Tensor& t) override {
+    ++sums;
+    return t * 2;
+  }
+  int sums = 0;
+};
+
+TEST(BatchNormSiLU, SynchronisedItNormalisesWithEveryRanksBatch) {
+  torch::manual_seed(5);
+  const std::vector<int64_t> shape{2, 37, 5, 6};
+  const auto x = (torch::randn(shape) * 3 + 2).contiguous(kChannelsLast);
+  if (!batch_norm_silu_available()) GTEST_SKIP() << kNotAvailable;
+  const auto w = torch::rand({shape[1]}) * 4 - 2;
+  const auto b = torch::randn({shape[1]});
+  const auto dy = torch::randn(shape).contiguous(kChannelsLast);
+  TwinRank twin;
+  const auto got = run(x, w, b, dy, true, &twin);
+  EXPECT_EQ(twin.sums, 2);  // one forward, one backward
+  // Both ranks' batch has this batch's mean and variance: the output and the input gradient are those of the
+  // batch alone, and the weight's and bias's gradients are this rank's sums.
+  const auto alone = run(x, w, b, dy, false);
+  EXPECT_LT(max_relative_difference(got.y, alone.y), 2e-5);
+  EXPECT_LT(max_relative_difference(got.dx, alone.dx), 2e-4);
+  EXPECT_LT(max_relative_difference(got.dweight, alone.dweight), 1e-4);
+  EXPECT_LT(max_relative_difference(got.dbias, alone.dbias), 1e-4);
+  // The running variance is the unbiased one of both batches together: over 2n rows, not n.
+  const auto both = run(torch::cat({x, x}).contiguous(kChannelsLast), w, b, torch::cat({dy, dy}), false);
+  EXPECT_LT(max_relative_difference(got.running_mean, both.running_mean), 1e-5);
+  EXPECT_LT(max_relative_difference(got.running_var, both.running_var), 1e-5);
+  EXPECT_GT(max_relative_difference(alone.running_var, both.running_var), 1e-3);
 }
 
 TEST(BatchNormSiLU, AppliesToChannelsLastFloatTrainingActivationsOnly) {

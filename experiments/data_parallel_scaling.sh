@@ -15,8 +15,8 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # The main job's data, generated and prepared once (data/synthetic).
 $bin train "$config" --epochs 1 --train-limit 1 --test-limit 1 --detections 0 \
-  --out "$work/warm" > /dev/null
-data=data/synthetic/prepared-192
+  --out "$work/warm" > "$work/warm.log"
+data=$(grep -o 'data/synthetic/prepared-[0-9x]*' "$work/warm.log" | head -1)  # at the recipe's input size
 table="$out/scaling.md"
 {
   echo "# Data-parallel training speed, $(date -u +%Y-%m-%d)"

@@ -157,17 +157,12 @@ std::vector<double> reduce_rows(int64_t rows, int64_t c, const Accumulate& accum
   return total;
 }
 
-// Sums `sums` over the ranks when synchronised and returns the rows of all of them; `rows` unchanged otherwise.
-double sum_over_ranks(BatchNormSync* sync, std::vector<double>& sums, int64_t rows) {
-  if (sync == nullptr) return static_cast<double>(rows);
-  const auto n = static_cast<int64_t>(sums.size());
-  auto local = torch::empty({n + 1}, torch::kDouble);
-  std::copy(sums.begin(), sums.end(), local.data_ptr<double>());
-  local.data_ptr<double>()[n] = static_cast<double>(rows);
+// Adds `values` over the ranks, in place, when synchronised.
+void sum_over_ranks(BatchNormSync* sync, std::vector<double>& values) {
+  if (sync == nullptr) return;
+  const auto local = torch::from_blob(values.data(), {static_cast<int64_t>(values.size())}, torch::kDouble);
   const auto total = sync->all_reduce_sum(local).contiguous();
-  const double* t = total.data_ptr<double>();
-  std::copy(t, t + n, sums.begin());
-  return t[n];
+  std::copy(total.data_ptr<double>(), total.data_ptr<double>() + total.numel(), values.begin());
 }
 
 torch::Tensor channel_vector(const std::vector<float>& values) {
@@ -194,7 +189,9 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
       accumulate_in_blocks(terms, c, begin, end, s, block);
     });
 
-    const double n = sum_over_ranks(sync, sums, rows);
+    sums.push_back(static_cast<double>(rows));  // the rows, summed over the ranks with the moments
+    sum_over_ranks(sync, sums);
+    const double n = sums.back();
 
     const auto w = weight.contiguous();
     const auto b = bias.contiguous();
@@ -223,6 +220,7 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
       normalise_activate(xp, yp, c, begin, end, scale.data(), offset.data());
     });
     ctx->saved_data["sync"] = reinterpret_cast<int64_t>(sync);
+    ctx->saved_data["rows"] = n;
     ctx->save_for_backward(
         {x, w, channel_vector(mean), channel_vector(invstd), channel_vector(scale), channel_vector(offset)});
     return y;
@@ -251,7 +249,8 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
     });
     // The weight's and bias's gradients are this rank's sums; the input's needs those of the whole batch.
     auto sums = local;
-    const double n = sum_over_ranks(reinterpret_cast<BatchNormSync*>(ctx->saved_data["sync"].toInt()), sums, rows);
+    sum_over_ranks(reinterpret_cast<BatchNormSync*>(ctx->saved_data["sync"].toInt()), sums);
+    const double n = ctx->saved_data["rows"].toDouble();  // every rank's
 
     // dx = w * invstd * (dz - mean(dz) - xhat * mean(dz * xhat)), xhat = (x - mean) * invstd.
     std::vector<float> dweight(c), dbias(c), k(c), kx(c), k0(c);

@@ -30,7 +30,7 @@ inline NamedTempPaths& named_temp_paths() {
 }
 
 // At the end of a test program whose tests all passed, removes every path that temp_path() named; a failed
-// program keeps them to look at.
+// program keeps them to look at. Registered once per test program by the inline variable below.
 class RemoveNamedTempPaths : public ::testing::Environment {
  public:
   void TearDown() override {

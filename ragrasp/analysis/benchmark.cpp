@@ -73,14 +73,14 @@ double matmul_gmacs_per_s(int n, const torch::Device& device) {
 }
 
 // A prepared set for the data pipeline and the training batch: the user's, or a few synthetic scenes in a
-// temporary folder (removed again by the destructor, with its lock file).
+// temporary folder, with the preparation's lock beside them (removed again by the destructor).
 class BenchData {
  public:
   BenchData(const Config& config, const BenchOptions& o, std::ostream& log) {
     if (o.data.empty()) {
       temp_ = fs::temp_directory_path() / fmt::format("ragrasp-bench-{}", getpid());
       SyntheticDefault synthetic;
-      synthetic.root = temp_.string();
+      synthetic.root = (temp_ / "scenes").string();
       synthetic.sss_images = synthetic.nss_images = std::max(2, (o.data_images + 1) / 2);
       synthetic.test_per_subset = 1;
       synthetic.seed = static_cast<unsigned>(o.seed);
@@ -93,9 +93,7 @@ class BenchData {
   }
   ~BenchData() {
     std::error_code ignored;
-    if (temp_.empty()) return;
-    fs::remove_all(temp_, ignored);
-    fs::remove(temp_.string() + ".lock", ignored);  // the preparation's lock, beside the folder
+    if (!temp_.empty()) fs::remove_all(temp_, ignored);
   }
   BenchData(const BenchData&) = delete;
   BenchData& operator=(const BenchData&) = delete;

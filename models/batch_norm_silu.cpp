@@ -250,7 +250,7 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
     // The weight's and bias's gradients are this rank's sums; the input's needs those of the whole batch.
     auto sums = local;
     sum_over_ranks(reinterpret_cast<BatchNormSync*>(ctx->saved_data["sync"].toInt()), sums);
-    const double n = ctx->saved_data["rows"].toDouble();  // every rank's
+    const double n = ctx->saved_data["rows"].toDouble();  // the rows of every rank, as forward summed them
 
     // dx = w * invstd * (dz - mean(dz) - xhat * mean(dz * xhat)), xhat = (x - mean) * invstd.
     std::vector<float> dweight(c), dbias(c), k(c), kx(c), k0(c);

@@ -12,7 +12,8 @@ double scheduled_lr(double lr, const LrSchedule& schedule, std::int64_t step, st
   const std::int64_t span = std::max<std::int64_t>(1, total_steps - schedule.warmup_steps - 1);
   const double progress = std::clamp(static_cast<double>(step - schedule.warmup_steps) / span, 0.0, 1.0);
   const double r = schedule.final_ratio;
-  return lr * (r + (1 - r) * 0.5 * (1 + std::cos(M_PI * progress)));
+  const double remaining = schedule.decay == LrDecay::kLinear ? 1 - progress : 0.5 * (1 + std::cos(M_PI * progress));
+  return lr * (r + (1 - r) * remaining);
 }
 
 }  // namespace ragrasp

@@ -255,8 +255,8 @@ TEST_F(ConfigFiles, ScheduleIsThePapersByDefaultAndChecked) {
   EXPECT_EQ(again.train.schedule.warmup_steps, 40);
   EXPECT_EQ(again.train.schedule.final_ratio, 0.05);
   EXPECT_EQ(again.train.optimizer.clip_grad_norm, 5);
-  EXPECT_NE(error_of("d.yaml", "model:\n  name: X\ntrain:\n  schedule:\n    decay: linear\n")
-                .find("key 'train.schedule.decay' is not allowed: constant or cosine"),
+  EXPECT_NE(error_of("d.yaml", "model:\n  name: X\ntrain:\n  schedule:\n    decay: step\n")
+                .find("key 'train.schedule.decay' is not allowed: constant, cosine or linear"),
             std::string::npos);
   EXPECT_NE(error_of("w.yaml", "model:\n  name: X\ntrain:\n  schedule:\n    warmup: 10\n")
                 .find("key 'train.schedule.warmup' is not a known key"),

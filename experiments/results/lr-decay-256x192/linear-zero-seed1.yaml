@@ -1,0 +1,3 @@
+base: linear-zero.yaml
+train:
+  seed: 1

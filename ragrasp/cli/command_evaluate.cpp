@@ -39,6 +39,7 @@ struct EvaluateArgs {
   std::string multi_object;
   NmsOptions nms;
   InferenceFlags flags;  // how the checkpoint runs
+  bool raw_weights = false;
   // The report.
   std::string json, markdown;
 };
@@ -221,6 +222,9 @@ void add_evaluate_command(CLI::App& app) {
   cmd->add_option("--multi-object", args->multi_object,
                   "With --checkpoint: score its top 1-5 grasps after NMS per object on the multi-object scenes of "
                   "this NBMOD-layout root (img/multi-object, label/multi-object)");
+  cmd->add_flag("--raw-weights", args->raw_weights,
+                "With --checkpoint: score the raw weights that last.ckpt keeps beside their moving average "
+                "(train.ema_decay), not the average; a run folder then means its last.ckpt");
   add_nms_flags(cmd, args->nms);
   cmd->add_option("--json", args->json, "Write the sweeps as JSON")->required();
   cmd->add_option("--markdown", args->markdown, "Write the sweep tables as Markdown");
@@ -234,10 +238,10 @@ void add_evaluate_command(CLI::App& app) {
                         {"--multi-object", args->multi_object}});
     if (!args->multi_object.empty()) {
       if (args->checkpoint.empty()) throw CLI::ValidationError("--multi-object needs --checkpoint");
-      if (!args->predictions.empty() || !args->data.empty() || args->flags.flip_average)
+      if (!args->predictions.empty() || !args->data.empty() || args->flags.flip_average || args->raw_weights)
         throw CLI::ValidationError(
             "--multi-object reads its own scenes and scores the top grasps after NMS: give none of --predictions, "
-            "--data, --flip-average, --no-flip-average");
+            "--data, --flip-average, --no-flip-average, --raw-weights");
       run_multi_object_mode(*args);
       return;
     }
@@ -247,6 +251,7 @@ void add_evaluate_command(CLI::App& app) {
       options.inference = args->flags.options(args->checkpoint);
       options.device = options.inference.device;
       options.flip_average = args->flags.flip_average;
+      options.raw_weights = args->raw_weights;
       if (args->images == "all" && args->data.empty())
         throw CLI::ValidationError(
             "--images all needs --data (every image of a run's own set includes its training images)");
@@ -254,7 +259,7 @@ void add_evaluate_command(CLI::App& app) {
       const CheckpointEvaluation e = evaluate_checkpoint(args->checkpoint, args->data, options, whole_set);
       std::cout << "inference: " << e.engine << "\n";
       std::string notes;
-      nlohmann::ordered_json extra = {{"flip_average", e.flip_average}};
+      nlohmann::ordered_json extra = {{"flip_average", e.flip_average}, {"raw_weights", e.raw_weights}};
       if (e.precision != Precision::kFloat32) {
         // The cost of the narrower numbers: the same images through the fp32 torchscript path.
         EvalOptions reference = options;
@@ -266,15 +271,17 @@ void add_evaluate_command(CLI::App& app) {
         extra["precision_cost"] = precision_cost_json(cost, name_of(e.precision));
       }
       report(e.metric, *args,
-             fmt::format("{} ({}, epoch {}) on {} of {}{}", e.checkpoint, e.model, e.epoch, e.images, e.data,
+             fmt::format("{} ({}, epoch {}{}) on {} of {}{}", e.checkpoint, e.model, e.epoch,
+                         e.raw_weights ? ", its raw weights, not their moving average" : "", e.images, e.data,
                          e.flip_average ? ", each averaged with its three flips" : ""),
              notes, extra);
       return;
     }
     if (args->predictions.empty() || args->labels.empty())
       throw CLI::ValidationError("give --predictions and --labels");
-    if (args->flags.flip_average)
-      throw CLI::ValidationError("--flip-average and --no-flip-average run a model: they need --checkpoint");
+    if (args->flags.flip_average || args->raw_weights)
+      throw CLI::ValidationError(
+          "--flip-average, --no-flip-average and --raw-weights run a model: they need --checkpoint");
     report_predictions(run_predictions_mode(*args), *args);
   });
 }

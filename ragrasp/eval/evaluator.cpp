@@ -125,7 +125,8 @@ CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const s
                                          const EvalOptions& options, bool whole_set) {
   const bool is_run = fs::is_directory(run_or_file);
   CheckpointEvaluation out;
-  out.checkpoint = checkpoint_of_run(run_or_file);
+  out.checkpoint = options.raw_weights && is_run ? checkpoint_of_run((fs::path(run_or_file) / "last.ckpt").string())
+                                                 : checkpoint_of_run(run_or_file);
   const CheckpointMeta meta = read_checkpoint_meta(out.checkpoint);
   const Config config = checkpoint_config(out.checkpoint);
   out.data = data;
@@ -141,7 +142,13 @@ CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const s
                                          input_size_name(set.info.input_size), out.checkpoint,
                                          input_size_name(config.model.input_size)));
   models::GraspNet net = build_model(config.model);
-  load_checkpoint(out.checkpoint, net, nullptr, config.model.name);
+  if (options.raw_weights) {
+    models::GraspNet average = build_model(config.model);
+    load_checkpoint(out.checkpoint, average, nullptr, config.model.name, &net);
+  } else {
+    load_checkpoint(out.checkpoint, net, nullptr, config.model.name);
+  }
+  out.raw_weights = options.raw_weights;
   out.model = meta.model;
   out.epoch = meta.epoch;
   // The anchors the model was trained with (recorded in the checkpoint), whatever the evaluation set's mean.

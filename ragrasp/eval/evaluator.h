@@ -27,6 +27,9 @@ struct EvalOptions {
   // per image, ragrasp's test-time augmentation, not the paper's method. Unset: the functions that take a
   // GraspNet run one pass, evaluate_checkpoint what the checkpoint's config says (model.flip_average).
   std::optional<bool> flip_average;
+  // evaluate_checkpoint: score the raw weights that a run's last.ckpt keeps beside their moving average
+  // (train.ema_decay) instead of the average; a run folder then names its last.ckpt.
+  bool raw_weights = false;
 };
 
 // The raw head output [N, 6k, Hg, Wg] of a batch of model-ready images.
@@ -63,6 +66,7 @@ struct CheckpointEvaluation {
   std::vector<Detection> best;                // each scored image's most confident grasp, in the order of the images
   Precision precision = Precision::kFloat32;  // what the engine ran in
   bool flip_average = false;                  // whether each image was averaged with its flips
+  bool raw_weights = false;                   // whether the raw weights beside an average were scored
 };
 // The checkpoint a run folder (its best.ckpt) or a file names; throws std::runtime_error when there is none.
 std::string checkpoint_of_run(const std::string& run_or_file);

@@ -186,8 +186,11 @@ CheckpointMeta load_checkpoint(const std::string& path, models::GraspNet& net, t
     auto load_into = [&](models::GraspNet& into, const char* key) {
       torch::serialize::InputArchive weights;
       if (!archive.try_read(key, weights))
-        throw std::runtime_error(
-            fmt::format("{}: no '{}' in the checkpoint (a run saved without a weight average?)", path, key));
+        throw std::runtime_error(fmt::format(
+            "{}: no '{}' in the checkpoint{}", path, key,
+            std::strcmp(key, kTrainingWeightsKey) == 0
+                ? ": only a run's last.ckpt keeps the raw weights, and only when train.ema_decay averages them"
+                : ""));
       std::vector<std::pair<std::string, std::vector<int64_t>>> shapes;
       for (const auto& p : into->named_parameters()) shapes.emplace_back(p.key(), p.value().sizes().vec());
       into->load(weights);

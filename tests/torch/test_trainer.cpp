@@ -17,6 +17,7 @@
 #include "ragrasp/core/files.h"
 #include "ragrasp/deploy/predictor.h"
 #include "ragrasp/deploy/torchscript_export.h"
+#include "ragrasp/eval/evaluator.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/grasp_batches.h"
 #include "ragrasp/io/run_split.h"
@@ -302,6 +303,58 @@ TEST(Trainer, AveragedBf16RunResumesExactly) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("best.ckpt: no 'training_weights'"), std::string::npos) << e.what();
   }
+}
+
+// evaluate --raw-weights: a run folder means its last.ckpt, whose raw weights are scored instead of their
+// average, with the boxes the raw weights predict; best.ckpt, which keeps only the average, is refused by name.
+TEST(Trainer, EvaluateScoresTheRawWeightsBesideTheAverage) {
+  const std::string root = testing::TinyTrainingSet::get().root + "/runs-raw-weights";
+  const std::string config_path = testing::tiny_config(root + "/cfg", 1);
+  std::ofstream(config_path, std::ios::app) << "  ema_decay: 0.9\n";
+  const Config config = load_config(config_path);
+  std::ostringstream log;
+  const std::string run = train_new_run(config, tiny_record(), quiet_settings(root, log)).run_dir;
+  const std::string data = testing::TinyTrainingSet::get().prepared;
+
+  EvalOptions options;  // the eager path in one pass, as best_detections runs a GraspNet: the same arithmetic
+  options.inference.path = InferencePath::kEager;
+  options.flip_average = false;
+  EvalOptions raw_options = options;
+  raw_options.raw_weights = true;
+  const CheckpointEvaluation raw = evaluate_checkpoint(run, data, raw_options);
+  EXPECT_EQ(raw.checkpoint, run + "/last.ckpt");
+  EXPECT_TRUE(raw.raw_weights);
+  auto average_net = build_model(config.model), raw_net = build_model(config.model);
+  load_checkpoint(run + "/last.ckpt", average_net, nullptr, config.model.name, &raw_net);
+  const PreparedDataset set = load_prepared(data);
+  const AnchorConfig anchors = anchors_of_weights(config.model, run + "/last.ckpt");
+  const std::vector<Detection> want = best_detections(raw_net, set.test, anchors, options);
+  const CheckpointEvaluation average = evaluate_checkpoint(run + "/last.ckpt", data, options);
+  EXPECT_FALSE(average.raw_weights);
+  ASSERT_EQ(raw.best.size(), want.size());
+  ASSERT_EQ(average.best.size(), want.size());
+  double raw_to_average = 0;
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(raw.best[i].row, want[i].row) << i;
+    EXPECT_NEAR(raw.best[i].confidence, want[i].confidence, 1e-6) << i;
+    raw_to_average = std::max(raw_to_average, std::abs(raw.best[i].confidence - average.best[i].confidence));
+  }
+  EXPECT_GT(raw_to_average, 1e-3);  // the average was not what the flag scored
+
+  const test::CliRun cli =
+      test::run_ragrasp("evaluate --checkpoint " + run + " --raw-weights --json " + root + "/raw.json");
+  ASSERT_EQ(cli.code, 0) << cli.output;
+  EXPECT_NE(cli.output.find("last.ckpt (TINY-RAGT/3, epoch 1, its raw weights, not their moving average)"),
+            std::string::npos)
+      << cli.output;
+  EXPECT_TRUE(test::read_json_file(root + "/raw.json")["raw_weights"].get<bool>());
+  const test::CliRun refused =
+      test::run_ragrasp("evaluate --checkpoint " + run + "/best.ckpt --raw-weights --json " + root + "/no.json");
+  EXPECT_NE(refused.code, 0);
+  EXPECT_NE(refused.output.find("best.ckpt: no 'training_weights' in the checkpoint: only a run's last.ckpt keeps"),
+            std::string::npos)
+      << refused.output;
+  EXPECT_FALSE(fs::exists(root + "/no.json"));
 }
 
 // train.fp32_epochs: the epochs it counts train in fp32 whatever train.precision says, the later ones in that.

@@ -34,9 +34,16 @@ Grasp scaled(Grasp g, double f) {
 
 }  // namespace
 
-std::vector<Detection> best_detections(const RawForward& forward, const std::vector<PreparedSample>& samples,
-                                       const AnchorConfig& anchors, const EvalOptions& options) {
-  std::vector<Detection> out(samples.size());
+namespace {
+
+// The raw outputs that `forward` gives for a batch of model-ready images, each [N, 6k, Hg, Wg].
+using RawForwards = std::function<std::vector<torch::Tensor>(const torch::Tensor& images)>;
+
+// out[j][i]: the most confident grasp of sample i by forward's output j (of `outputs`).
+std::vector<std::vector<Detection>> best_detections_of(const RawForwards& forward, std::size_t outputs,
+                                                       const std::vector<PreparedSample>& samples,
+                                                       const AnchorConfig& anchors, const EvalOptions& options) {
+  std::vector<std::vector<Detection>> out(outputs, std::vector<Detection>(samples.size()));
   if (samples.empty()) return out;
   BatchOptions batch_options;
   batch_options.batch_size = options.batch_size;
@@ -46,11 +53,22 @@ std::vector<Detection> best_detections(const RawForward& forward, const std::vec
   torch::NoGradGuard no_grad;
   batches.start_epoch(0);
   while (auto batch = batches.next()) {
-    const torch::Tensor decoded = decode(forward(batch->images), anchors).cpu();
-    for (std::size_t i = 0; i < batch->indices.size(); ++i)
-      out[batch->indices[i]] = select_detections(decoded[static_cast<int64_t>(i)], 1).front();
+    const std::vector<torch::Tensor> raw = forward(batch->images);
+    for (std::size_t j = 0; j < outputs; ++j) {
+      const torch::Tensor decoded = decode(raw[j], anchors).cpu();
+      for (std::size_t i = 0; i < batch->indices.size(); ++i)
+        out[j][batch->indices[i]] = select_detections(decoded[static_cast<int64_t>(i)], 1).front();
+    }
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<Detection> best_detections(const RawForward& forward, const std::vector<PreparedSample>& samples,
+                                       const AnchorConfig& anchors, const EvalOptions& options) {
+  const RawForwards one = [&](const torch::Tensor& images) { return std::vector<torch::Tensor>{forward(images)}; };
+  return best_detections_of(one, 1, samples, anchors, options).front();
 }
 
 std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
@@ -63,6 +81,17 @@ std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<
         return flip_averaged_raw(single, images.to(options.device), anchors.anchors);
       },
       samples, anchors, options);
+}
+
+FlipAveragedDetections flip_averaged_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                                const AnchorConfig& anchors, const EvalOptions& options) {
+  net->eval();
+  const RawForwards both = [&](const torch::Tensor& images) {
+    const torch::Tensor raw = net->forward(flip_views(images.to(options.device)));
+    return std::vector<torch::Tensor>{average_flip_views(raw, anchors.anchors), raw.narrow(0, 0, images.size(0))};
+  };
+  std::vector<std::vector<Detection>> out = best_detections_of(both, 2, samples, anchors, options);
+  return {std::move(out[0]), std::move(out[1])};
 }
 
 namespace {
@@ -79,6 +108,12 @@ MetricAccumulator score(const std::vector<Detection>& best, const std::vector<Pr
 MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
                                  const AnchorConfig& anchors, const EvalOptions& options) {
   return score(best_detections(net, samples, anchors, options), samples);
+}
+
+FlipAveragedScores evaluate_model_flip_averaged(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                                const AnchorConfig& anchors, const EvalOptions& options) {
+  const FlipAveragedDetections best = flip_averaged_detections(net, samples, anchors, options);
+  return {score(best.averaged, samples), score(best.single_pass, samples)};
 }
 
 std::vector<std::string> write_detection_images(models::GraspNet& net, const std::vector<PreparedSample>& samples,

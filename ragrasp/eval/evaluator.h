@@ -46,6 +46,21 @@ std::vector<Detection> best_detections(const RawForward& forward, const std::vec
 MetricAccumulator evaluate_model(models::GraspNet& net, const std::vector<PreparedSample>& samples,
                                  const AnchorConfig& anchors, const EvalOptions& options);
 
+// Each sample flip-averaged (whatever options.flip_average says) and, from the unflipped view of the same
+// four passes, in one pass: what the model predicts with model.flip_average and without it, for the price of
+// the first. The one-pass boxes are those of best_detections without flips, up to the rounding of a batch
+// four times the size.
+struct FlipAveragedDetections {
+  std::vector<Detection> averaged, single_pass;
+};
+FlipAveragedDetections flip_averaged_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                                const AnchorConfig& anchors, const EvalOptions& options);
+struct FlipAveragedScores {
+  MetricAccumulator averaged, single_pass;
+};
+FlipAveragedScores evaluate_model_flip_averaged(models::GraspNet& net, const std::vector<PreparedSample>& samples,
+                                                const AnchorConfig& anchors, const EvalOptions& options);
+
 // Draws `count` samples spread over the list (every subset gets its share), the labels thin and grey, the
 // most confident grasp in the paper's colours, into <dir>/<subset>_<stem>.png, enlarged to at least
 // 416 pixels. Returns the files written.

@@ -295,21 +295,48 @@ class TrainingRun {
   // every size()-th image and the counts are added up.
   MetricAccumulator evaluate(models::GraspNet& model, const std::vector<PreparedSample>& samples, bool flips = false) {
     if (!group()) return evaluate_model(model, samples, anchors_, eval_options(flips));
-    std::vector<PreparedSample> mine;
-    std::set<std::string> names;
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      names.insert(subset_code(samples[i].subset));  // the metric's names (SSS, NSS), not the folders
-      if (static_cast<int>(i % group()->size()) == group()->rank()) mine.push_back(samples[i]);
-    }
-    const std::vector<std::string> subsets(names.begin(), names.end());
+    const std::vector<PreparedSample> mine = share_of(samples);
     MetricAccumulator local;
     if (!mine.empty()) local = evaluate_model(model, mine, anchors_, eval_options(flips));
-    auto counts = torch::tensor(local.counts(subsets), torch::kDouble);
-    group()->all_reduce_sum({counts}, "adding up the evaluation");
-    MetricAccumulator pooled;
-    pooled.add_counts(subsets,
-                      std::vector<double>(counts.data_ptr<double>(), counts.data_ptr<double>() + counts.numel()));
-    return pooled;
+    return pooled({local}, subsets_of(samples)).front();
+  }
+
+  // The same flip-averaged, with the one-pass metric of the same passes' unflipped view beside it.
+  FlipAveragedScores evaluate_flip_averaged(models::GraspNet& model, const std::vector<PreparedSample>& samples) {
+    if (!group()) return evaluate_model_flip_averaged(model, samples, anchors_, eval_options(true));
+    const std::vector<PreparedSample> mine = share_of(samples);
+    FlipAveragedScores local;
+    if (!mine.empty()) local = evaluate_model_flip_averaged(model, mine, anchors_, eval_options(true));
+    std::vector<MetricAccumulator> both = pooled({local.averaged, local.single_pass}, subsets_of(samples));
+    return {std::move(both[0]), std::move(both[1])};
+  }
+
+  // This rank's every size()-th sample.
+  std::vector<PreparedSample> share_of(const std::vector<PreparedSample>& samples) const {
+    std::vector<PreparedSample> mine;
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (static_cast<int>(i % group()->size()) == group()->rank()) mine.push_back(samples[i]);
+    return mine;
+  }
+
+  // The metric's names of the samples' subsets (SSS, NSS), not their folders: the same on every rank.
+  static std::vector<std::string> subsets_of(const std::vector<PreparedSample>& samples) {
+    std::set<std::string> names;
+    for (const PreparedSample& s : samples) names.insert(subset_code(s.subset));
+    return {names.begin(), names.end()};
+  }
+
+  // Each rank's metrics, their counts added up over the ranks.
+  std::vector<MetricAccumulator> pooled(const std::vector<MetricAccumulator>& local,
+                                        const std::vector<std::string>& subsets) {
+    std::vector<torch::Tensor> counts;
+    for (const MetricAccumulator& m : local) counts.push_back(torch::tensor(m.counts(subsets), torch::kDouble));
+    group()->all_reduce_sum(counts, "adding up the evaluation");
+    std::vector<MetricAccumulator> out(local.size());
+    for (std::size_t j = 0; j < local.size(); ++j)
+      out[j].add_counts(
+          subsets, std::vector<double>(counts[j].data_ptr<double>(), counts[j].data_ptr<double>() + counts[j].numel()));
+    return out;
   }
 
   EvalOptions eval_options(bool flips = false) const {
@@ -424,7 +451,17 @@ class TrainingRun {
   // averages over flips; then a few of best.ckpt's detections drawn.
   TrainResult finish() {
     const bool flips = config_.model.flip_average;
-    const TestScore last = test_score(evaluate(scored(), test_, flips));
+    // Chosen at the last epoch, best.ckpt holds last.ckpt's weights: scoring them again would give the same.
+    const bool best_is_last = best_epoch_ == done_;
+    // best.ckpt's figure in one pass comes from the unflipped view of its flip-averaged passes.
+    std::optional<TestScore> single_pass;
+    const auto test_of = [&](models::GraspNet& model, bool is_best) {
+      if (!flips || !is_best) return test_score(evaluate(model, test_, flips));
+      const FlipAveragedScores scores = evaluate_flip_averaged(model, test_);
+      single_pass = test_score(scores.single_pass);
+      return test_score(scores.averaged);
+    };
+    const TestScore last = test_of(scored(), best_is_last);
     const std::string best = path("best.ckpt");
     CheckpointMeta meta;
     meta.epoch = best_epoch_;
@@ -432,8 +469,7 @@ class TrainingRun {
     net_->to(settings_.device);
     if (DataParallel* parallel = step_->data_parallel())
       parallel->broadcast_weights(net_, "sharing best.ckpt's weights");
-    // Chosen at the last epoch, best.ckpt holds last.ckpt's weights: scoring them again would give the same.
-    const TestScore score = best_epoch_ == done_ ? last : test_score(evaluate(net_, test_, flips));
+    const TestScore score = best_is_last ? last : test_of(net_, true);
     RunResults r;
     r.model = config_.model.name;
     r.run_dir = dir_;
@@ -442,7 +478,7 @@ class TrainingRun {
     r.epochs = done_;
     r.sss = score.sss, r.nss = score.nss, r.mean = score.mean, r.overall = score.overall;
     r.last = last;
-    if (flips) r.single_pass = test_score(evaluate(net_, test_));
+    r.single_pass = single_pass;
     r.selection = selection_;
     r.weights_start = record_.weights_start;
     double speed = 0;

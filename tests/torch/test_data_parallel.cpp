@@ -426,11 +426,11 @@ struct Job {
   std::string root, config;
 };
 
-Job tiny_job(const std::string& name, int epochs) {
+Job tiny_job(const std::string& name, int epochs, const std::string& model_keys = "") {
   Job j;
   j.root = testing::TinyTrainingSet::get().root + "/" + name;
   fs::remove_all(j.root);
-  j.config = testing::tiny_config(j.root, epochs);
+  j.config = testing::tiny_config(j.root, epochs, model_keys);
   return j;
 }
 
@@ -440,7 +440,7 @@ std::string data_flags() {
 
 TEST(DataParallelCli, TwoRanksWriteOneRunFolder) {
   if (!distributed_available()) GTEST_SKIP() << kNoDistributedBackend;
-  const Job job = tiny_job("dp-cli", 1);
+  const Job job = tiny_job("dp-cli", 1, "  flip_average: true\n");
   const auto run = test::run_ragrasp("train '" + job.config + "' " + data_flags() + " --nproc-per-node 2 --out '" +
                                      job.root + "/runs'");
   ASSERT_EQ(run.code, 0) << run.output;
@@ -461,6 +461,10 @@ TEST(DataParallelCli, TwoRanksWriteOneRunFolder) {
   EXPECT_EQ(results["sss"]["images"].get<int>() + results["nss"]["images"].get<int>(),
             results["overall"]["images"].get<int>());
   EXPECT_GT(results["sss"]["images"].get<int>(), 0);
+  // The flip-averaged figure and the one-pass figure beside it, both pooled over the ranks.
+  EXPECT_EQ(results["flip_average"], true);
+  EXPECT_EQ(results["single_pass"]["overall"]["images"], results["overall"]["images"]);
+  EXPECT_EQ(results["single_pass"]["sss"]["images"], results["sss"]["images"]);
 }
 
 TEST(DataParallelCli, AnOutsideLauncherAndNprocPerNodeDoNotMix) {

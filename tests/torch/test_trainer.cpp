@@ -220,6 +220,36 @@ TEST(Trainer, AFlipAveragedModelIsScoredAndUsedAsItPredicts) {
   for (const char* part : {"| TINY-RAGT/3, best.ckpt in one pass |", "Each image averaged with its three flips"})
     EXPECT_NE(md.find(part), std::string::npos) << part << "\n" << md;
 
+  // The run's one-pass figure is the unflipped view of its four passes: the boxes of a pass of its own, and
+  // the flip-averaged boxes those of best_detections with flips, to the bit.
+  const Config used = load_config(config);
+  auto net = build_model(used.model);
+  load_checkpoint(run + "/best.ckpt", net, nullptr, used.model.name);
+  const PreparedDataset set = load_prepared(tiny.prepared);
+  std::vector<PreparedSample> samples = set.train;
+  samples.insert(samples.end(), set.test.begin(), set.test.end());
+  const AnchorConfig anchors = anchors_of_weights(used.model, run + "/best.ckpt");
+  EvalOptions options;
+  options.flip_average = false;
+  const std::vector<Detection> one_pass = best_detections(net, samples, anchors, options);
+  options.flip_average = true;
+  const std::vector<Detection> averaged = best_detections(net, samples, anchors, options);
+  const FlipAveragedDetections views = flip_averaged_detections(net, samples, anchors, options);
+  ASSERT_EQ(views.single_pass.size(), samples.size());
+  ASSERT_EQ(views.averaged.size(), samples.size());
+  int differ = 0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    EXPECT_EQ(views.averaged[i].row, averaged[i].row) << i;
+    EXPECT_EQ(views.averaged[i].confidence, averaged[i].confidence) << i;
+    EXPECT_EQ(views.single_pass[i].row, one_pass[i].row) << i;
+    EXPECT_NEAR(views.single_pass[i].confidence, one_pass[i].confidence, 1e-5) << i;
+    EXPECT_NEAR(views.single_pass[i].grasp.cx, one_pass[i].grasp.cx, 1e-3) << i;
+    EXPECT_NEAR(views.single_pass[i].grasp.theta, one_pass[i].grasp.theta, 1e-3) << i;
+    differ += views.single_pass[i].row != views.averaged[i].row ||
+              std::abs(views.single_pass[i].confidence - views.averaged[i].confidence) > 1e-4;
+  }
+  EXPECT_GT(differ, 0);  // the two are different predictions
+
   // evaluate scores as the config says, and in one pass when told: the run's two figures.
   const std::string json = root + "/evaluate.json";
   const test::CliRun flipped = test::run_ragrasp("evaluate --checkpoint '" + run + "' --json '" + json + "'");

@@ -10,11 +10,11 @@ write_config() {
   mv "$file.tmp" "$file"
 }
 
-# model_name CONFIG: its model.name, or its base file's when it has none (configs/quick/ragt-3-3.yaml).
+# model_name CONFIG: its model.name, or its (first) base file's when it has none (configs/quick/ragt-3-3.yaml).
 model_name() {
   local name base
   name=$(sed -n 's/^  name: *//p' "$1" | head -n 1 | tr -d "\"'")
-  base=$(sed -n 's/^base: *//p' "$1" | head -n 1 | tr -d "\"'")
+  base=$(sed -n 's/^base: *//p' "$1" | head -n 1 | tr -d "\"'[]" | cut -d, -f1)
   if [ -z "$name" ] && [ -n "$base" ]; then
     case "$base" in /*) ;; *) base="$(dirname "$1")/$base" ;; esac
     name=$(model_name "$base")

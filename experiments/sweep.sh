@@ -10,8 +10,8 @@
 # --data /data/NBMOD --input-size 416 --epochs 30 --batch-size 0 --train-limit 0 --test-limit 0):
 #   --arch A            ragt-2, ragt-3, rast or rara (the configs named configs/<A>-*.yaml)
 #   --data DIR          raw NBMOD tree or prepared set; default: the built-in synthetic scenes
-#   --recipe FILE       a config whose keys (all but its base) are laid over every model's config: e.g.
-#                       configs/quick/ragt-3-3.yaml, the main job's short-run recipe (its input size and
+#   --recipe FILE       a config without a model or a base of its own, listed after every model's config:
+#                       e.g. configs/quick/recipe.yaml, the main job's short-run recipe (its input size and
 #                       epochs too, unless --input-size / --epochs are given)
 #   --seeds "S..."      train every model once per seed (train.seed), e.g. "42 7"; the report gives each
 #                       model's mean over its seeds and their range (default: the configs' own seed, once)
@@ -63,6 +63,11 @@ if [ ${#configs[@]} -eq 0 ]; then
 fi
 if [ -n "$recipe" ]; then
   [ -f "$recipe" ] || { echo "sweep.sh: --recipe $recipe: no such config" >&2; exit 2; }
+  if grep -q '^base:' "$recipe"; then
+    echo "sweep.sh: --recipe $recipe has a base: of its own, which would replace each model's config;" \
+         "give a recipe without one (configs/quick/recipe.yaml)" >&2
+    exit 2
+  fi
   out=${out:-experiments/sweeps/$arch-$(basename "$recipe" .yaml)}
 else
   epochs=${epochs:-4} size=${size:-128}
@@ -76,15 +81,12 @@ for seed in $seeds; do
 done
 mkdir -p "$out/runs" "$out/logs"
 
-# With a recipe or seeds, each run trains a config of its own in $out/configs: <model>.yaml, the model's config as
-# base with the recipe's keys over it (the recipe's own base is left out: the model's config takes its place),
-# and <model>-seed<S>.yaml, that one as base with train.seed S.
+# With a recipe or seeds, each run trains a config of its own in $out/configs: <model>.yaml, whose bases are the
+# model's config and the recipe after it, and <model>-seed<S>.yaml, that one as base with train.seed S.
 source experiments/config_files.sh
 # Seed by seed, so that a sweep run in parts has every model of the first seed before the second's.
 if [ -n "$recipe" ] || [ -n "$seeds" ]; then
   mkdir -p "$out/configs"
-  body=()
-  [ -z "$recipe" ] || mapfile -t body < <(sed '/^base:/d' "$recipe")
   models=()
   for c in "${configs[@]}"; do
     model=$c
@@ -95,7 +97,7 @@ if [ -n "$recipe" ] || [ -n "$seeds" ]; then
         exit 2
       fi
       write_config "$model" "# $(basename "$c") with the recipe of $recipe (experiments/sweep.sh)" \
-        "$(base_line "$c" "$out/configs")" "${body[@]}"
+        "base: [$(realpath --relative-to="$out/configs" "$c"), $(realpath --relative-to="$out/configs" "$recipe")]"
     fi
     models+=("$model")
   done

@@ -207,12 +207,24 @@ YAML::Node load_with_bases(const fs::path& path, std::vector<fs::path>& chain) {
   for (const auto& seen : chain)
     if (fs::equivalent(seen, path)) throw ConfigError(fmt::format("{}: base files form a cycle", path.string()));
   YAML::Node node = parse_mapping([&] { return YAML::LoadFile(path.string()); }, path.string());
-  chain.push_back(path);
   if (!node["base"]) return node;
-  if (!node["base"].IsScalar() || node["base"].as<std::string>().empty())
-    throw ConfigError(fmt::format("{}: key 'base' must name a config file (relative to this one)", path.string()));
-  const fs::path base = path.parent_path() / node["base"].as<std::string>();
-  YAML::Node merged = merge(load_with_bases(base, chain), node);
+  // One file, or a list merged in its order: a model's paper config, then a recipe that holds for any model.
+  const YAML::Node named = node["base"];
+  std::vector<YAML::Node> bases;
+  if (named.IsSequence())
+    for (const YAML::Node& each : named) bases.push_back(each);
+  else
+    bases.push_back(named);
+  const auto names_a_file = [](const YAML::Node& n) { return n.IsScalar() && !n.as<std::string>().empty(); };
+  if (bases.empty() || !std::all_of(bases.begin(), bases.end(), names_a_file))
+    throw ConfigError(
+        fmt::format("{}: key 'base' must name a config file or a list of them (relative to this one)", path.string()));
+  chain.push_back(path);  // the files above this one, for the cycle check: a base two siblings share is none
+  YAML::Node merged;
+  for (const YAML::Node& base : bases)
+    merged = merge(merged, load_with_bases(path.parent_path() / base.as<std::string>(), chain));
+  chain.pop_back();
+  merged = merge(merged, node);
   merged.remove("base");
   return merged;
 }

@@ -48,6 +48,35 @@ TEST_F(ConfigFiles, BaseIsMergedAndOverridden) {
   EXPECT_EQ(c.model.head.at("ffn_dim"), 432);
 }
 
+TEST_F(ConfigFiles, ListedBasesMergeInTheirOrderUnderTheFilesOwnKeys) {
+  // A model's config, then a recipe that holds for any model.
+  write("model.yaml", "base: base.yaml\nmodel:\n  name: RAST-9\n  anchors: 9\ntrain:\n  epochs: 30\n");
+  write("recipe.yaml", "model:\n  dropout: 0\ntrain:\n  epochs: 2\n  batch_size: 8\n  optimizer:\n    lr: 3.0e-4\n");
+  const auto c = load_config(write("job.yaml", "base: [model.yaml, recipe.yaml]\ntrain:\n  batch_size: 6\n"));
+  EXPECT_EQ(c.model.name, "RAST-9");
+  EXPECT_EQ(c.model.anchors, 9);
+  EXPECT_EQ(c.model.architecture, Architecture::kRast);  // model.yaml's own base
+  EXPECT_DOUBLE_EQ(c.model.dropout, 0.0);                // only the recipe sets it
+  EXPECT_EQ(c.train.epochs, 2);                          // the later base wins
+  EXPECT_EQ(c.train.batch_size, 6);                      // the file's own keys win over both
+  EXPECT_DOUBLE_EQ(c.train.optimizer.lr, 3.0e-4);
+  EXPECT_DOUBLE_EQ(c.train.optimizer.beta1, 0.9);  // maps merge key by key
+  const auto swapped = load_config(write("swapped.yaml", "base: [recipe.yaml, model.yaml]\n"));
+  EXPECT_EQ(swapped.train.epochs, 30);
+  EXPECT_EQ(swapped.train.batch_size, 70);  // model.yaml's base, merged with it after the recipe
+  EXPECT_DOUBLE_EQ(swapped.model.dropout, 0.0);
+  // Two bases may share a base of their own: no cycle. Each merges as a whole, its own bases included.
+  const auto shared = load_config(write("shared.yaml", "base: [model.yaml, base.yaml]\n"));
+  EXPECT_EQ(shared.model.anchors, 3);
+  EXPECT_EQ(shared.model.name, "RAST-9");
+  const auto e = error_of("m.yaml", "base: [model.yaml, missing.yaml]\n");
+  EXPECT_NE(e.find("missing.yaml: no such config file (named as base: by"), std::string::npos) << e;
+  EXPECT_NE(e.find("m.yaml)"), std::string::npos) << e;
+  EXPECT_NE(
+      error_of("loop.yaml", "base: [recipe.yaml, loop.yaml]\nmodel:\n  name: X\n").find("base files form a cycle"),
+      std::string::npos);
+}
+
 TEST_F(ConfigFiles, UnknownKeyNamesFileKeyAndAllowed) {
   const auto e = error_of("u.yaml", "base: base.yaml\nmodel:\n  name: X\n  anchros: 9\n");
   EXPECT_NE(e.find("u.yaml: key 'model.anchros' is not a known key"), std::string::npos) << e;
@@ -326,8 +355,11 @@ TEST_F(ConfigFiles, DuplicateKeysFoldersAndBadBasesAreErrors) {
   EXPECT_NE(
       error_of("l.yaml", "base: folder.yaml\nmodel:\n  name: X\n").find("folder.yaml: a folder, not a config file"),
       std::string::npos);
-  EXPECT_NE(error_of("q.yaml", "base: [a.yaml]\nmodel:\n  name: X\n").find("key 'base' must name a config file"),
-            std::string::npos);
+  for (const char* bad : {"base: []\n", "base: [base.yaml, \"\"]\n", "base: {a: base.yaml}\n", "base: [[base.yaml]]\n"})
+    EXPECT_NE(error_of("q.yaml", std::string(bad) + "model:\n  name: X\n")
+                  .find("q.yaml: key 'base' must name a config file or a list of them"),
+              std::string::npos)
+        << bad;
   try {
     config_from_yaml("base: base.yaml\nmodel:\n  name: X\n", "text");
     FAIL() << "base in config text";

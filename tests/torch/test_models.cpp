@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
 #include <nlohmann/json.hpp>
 
 #include "models/global_transformer.h"
@@ -105,6 +107,32 @@ TEST(ModelZoo, QuickConfigIsRagt33WithTheMainJobsRecipe) {
   EXPECT_GT(quick.train.optimizer.clip_grad_norm, 0);
   EXPECT_EQ(paper.train.schedule.decay, LrDecay::kConstant);
   EXPECT_EQ(paper.train.schedule.warmup_steps, 0);
+}
+
+// The job's recipe, listed after any paper config, changes the training and the input, not the model.
+TEST(ModelZoo, TheMainJobsRecipeAppliesToAnyPaperConfig) {
+  const Config job = load_config(kConfigs + "/quick/ragt-3-3.yaml");
+  const std::string job_train = YAML::Dump(YAML::Load(config_to_yaml(job))["train"]);
+  const fs::path dir = fs::temp_directory_path() / ("ragrasp_recipe_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  for (const char* name : {"rast-9", "rara-1", "ragt-2-15"}) {
+    const std::string paper_path = fs::canonical(kConfigs + "/" + name + ".yaml").string();
+    const std::string path = (dir / (std::string(name) + ".yaml")).string();
+    std::ofstream(path) << "base: [" << paper_path << ", " << fs::canonical(kConfigs + "/quick/recipe.yaml").string()
+                        << "]\n";
+    const Config paper = load_config(paper_path), quick = load_config(path);
+    EXPECT_EQ(quick.model.name, paper.model.name);
+    EXPECT_EQ(quick.model.architecture, paper.model.architecture);
+    EXPECT_EQ(quick.model.anchors, paper.model.anchors);
+    EXPECT_EQ(quick.model.head, paper.model.head);
+    EXPECT_EQ(quick.model.input_size, job.model.input_size);
+    EXPECT_EQ(quick.model.init, job.model.init);
+    EXPECT_EQ(quick.model.dropout, job.model.dropout);
+    EXPECT_EQ(quick.model.flip_average, job.model.flip_average);
+    EXPECT_EQ(YAML::Dump(YAML::Load(config_to_yaml(quick))["train"]), job_train) << name;
+    EXPECT_NE(YAML::Dump(YAML::Load(config_to_yaml(paper))["train"]), job_train) << name;
+  }
+  fs::remove_all(dir);
 }
 
 // Every config runs a forward pass at 416 and at 160 with the grid its stride gives.

@@ -400,9 +400,9 @@ std::vector<BadInput> catalogue() {
        nullptr});
   row({"unclear",
        "BaseWithoutAFileName",
-       info_of("base: [a.yaml]\nmodel:\n  name: X\n"),
+       info_of("base: {file: a.yaml}\nmodel:\n  name: X\n"),
        kRefused,
-       {"c.yaml", "key 'base' must name a config file"},
+       {"c.yaml", "key 'base' must name a config file or a list of them"},
        "",
        nullptr});
   row({"unclear",

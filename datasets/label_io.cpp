@@ -221,7 +221,7 @@ std::vector<Grasp> read_txt_labels(const std::string& path, std::vector<double>*
 }
 
 void write_txt_labels(const std::string& path, const std::vector<Grasp>& grasps,
-                      const std::vector<double>* centre_offsets) {
+                      const std::vector<double>* centre_offsets, Flush flush) {
   static const std::vector<double> none;
   const std::vector<double>& offsets = centre_offsets ? *centre_offsets : none;
   check_writable(path, grasps, offsets);
@@ -231,7 +231,7 @@ void write_txt_labels(const std::string& path, const std::vector<Grasp>& grasps,
     text += fmt::format("{} {} {} {} {}", g.cx, g.cy, g.w, g.h, g.theta);
     text += offsets.empty() ? "\n" : fmt::format(" {}\n", offsets[i]);
   }
-  write_file_atomically(path, text);
+  write_file_atomically(path, text, flush);
 }
 
 }  // namespace ragrasp

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "ragrasp/core/files.h"
 #include "ragrasp/core/grasp.h"
 #include "ragrasp/core/image_size.h"
 
@@ -52,6 +53,6 @@ std::vector<std::string> grasp_problems(const std::vector<Grasp>& grasps, ImageS
 std::vector<Grasp> read_txt_labels(const std::string& path, std::vector<double>* centre_offsets = nullptr);
 // Writes five values a line, or six when `centre_offsets` is given and not empty (one per grasp).
 void write_txt_labels(const std::string& path, const std::vector<Grasp>& grasps,
-                      const std::vector<double>* centre_offsets = nullptr);
+                      const std::vector<double>* centre_offsets = nullptr, Flush flush = Flush::kEach);
 
 }  // namespace ragrasp

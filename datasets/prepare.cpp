@@ -56,27 +56,32 @@ nlohmann::json issues_json(const std::vector<DataIssue>& issues) {
 std::vector<Grasp> prepare_sample(const NbmodSample& s, const SampleImages& images, const std::string& out_root,
                                   ImageSize input_size) {
   write_image(prepared_image_path(out_root, s.subset, s.stem),
-              letterbox_image(images.image, input_size, cv::INTER_AREA));
+              letterbox_image(images.image, input_size, cv::INTER_AREA), Flush::kByCaller);
   if (!images.depth.empty())
     // INTER_NEAREST_EXACT samples at pixel centres, like the area resize of the RGB image; plain
     // INTER_NEAREST takes floor(x / scale), which shifts the depth by up to a source pixel.
     write_image(prepared_depth_path(out_root, s.subset, s.stem, images.depth_extension),
-                letterbox_image(images.depth, input_size, cv::INTER_NEAREST_EXACT));
+                letterbox_image(images.depth, input_size, cv::INTER_NEAREST_EXACT), Flush::kByCaller);
   const Letterbox box = letterbox_for(s.image_size, input_size);
   std::vector<Grasp> grasps;
   grasps.reserve(s.grasps.size());
   for (const Grasp& g : s.grasps) grasps.push_back(to_model_space(g, box));
-  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), grasps, &s.centre_offsets);
+  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), grasps, &s.centre_offsets, Flush::kByCaller);
   return grasps;
 }
 
 void create_prepared_folders(const std::string& out_root, const std::vector<std::string>& subsets,
                              const std::set<std::string>& with_depth) {
+  std::vector<fs::path> folders;
   for (const std::string& subset : subsets) {
-    create_folder(fs::path(out_root) / "images" / subset);
-    create_folder(fs::path(out_root) / "labels" / subset);
+    folders.push_back(fs::path(out_root) / "images" / subset);
+    folders.push_back(fs::path(out_root) / "labels" / subset);
   }
-  for (const std::string& subset : with_depth) create_folder(fs::path(out_root) / "depth" / subset);
+  for (const std::string& subset : with_depth) folders.push_back(fs::path(out_root) / "depth" / subset);
+  for (const fs::path& folder : folders) {
+    create_folder(folder);
+    remove_stale_temporaries(folder.string());
+  }
 }
 
 std::string prepared_image_path(const std::string& root, const std::string& subset, const std::string& stem) {
@@ -202,6 +207,7 @@ PrepareResult finish_prepared_set(NbmodScan scan, const Split& split,
   info.anchor_w = sum_w / static_cast<double>(n_train);
   info.anchor_h = sum_h / static_cast<double>(n_train);
 
+  flush_filesystem(out_root);  // the samples' files, before anything that marks the set as written
   write_split((fs::path(out_root) / "split.json").string(), split);
   nlohmann::json objects = nlohmann::json::object();
   for (const NbmodSample& s : scan.samples)

@@ -91,15 +91,18 @@ void check_prepare_options(const PrepareOptions& options);
 // The seeded split of the samples' stems (datasets/split.h); every subset listed has an entry.
 Split split_samples(const std::vector<NbmodSample>& samples, const std::vector<std::string>& subsets,
                     const PrepareOptions& options);
-// images/ and labels/ for each subset, depth/ for those in with_depth.
+// images/ and labels/ for each subset, depth/ for those in with_depth, with any temporary files that a killed
+// run left there removed.
 void create_prepared_folders(const std::string& out_root, const std::vector<std::string>& subsets,
                              const std::set<std::string>& with_depth);
 // Writes one sample's letterboxed image, depth and model-space labels; returns those labels. The sample's
-// grasps are in the pixels of its image_size. Thread-safe across samples.
+// grasps are in the pixels of its image_size. Thread-safe across samples. The files are flushed to the disk by
+// finish_prepared_set, all at once (Flush::kByCaller).
 std::vector<Grasp> prepare_sample(const NbmodSample& s, const SampleImages& images, const std::string& out_root,
                                   ImageSize input_size);
 // Once prepare_sample has written every sample of scan (model_grasps[i] what it returned for scan.samples[i]):
-// the anchors and counts, split.json, objects.json, the drawings, and dataset.json last. `source` and `format`
+// their files flushed to the disk, the anchors and counts, split.json, objects.json, the drawings, and
+// dataset.json last, so that a set with a dataset.json has all its files on the disk. `source` and `format`
 // go into dataset.json.
 PrepareResult finish_prepared_set(NbmodScan scan, const Split& split,
                                   const std::vector<std::vector<Grasp>>& model_grasps, const std::string& source,

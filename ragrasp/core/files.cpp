@@ -27,8 +27,8 @@ std::runtime_error os_error(const std::string& path, const std::string& what, in
   return std::runtime_error(fmt::format("{}: {} ({})", path, what, std::strerror(error)));
 }
 
-// The whole of `content` into the file descriptor, then to the disk.
-void write_all(int fd, const std::string& content, const std::string& tmp) {
+// The whole of `content` into the file descriptor, then (Flush::kEach) to the disk.
+void write_all(int fd, const std::string& content, const std::string& tmp, Flush flush) {
   const char* data = content.data();
   std::size_t left = content.size();
   while (left > 0) {
@@ -37,19 +37,27 @@ void write_all(int fd, const std::string& content, const std::string& tmp) {
     if (n < 0) throw os_error(tmp, "cannot write", errno);
     data += n, left -= static_cast<std::size_t>(n);
   }
-  if (::fsync(fd) != 0) throw os_error(tmp, "cannot flush to the disk", errno);
+  if (flush == Flush::kEach && ::fsync(fd) != 0) throw os_error(tmp, "cannot flush to the disk", errno);
 }
 
-// Temporary files `<name>.tmp.<pid>` beside `target` that a process no longer running left behind (a crash, a
-// kill -9): removed, so that they do not pile up.
-void remove_stale_temps(const fs::path& target) {
-  const fs::path folder = target.parent_path().empty() ? fs::path(".") : target.parent_path();
-  const std::string prefix = target.filename().string() + ".tmp.";
+constexpr std::string_view kTemporary = ".tmp.";  // <name>.tmp.<pid>
+
+// Temporary files in `folder` that a process no longer running left behind (a crash, a kill -9): removed, so
+// that they do not pile up. `target` names the file whose temporaries they are; "": those of any file.
+void remove_stale_temps(const fs::path& folder, const std::string& target) {
+  const std::string prefix = target.empty() ? "" : target + std::string(kTemporary);
   std::error_code ec;
   for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
-    if (name.rfind(prefix, 0) != 0) continue;
-    const std::string pid_text = name.substr(prefix.size());
+    std::size_t start = prefix.size();
+    if (prefix.empty()) {
+      const std::size_t marker = name.rfind(kTemporary);
+      if (marker == std::string::npos) continue;
+      start = marker + kTemporary.size();
+    } else if (name.rfind(prefix, 0) != 0) {
+      continue;
+    }
+    const std::string pid_text = name.substr(start);
     if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) continue;
     const long pid = std::stol(pid_text);
     if (pid != ::getpid() && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
@@ -61,11 +69,24 @@ void remove_stale_temps(const fs::path& target) {
 
 }  // namespace
 
-void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write) {
+void remove_stale_temporaries(const std::string& folder) { remove_stale_temps(folder, ""); }
+
+void flush_filesystem(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw os_error(path, "cannot open to flush it to the disk", errno);
+  const int synced = ::syncfs(fd);
+  const int error = errno;
+  ::close(fd);
+  if (synced != 0) throw os_error(path, "cannot flush to the disk", error);
+}
+
+void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write, Flush flush) {
   const fs::path target(path);
-  remove_stale_temps(target);
+  if (flush == Flush::kEach)
+    remove_stale_temps(target.parent_path().empty() ? fs::path(".") : target.parent_path(), target.filename().string());
   const std::string tmp =
-      (target.parent_path() / (target.filename().string() + ".tmp." + std::to_string(::getpid()))).string();
+      (target.parent_path() / (target.filename().string() + std::string(kTemporary) + std::to_string(::getpid())))
+          .string();
   try {
     write(tmp);
   } catch (const std::exception& e) {
@@ -79,21 +100,24 @@ void write_atomically(const std::string& path, const std::function<void(const st
   }
 }
 
-void write_file_atomically(const std::string& path, const std::string& content) {
-  write_atomically(path, [&](const std::string& tmp) {
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) throw os_error(tmp, "cannot create", errno);
-    try {
-      write_all(fd, content, tmp);
-    } catch (...) {
-      ::close(fd);
-      throw;
-    }
-    if (::close(fd) != 0) throw os_error(tmp, "cannot close", errno);
-  });
+void write_file_atomically(const std::string& path, const std::string& content, Flush flush) {
+  write_atomically(
+      path,
+      [&](const std::string& tmp) {
+        const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+        if (fd < 0) throw os_error(tmp, "cannot create", errno);
+        try {
+          write_all(fd, content, tmp, flush);
+        } catch (...) {
+          ::close(fd);
+          throw;
+        }
+        if (::close(fd) != 0) throw os_error(tmp, "cannot close", errno);
+      },
+      flush);
 }
 
-void write_image(const std::string& path, const cv::Mat& image) {
+void write_image(const std::string& path, const cv::Mat& image, Flush flush) {
   const std::string extension = fs::path(path).extension().string();
   std::vector<uchar> bytes;
   bool encoded = false;
@@ -103,7 +127,7 @@ void write_image(const std::string& path, const cv::Mat& image) {
     throw std::runtime_error(fmt::format("{}: cannot encode the image as {} ({})", path, extension, e.what()));
   }
   if (!encoded) throw std::runtime_error(fmt::format("{}: cannot encode the image as '{}'", path, extension));
-  write_file_atomically(path, std::string(bytes.begin(), bytes.end()));
+  write_file_atomically(path, std::string(bytes.begin(), bytes.end()), flush);
 }
 
 namespace {

@@ -3,7 +3,8 @@
 // temporary file `<name>.tmp.<pid>` in the same folder, which is renamed over the target only when it is
 // complete, so that a crash or a full disk never leaves a half-written file where a whole one was. The
 // temporary file is removed on any failure, and temporary files of the same target that a dead process left
-// behind are removed on the next write.
+// behind are removed on the next write. The files of a data set, thousands at a time, are flushed by their
+// writer at once instead (Flush::kByCaller).
 #include <functional>
 #include <string>
 
@@ -12,17 +13,33 @@
 
 namespace ragrasp {
 
+// How a written file reaches the disk.
+enum class Flush {
+  kEach,      // flushed before its rename, and the target's stale temporary files removed: a lone file
+  kByCaller,  // neither: one of the many files of a data set, whose writer removes the stale temporary files
+              // of each folder once (remove_stale_temporaries) and flushes them all (flush_filesystem) before
+              // the file that marks the set complete; one flush instead of one a file, which on a 2-core VM
+              // made generating the main job's scenes take 11-15 % longer
+};
+
 // `write(tmp)` writes the new file at `tmp` (a name beside `path`); on success it is renamed to `path`. On
 // any failure the temporary file is removed and std::runtime_error names `path` and the reason (the OS's,
 // e.g. "No space left on device", where there is one); an exception of `write` is rethrown that way.
-void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write);
+void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write,
+                      Flush flush = Flush::kEach);
 
-// write_atomically with `content` as the file's bytes (flushed to the disk before the rename).
-void write_file_atomically(const std::string& path, const std::string& content);
+// write_atomically with `content` as the file's bytes (with Flush::kEach, flushed to the disk before the rename).
+void write_file_atomically(const std::string& path, const std::string& content, Flush flush = Flush::kEach);
 
 // Encodes `image` in the format of the path's extension (.png, .jpg, .tiff, ...) and writes it atomically.
 // Throws std::runtime_error naming the file when the image cannot be encoded in that format.
-void write_image(const std::string& path, const cv::Mat& image);
+void write_image(const std::string& path, const cv::Mat& image, Flush flush = Flush::kEach);
+
+// Removes the temporary files `<name>.tmp.<pid>` in `folder` that a process no longer running left behind.
+void remove_stale_temporaries(const std::string& folder);
+// Flushes every file written so far on the filesystem that holds `path` to the disk (Linux's syncfs).
+// Throws std::runtime_error naming `path` and the OS's reason when it cannot.
+void flush_filesystem(const std::string& path);
 
 // Decodes an image file (`flags` as cv::imread's: colour BGR by default, cv::IMREAD_UNCHANGED for depth).
 // Throws std::runtime_error naming the file when it is missing, does not decode, or (PNG, JPEG) is larger than

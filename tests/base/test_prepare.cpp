@@ -94,6 +94,46 @@ TEST(Prepare, ImagesAreLetterboxedTo416) {
   EXPECT_EQ(cv::norm(image.rowRange(0, 312), expected, cv::NORM_INF), 0);
 }
 
+// The samples' files are flushed once for the set, not one by one: the same files, and no temporary file
+// left; what a killed run left in the folders is removed, a live process's temporary file is not.
+TEST(Prepare, ASetOverAKilledRunsFilesHasTheSameFilesAndNoDeadTemporaries) {
+  TempDir raw("prep_flush_raw"), a("prep_flush_a"), b("prep_flush_b");
+  write_tree(raw.str());
+  prepare_dataset(raw.str(), a.str(), tiny_options());
+  std::filesystem::create_directories(b / "images/single-simple");
+  const std::string dead = b / "images/single-simple/000001r.png.tmp.4194300";  // above any pid Linux gives
+  const std::string live = b / "images/single-simple/000009r.png.tmp.1";        // init's: always running
+  std::ofstream(dead) << "half a PNG";
+  std::ofstream(live) << "someone else's";
+  prepare_dataset(raw.str(), b.str(), tiny_options());
+  EXPECT_FALSE(std::filesystem::exists(dead));
+  EXPECT_TRUE(std::filesystem::exists(live));
+  std::filesystem::remove(live);
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(a.str())) {
+    if (!e.is_regular_file()) continue;
+    ++files;
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+    const std::string relative = std::filesystem::relative(e.path(), a.str()).string();
+    EXPECT_EQ(read_whole_file(b / relative), read_whole_file(e.path().string())) << relative;
+  }
+  std::size_t files_b = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(b.str())) files_b += e.is_regular_file();
+  EXPECT_EQ(files_b, files);
+  EXPECT_EQ(files, 24u);  // 11 images and their labels, split.json, dataset.json
+}
+
+TEST(Prepare, FlushingAFolderThatIsNotThereNamesIt) {
+  try {
+    flush_filesystem("/nonexistent/prepared");
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/prepared: cannot open to flush it to the disk"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Prepare, SplitIsSeededDeterministicAndMosIsTrainOnly) {
   TempDir raw("prep_split_raw"), a("prep_split_a"), b("prep_split_b");
   write_tree(raw.str());

@@ -18,8 +18,7 @@ enum class Flush {
   kEach,      // flushed before its rename, and the target's stale temporary files removed: a lone file
   kByCaller,  // neither: one of the many files of a data set, whose writer removes the stale temporary files
               // of each folder once (remove_stale_temporaries) and flushes them all (flush_filesystem) before
-              // the file that marks the set complete; one flush instead of one a file, which on a 2-core VM
-              // made generating the main job's scenes take 11-15 % longer
+              // the file that marks the set complete: one flush and one listing a folder, not one a file
 };
 
 // `write(tmp)` writes the new file at `tmp` (a name beside `path`); on success it is renamed to `path`. On

@@ -80,7 +80,11 @@ void flush_filesystem(const std::string& path) {
   if (synced != 0) throw os_error(path, "cannot flush to the disk", error);
 }
 
-void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write, Flush flush) {
+namespace {
+
+// write_atomically; with Flush::kByCaller, without the listing of the target's folder for stale temporaries.
+void replace_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write,
+                        Flush flush) {
   const fs::path target(path);
   if (flush == Flush::kEach)
     remove_stale_temps(target.parent_path().empty() ? fs::path(".") : target.parent_path(), target.filename().string());
@@ -100,8 +104,14 @@ void write_atomically(const std::string& path, const std::function<void(const st
   }
 }
 
+}  // namespace
+
+void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write) {
+  replace_atomically(path, write, Flush::kEach);
+}
+
 void write_file_atomically(const std::string& path, const std::string& content, Flush flush) {
-  write_atomically(
+  replace_atomically(
       path,
       [&](const std::string& tmp) {
         const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);

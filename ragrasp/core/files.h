@@ -13,7 +13,7 @@
 
 namespace ragrasp {
 
-// How a written file reaches the disk.
+// How write_file_atomically's file reaches the disk.
 enum class Flush {
   kEach,      // flushed before its rename, and the target's stale temporary files removed: a lone file
   kByCaller,  // neither: one of the many files of a data set, whose writer removes the stale temporary files
@@ -24,8 +24,7 @@ enum class Flush {
 // `write(tmp)` writes the new file at `tmp` (a name beside `path`); on success it is renamed to `path`. On
 // any failure the temporary file is removed and std::runtime_error names `path` and the reason (the OS's,
 // e.g. "No space left on device", where there is one); an exception of `write` is rethrown that way.
-void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write,
-                      Flush flush = Flush::kEach);
+void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write);
 
 // write_atomically with `content` as the file's bytes (with Flush::kEach, flushed to the disk before the rename).
 void write_file_atomically(const std::string& path, const std::string& content, Flush flush = Flush::kEach);

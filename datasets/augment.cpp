@@ -74,7 +74,7 @@ cv::Mat move_pixels(const cv::Mat& m, Transform t) {
 
 void copy_sample(const PreparedSample& s, const std::string& out_root) {
   copy_file(s.image_path, prepared_image_path(out_root, s.subset, s.stem));
-  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), s.grasps, &s.centre_offsets);
+  write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), s.grasps, &s.centre_offsets, Flush::kByCaller);
   if (!s.depth_path.empty())
     copy_file(s.depth_path,
               prepared_depth_path(out_root, s.subset, s.stem, fs::path(s.depth_path).extension().string()));
@@ -91,18 +91,12 @@ void augment_sample(const PreparedSample& s, const std::string& out_root, const 
     const std::string stem = fmt::format("{}_{}", s.stem, name_of(step.transform));
     std::mt19937_64 rng(stream_seed(config.seed, s.subset + "/" + stem));
     const AugmentSample out = apply_transform(sample, step.transform, rng, config);
-    write_image(prepared_image_path(out_root, s.subset, stem), out.image);
-    write_txt_labels(prepared_label_path(out_root, s.subset, stem), out.grasps, &out.centre_offsets);
+    write_image(prepared_image_path(out_root, s.subset, stem), out.image, Flush::kByCaller);
+    write_txt_labels(prepared_label_path(out_root, s.subset, stem), out.grasps, &out.centre_offsets, Flush::kByCaller);
     if (!out.depth.empty())
-      write_image(prepared_depth_path(out_root, s.subset, stem, fs::path(s.depth_path).extension().string()),
-                  out.depth);
+      write_image(prepared_depth_path(out_root, s.subset, stem, fs::path(s.depth_path).extension().string()), out.depth,
+                  Flush::kByCaller);
   }
-}
-
-void create_folder(const fs::path& dir) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
 }
 
 }  // namespace
@@ -258,13 +252,13 @@ OfflineAugmentResult augment_offline(const std::string& prepared_root, const std
   if (fs::equivalent(prepared_root, out_root, ec))
     throw std::invalid_argument(fmt::format("augment: output {} is the prepared set itself", out_root));
   const PreparedDataset source = load_prepared(prepared_root);
-  for (const auto& [subset, unused] : source.split.subsets) {
-    create_folder(fs::path(out_root) / "images" / subset);
-    create_folder(fs::path(out_root) / "labels" / subset);
-  }
   const std::vector<PreparedSample> all = source.all();  // train, then validation and test
+  std::vector<std::string> subsets;
+  std::set<std::string> with_depth;
+  for (const auto& [subset, unused] : source.split.subsets) subsets.push_back(subset);
   for (const PreparedSample& s : all)
-    if (!s.depth_path.empty()) create_folder(fs::path(out_root) / "depth" / s.subset);
+    if (!s.depth_path.empty()) with_depth.insert(s.subset);
+  create_prepared_folders(out_root, subsets, with_depth);
 
   const long n_train = static_cast<long>(source.train.size()), n_all = static_cast<long>(all.size());
   std::vector<std::string> errors(n_all);
@@ -310,6 +304,7 @@ OfflineAugmentResult augment_offline(const std::string& prepared_root, const std
   info.augmentation = fmt::format("offline: training images as they are plus {} (seed {}, pca_std {}, noise_sigma {})",
                                   steps.empty() ? "nothing" : steps, config.seed, config.pca_std, config.noise_sigma);
   info.source = prepared_root;
+  flush_filesystem(out_root);  // the samples' files, before the split and dataset.json that mark the set written
   write_split((fs::path(out_root) / "split.json").string(), split);
   write_dataset_info((fs::path(out_root) / "dataset.json").string(), info);
   return OfflineAugmentResult{static_cast<std::size_t>(n_train) * copies, std::move(split), std::move(info)};

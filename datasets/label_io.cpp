@@ -136,8 +136,8 @@ XmlLabels parse_xml_labels(const std::string& text, const std::string& path) {
   return labels;
 }
 
-void write_xml_labels(const std::string& path, const XmlLabels& labels) {
-  write_file_atomically(path, format_xml_labels(labels, path));
+void write_xml_labels(const std::string& path, const XmlLabels& labels, Flush flush) {
+  write_file_atomically(path, format_xml_labels(labels, path), flush);
 }
 
 std::string format_xml_labels(const XmlLabels& labels, const std::string& path) {

@@ -37,7 +37,7 @@ XmlLabels parse_xml_labels(const std::string& text, const std::string& path);
 // Writes a roLabelImg XML file atomically (temporary file, then rename). Throws std::runtime_error naming the
 // file, and writes nothing, when a value would not read back: a non-finite one, a centre offset outside [0, 1],
 // a negative object id, or centre offsets or object ids that are not one per grasp.
-void write_xml_labels(const std::string& path, const XmlLabels& labels);
+void write_xml_labels(const std::string& path, const XmlLabels& labels, Flush flush = Flush::kEach);
 // The text write_xml_labels writes; throws as it does, naming `path`.
 std::string format_xml_labels(const XmlLabels& labels, const std::string& path);
 

@@ -596,8 +596,11 @@ SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOption
   std::set<SynthSubset> subsets;
   for (const SynthImage& job : jobs) subsets.insert(job.subset);
   for (const SynthSubset subset : subsets)
-    for (const std::string& dir : {std::string("img"), std::string("label"), options.depth_dir})
-      fs::create_directories(fs::path(root) / dir / synth_subset_folder(subset));
+    for (const std::string& dir : {std::string("img"), std::string("label"), options.depth_dir}) {
+      const fs::path folder = fs::path(root) / dir / synth_subset_folder(subset);
+      fs::create_directories(folder);
+      remove_stale_temporaries(folder.string());
+    }
   struct Stats {
     int fruits = 0, grasps = 0;
     double w = 0, h = 0;
@@ -615,11 +618,12 @@ SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOption
       const fs::path sub = synth_subset_folder(job.subset);
       cv::Mat bgr;
       cv::cvtColor(scene.rgb, bgr, cv::COLOR_RGB2BGR);
-      write_image((fs::path(root) / "img" / sub / (job.stem + ".png")).string(), bgr);
+      write_image((fs::path(root) / "img" / sub / (job.stem + ".png")).string(), bgr, Flush::kByCaller);
       const std::string depth_stem = job.stem.substr(0, job.stem.size() - 1) + options.depth_suffix;
-      write_image((fs::path(root) / options.depth_dir / sub / (depth_stem + ".png")).string(), scene.depth);
+      write_image((fs::path(root) / options.depth_dir / sub / (depth_stem + ".png")).string(), scene.depth,
+                  Flush::kByCaller);
       const XmlLabels labels = synth_labels(scene, job.stem);
-      write_xml_labels((fs::path(root) / "label" / sub / (job.stem + ".xml")).string(), labels);
+      write_xml_labels((fs::path(root) / "label" / sub / (job.stem + ".xml")).string(), labels, Flush::kByCaller);
       Stats& s = stats[j];
       s.fruits = static_cast<int>(scene.fruits.size());
       for (const Grasp& g : labels.grasps) s.grasps += 1, s.w += g.w, s.h += g.h;
@@ -629,6 +633,7 @@ SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOption
     }
   }
   if (!error.empty()) throw std::runtime_error(error);
+  flush_filesystem(root);
   SynthSummary summary{options.sss, options.nss, options.mos, 0, 0, 0, 0};
   double w = 0, h = 0;
   for (const Stats& s : stats) summary.fruits += s.fruits, summary.grasps += s.grasps, w += s.w, h += s.h;

@@ -458,5 +458,26 @@ TEST(Augment, OfflineWritesTheEightfoldTrainingSetAndKeepsValidationAndTest) {
   }
 }
 
+// The copies' files are flushed once for the set, not one by one: a set augmented over a killed run's folders
+// has the same files as a clean one, the dead process's temporary file removed and a live one's kept.
+TEST(Augment, OfflineOverAKilledRunsFilesHasTheSameFilesAndNoDeadTemporaries) {
+  test::TempDir raw("aug_flush_raw"), prepared("aug_flush_prepared"), clean("aug_flush_clean"), over("aug_flush_over");
+  for (int i = 1; i <= 3; ++i)
+    test::write_sample(raw.str(), "single-simple", fmt::format("00000{}r", i), {{100.0 + i, 120, 80, 20, 0.5}}, 640,
+                       480, i);
+  PrepareOptions options;
+  options.subsets = {"SSS"};
+  options.test_per_subset = 1;
+  prepare_dataset(raw.str(), prepared.str(), options);
+  augment_offline(prepared.str(), clean.str(), AugmentConfig{}, 2);
+  const auto [dead, live] = test::write_dead_and_live_temporaries(over / "labels/single-simple", "000099r_hflip.txt");
+  augment_offline(prepared.str(), over.str(), AugmentConfig{}, 2);
+  EXPECT_FALSE(std::filesystem::exists(dead));
+  EXPECT_TRUE(std::filesystem::exists(live));
+  std::filesystem::remove(live);
+  // 1 test and 1 validation image, 1 training image and its 7 copies, each with its labels; split.json, dataset.json
+  EXPECT_EQ(test::expect_same_tree(clean.str(), over.str()), 22u);
+}
+
 }  // namespace
 }  // namespace ragrasp

@@ -24,11 +24,6 @@ namespace {
 using test::TempDir;
 using test::write_sample;
 
-std::string read_whole_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
 const std::string kSss = "single-simple", kNss = "single-complex", kMos = "multi-object";
 
 // Raw grasps by stem. Stem 000002r has h > w.
@@ -100,27 +95,12 @@ TEST(Prepare, ASetOverAKilledRunsFilesHasTheSameFilesAndNoDeadTemporaries) {
   TempDir raw("prep_flush_raw"), a("prep_flush_a"), b("prep_flush_b");
   write_tree(raw.str());
   prepare_dataset(raw.str(), a.str(), tiny_options());
-  std::filesystem::create_directories(b / "images/single-simple");
-  const std::string dead = b / "images/single-simple/000001r.png.tmp.4194300";  // above any pid Linux gives
-  const std::string live = b / "images/single-simple/000009r.png.tmp.1";        // init's: always running
-  std::ofstream(dead) << "half a PNG";
-  std::ofstream(live) << "someone else's";
+  const auto [dead, live] = test::write_dead_and_live_temporaries(b / "images/single-simple", "000099r.png");
   prepare_dataset(raw.str(), b.str(), tiny_options());
   EXPECT_FALSE(std::filesystem::exists(dead));
   EXPECT_TRUE(std::filesystem::exists(live));
   std::filesystem::remove(live);
-  std::size_t files = 0;
-  for (const auto& e : std::filesystem::recursive_directory_iterator(a.str())) {
-    if (!e.is_regular_file()) continue;
-    ++files;
-    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
-    const std::string relative = std::filesystem::relative(e.path(), a.str()).string();
-    EXPECT_EQ(read_whole_file(b / relative), read_whole_file(e.path().string())) << relative;
-  }
-  std::size_t files_b = 0;
-  for (const auto& e : std::filesystem::recursive_directory_iterator(b.str())) files_b += e.is_regular_file();
-  EXPECT_EQ(files_b, files);
-  EXPECT_EQ(files, 24u);  // 11 images and their labels, split.json, dataset.json
+  EXPECT_EQ(test::expect_same_tree(a.str(), b.str()), 24u);  // 11 images and their labels, split.json, dataset.json
 }
 
 TEST(Prepare, FlushingAFolderThatIsNotThereNamesIt) {
@@ -141,7 +121,7 @@ TEST(Prepare, SplitIsSeededDeterministicAndMosIsTrainOnly) {
   PrepareOptions one_thread = tiny_options();
   one_thread.threads = 1;
   prepare_dataset(raw.str(), b.str(), one_thread);
-  EXPECT_EQ(read_whole_file(a / "split.json"), read_whole_file(b / "split.json"));
+  EXPECT_EQ(test::file_bytes(a / "split.json"), test::file_bytes(b / "split.json"));
   const Split split = read_split(a / "split.json");
   EXPECT_EQ(split.seed, 42u);
   EXPECT_EQ(split.validation_share, kDefaultValidationShare);
@@ -161,7 +141,7 @@ TEST(Prepare, SplitIsSeededDeterministicAndMosIsTrainOnly) {
   for (const auto& entry : std::filesystem::recursive_directory_iterator(a.str())) {
     if (!entry.is_regular_file()) continue;
     const std::string rel = std::filesystem::relative(entry.path(), a.str()).string();
-    EXPECT_EQ(read_whole_file(entry.path().string()), read_whole_file(b / rel)) << rel;
+    EXPECT_EQ(test::file_bytes(entry.path().string()), test::file_bytes(b / rel)) << rel;
   }
 }
 

@@ -376,6 +376,22 @@ TEST(SynthScenes, WritesTheNbmodLayout) {
   EXPECT_EQ(on_disk, files);
 }
 
+// The scenes' files are flushed once for the tree, not one by one: a tree written over a killed run's folders
+// has the same files as a clean one, the dead process's temporary file removed and a live one's kept.
+TEST(SynthScenes, ATreeOverAKilledRunsFilesHasTheSameFilesAndNoDeadTemporaries) {
+  TempDir clean("flush_clean"), over("flush_over");
+  SynthOptions options;
+  options.sss = 2, options.nss = 1, options.mos = 0;
+  generate_synthetic_nbmod(clean.path().string(), options);
+  const auto [dead, live] =
+      test::write_dead_and_live_temporaries((over.path() / "label/single-simple").string(), "000099r.xml");
+  generate_synthetic_nbmod(over.path().string(), options);
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_TRUE(fs::exists(live));
+  fs::remove(live);
+  EXPECT_EQ(test::expect_same_tree(clean.path().string(), over.path().string()), 10u);  // 3 x 3 files, camera.yaml
+}
+
 TEST(SynthScenes, FilesDoNotDependOnThreadsAndDepthNamingIsAnOption) {
   TempDir one("threads1"), two("threads2");
   SynthOptions options;

@@ -6,7 +6,10 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
@@ -44,6 +47,38 @@ inline std::size_t files_in(const std::string& dir) {
 inline std::string file_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Expects `b` to hold the same files as `a`, byte for byte, and neither any temporary file `<name>.tmp.<pid>`;
+// returns the number of files.
+inline std::size_t expect_same_tree(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  const auto regular_files = [](const std::string& root) {
+    std::size_t n = 0;
+    for (const auto& e : fs::recursive_directory_iterator(root)) n += e.is_regular_file();
+    return n;
+  };
+  for (const auto& e : fs::recursive_directory_iterator(a)) {
+    if (!e.is_regular_file()) continue;
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+    const fs::path relative = fs::relative(e.path(), a);
+    EXPECT_EQ(file_bytes((fs::path(b) / relative).string()), file_bytes(e.path().string())) << relative;
+  }
+  const std::size_t files = regular_files(a);
+  EXPECT_EQ(regular_files(b), files) << b;
+  return files;
+}
+
+// Writes a dead process's temporary file (its pid above any Linux gives) and a live one's (init's) into
+// `folder`, as a killed run and a concurrent writer would leave them; returns their paths. Named after a file
+// that the writer under test does not write, they are found by its listing of the folder, not by its writes.
+inline std::pair<std::string, std::string> write_dead_and_live_temporaries(const std::string& folder,
+                                                                           const std::string& name) {
+  std::filesystem::create_directories(folder);
+  const std::string dead = folder + "/" + name + ".tmp.4194300", live = folder + "/" + name + ".tmp.1";
+  std::ofstream(dead) << "half a file";
+  std::ofstream(live) << "someone else's";
+  return {dead, live};
 }
 
 inline void write_text(const std::string& path, const std::string& text) {

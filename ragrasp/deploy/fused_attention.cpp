@@ -5,6 +5,8 @@
 
 #include <vector>
 
+#include "models/attention.h"
+
 namespace ragrasp {
 
 namespace {
@@ -33,26 +35,7 @@ torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const to
                     k.scalar_type() == torch::kFloat && v.scalar_type() == torch::kFloat && q.dim() >= 3 &&
                     same_leading_sizes(q, k) && same_leading_sizes(q, v) && q.size(-1) == k.size(-1) &&
                     k.size(-2) == v.size(-2) && q.numel() > 0 && k.numel() > 0 && v.numel() > 0;
-  if (!fast) return reference_attention(q, k, v);
-  const int64_t nq = q.size(-2), nk = k.size(-2), d = q.size(-1), dv = v.size(-1);
-  const torch::Tensor q3 = q.reshape({-1, nq, d}), k3 = k.reshape({-1, nk, d}), v3 = v.reshape({-1, nk, dv});
-  const int64_t slices = q3.size(0);
-  torch::Tensor out = torch::empty({slices, nq, dv}, q.options());
-  at::parallel_for(0, slices, 1, [&](int64_t begin, int64_t end) {
-    // Inside the parallel region BLAS and softmax run on this thread alone (OpenBLAS's OpenMP build and
-    // ATen both check for an enclosing region).
-    c10::InferenceMode guard;
-    torch::Tensor scores = torch::empty({nq, nk}, q.options());
-    for (int64_t i = begin; i < end; ++i) {
-      torch::mm_out(scores, q3[i], k3[i].t());
-      const torch::Tensor probs = torch::softmax(scores, 1);
-      torch::Tensor o = out[i];
-      torch::mm_out(o, probs, v3[i]);
-    }
-  });
-  std::vector<int64_t> sizes(q.sizes().begin(), q.sizes().end() - 1);
-  sizes.push_back(dv);
-  return out.view(sizes);
+  return fast ? models::sliced_attention(q, k, v) : reference_attention(q, k, v);
 }
 
 int fuse_attention(const std::shared_ptr<torch::jit::Graph>& graph) {

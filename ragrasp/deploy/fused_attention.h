@@ -2,14 +2,10 @@
 // Scaled dot-product attention as one operator for the CPU inference graph, and the graph pass that puts it
 // in place of the traced softmax(q k^T) v.
 //
-// Traced, attention is two aten::bmm and a softmax. Without MKL, LibTorch's bmm is a serial loop of one BLAS
-// call per (sequence, head): at 416 px MobileViT's stride-8 block alone makes 2 x 16 calls per layer on
-// [676 x 36] x [36 x 676] products, each a parallel region of its own, and a 29 MB score tensor goes to
-// memory and back between them. These shapes do not scale to two threads inside BLAS, and under load every
-// region waits for a descheduled thread. ragrasp::attention runs the (sequence, head) slices on torch's
-// threads instead, one slice per thread at a time with single-threaded BLAS, its [Nq, Nk] scores kept in
-// cache from the first product through the softmax to the second: the same operations, the same results to
-// float rounding.
+// Traced, attention is two aten::bmm and a softmax, which LibTorch runs as a serial loop of BLAS calls with the
+// scores going to memory and back between them; ragrasp::attention is models::sliced_attention
+// (models/attention.h), the (sequence, head) slices on torch's threads: the same operations, the same results
+// to float rounding.
 //
 // The operator exists only in this process (registered by this file): the pass is applied to a loaded or
 // freshly frozen graph at run time, never to an archive that is saved (ragrasp export writes plain aten ops).

@@ -22,6 +22,11 @@ torch::Tensor matrix(const torch::Tensor& t, int64_t i) {
   return t.as_strided({t.size(-2), t.size(-1)}, {t.stride(-2), t.stride(-1)}, offset);
 }
 
+// 1 / sqrt(head size): the scale of the scores.
+double score_scale(const torch::Tensor& qkv, int64_t heads) {
+  return 1.0 / std::sqrt(static_cast<double>(qkv.size(2) / 3 / heads));
+}
+
 int64_t matrices(const torch::Tensor& t) {
   int64_t n = 1;
   for (int64_t d = 0; d + 2 < t.dim(); ++d) n *= t.size(d);
@@ -67,17 +72,22 @@ torch::Tensor heads_of(const torch::Tensor& t, int64_t heads) {
   return t.view({t.size(0), t.size(1), heads, t.size(2) / heads}).permute({0, 2, 1, 3});
 }
 
+// The attention of a fused projection [B, N, 3d] -> [B, N, d], its softmax kept in probs when given.
+torch::Tensor attend_fused(const torch::Tensor& qkv, int64_t heads, const torch::Tensor* probs) {
+  const HeadViews x = head_views(qkv, heads);
+  torch::Tensor out = torch::empty({qkv.size(0), qkv.size(1), qkv.size(2) / 3}, qkv.options());
+  attend(x.q, x.k, x.v, score_scale(qkv, heads), heads_of(out, heads), probs);
+  return out;
+}
+
 // The sliced attention of a fused projection as one autograd function. Backward per slice, with P the saved
 // softmax and s the scale: dv = P^T do; dS = s P * (do v^T - rowsum(P * do v^T)); dq = dS k; dk = dS^T q.
 struct SlicedAttentionFunction : torch::autograd::Function<SlicedAttentionFunction> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& qkv_in, int64_t heads) {
     const torch::Tensor qkv = qkv_in.contiguous();
-    const int64_t batch = qkv.size(0), tokens = qkv.size(1), dim = qkv.size(2) / 3;
-    const double scale = 1.0 / std::sqrt(static_cast<double>(dim / heads));
-    const HeadViews x = head_views(qkv, heads);
-    torch::Tensor out = torch::empty({batch, tokens, dim}, qkv.options());
-    torch::Tensor probs = torch::empty({batch * heads, tokens, tokens}, qkv.options());
-    attend(x.q, x.k, x.v, scale, heads_of(out, heads), &probs);
+    const int64_t tokens = qkv.size(1);
+    const torch::Tensor probs = torch::empty({qkv.size(0) * heads, tokens, tokens}, qkv.options());
+    torch::Tensor out = attend_fused(qkv, heads, &probs);
     ctx->save_for_backward({qkv, probs});
     ctx->saved_data["heads"] = heads;
     return out;
@@ -88,8 +98,8 @@ struct SlicedAttentionFunction : torch::autograd::Function<SlicedAttentionFuncti
     const auto saved = ctx->get_saved_variables();
     const torch::Tensor &qkv = saved[0], &probs = saved[1];
     const int64_t heads = ctx->saved_data["heads"].toInt();
-    const int64_t tokens = qkv.size(1), dim = qkv.size(2) / 3;
-    const float scale = static_cast<float>(1.0 / std::sqrt(static_cast<double>(dim / heads)));
+    const int64_t tokens = qkv.size(1);
+    const float scale = static_cast<float>(score_scale(qkv, heads));
     const HeadViews x = head_views(qkv, heads);
     const torch::Tensor go = heads_of(grads[0].contiguous(), heads);
     torch::Tensor grad = torch::empty_like(qkv);
@@ -141,17 +151,14 @@ torch::Tensor sliced_attention(const torch::Tensor& q, const torch::Tensor& k, c
 torch::Tensor fused_attention(const torch::Tensor& qkv, int64_t heads, double dropout, bool training) {
   if (sliced_applies(qkv) && !(training && dropout > 0)) {
     if (torch::GradMode::is_enabled() && qkv.requires_grad()) return SlicedAttentionFunction::apply(qkv, heads);
-    const HeadViews x = head_views(qkv, heads);
-    torch::Tensor out = torch::empty({qkv.size(0), qkv.size(1), qkv.size(2) / 3}, qkv.options());
-    attend(x.q, x.k, x.v, 1.0 / std::sqrt(static_cast<double>(out.size(2) / heads)), heads_of(out, heads), nullptr);
-    return out;
+    return attend_fused(qkv, heads, nullptr);
   }
   // The batch stays -1 so that a traced graph (ragrasp export) takes any batch size.
   const int64_t tokens = qkv.size(1), dim = qkv.size(2) / 3;
   const int64_t head_dim = dim / heads;
   // [B, N, 3, heads, hd] -> [3, B, heads, N, hd]
   auto split = qkv.reshape({-1, tokens, 3, heads, head_dim}).permute({2, 0, 3, 1, 4});
-  auto query = split[0] * (1.0 / std::sqrt(static_cast<double>(head_dim)));
+  auto query = split[0] * score_scale(qkv, heads);
   auto weights = torch::softmax(torch::matmul(query, split[1].transpose(-1, -2)), -1);
   if (training && dropout > 0) weights = torch::dropout(weights, dropout, true);
   return torch::matmul(weights, split[2]).transpose(1, 2).reshape({-1, tokens, dim});

@@ -62,6 +62,10 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/models/batch_norm_silu.c
                             -fno-trapping-math)
 
 ragrasp_sources(RAGRASP_LIB_SOURCES ${RAGRASP_TORCH_FOLDERS})
+# The one-pass AdamW rounds exactly where LibTorch's kernels round: no multiply and add contracted into one but those
+# it writes, and a square root without errno so that it vectorises (flags the precompiled header was not built with).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/ragrasp/train/parameter_update.cpp PROPERTIES COMPILE_OPTIONS
+                            "-ffp-contract=off;-fno-math-errno" SKIP_PRECOMPILE_HEADERS ON)
 add_library(ragrasp_lib STATIC ${RAGRASP_LIB_SOURCES})
 target_link_libraries(ragrasp_lib PUBLIC ragrasp_models PkgConfig::HTTPLIB)
 target_compile_options(ragrasp_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)

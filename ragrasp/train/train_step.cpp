@@ -11,6 +11,7 @@
 #include "ragrasp/ram/grasp_loss.h"
 #include "ragrasp/runtime/device.h"
 #include "ragrasp/runtime/mixed_precision.h"
+#include "ragrasp/train/parameter_update.h"
 #include "ragrasp/train/weight_average.h"
 
 namespace ragrasp {
@@ -121,17 +122,23 @@ StepLosses TrainStep::run(const Batch& model_size_batch, int epoch, std::int64_t
       terms.total.backward();
     }
   }
+  float gradient_scale = 1.0f;
   if (train_.optimizer.clip_grad_norm > 0) {
     RECORD_USER_SCOPE(step_phase::kClip);
-    torch::nn::utils::clip_grad_norm_(net_->parameters(), train_.optimizer.clip_grad_norm);
+    gradient_scale = clip_factor(net_->parameters(), train_.optimizer.clip_grad_norm);
   }
   {
     RECORD_USER_SCOPE(step_phase::kOptimizer);
-    optimizer_->step();
+    if (average_) {
+      const AverageStep averaging = average_step(average_, net_, train_.ema_decay, step);
+      update_parameters(*optimizer_, gradient_scale, &averaging);
+    } else {
+      update_parameters(*optimizer_, gradient_scale, nullptr);
+    }
   }
   if (average_) {
     RECORD_USER_SCOPE(step_phase::kWeightAverage);
-    update_weight_average(average_, net_, train_.ema_decay, step);
+    update_averaged_buffers(average_, net_, train_.ema_decay, step);
   }
   auto reported =
       torch::stack({terms.total, terms.pos, terms.neg, terms.reg, terms.rank}).detach().to(torch::kCPU, torch::kDouble);

@@ -3,7 +3,8 @@
 // (train.progressive), the anchor targets of its labels (train.assignment, train.label_weights), the forward pass under
 // the configured precision (fp32 for the first train.fp32_epochs epochs), the loss (three terms, four with
 // train.lambda_rank), backward, gradient clipping, AdamW at the scheduled learning rate, and the update of the weight
-// average (train.ema_decay). The trainer runs it for every batch; `ragrasp bench` times the same step.
+// average (train.ema_decay), the last three in one pass over each parameter (parameter_update.h). The trainer runs it
+// for every batch; `ragrasp bench` times the same step.
 //
 // The net, its average and the images are channels-last (ragrasp/runtime/device.h) on every device: on the CPU
 // oneDNN's training convolutions run faster so (docs/speed.md), and the arithmetic is the same up to
@@ -33,9 +34,10 @@ namespace step_phase {
 inline constexpr const char* kTargets = "train_step::targets";  // the labels' anchor targets
 inline constexpr const char* kForward = "train_step::forward";  // the net and the loss
 inline constexpr const char* kBackward = "train_step::backward";
-inline constexpr const char* kClip = "train_step::clip";  // gradient clipping
+inline constexpr const char* kClip = "train_step::clip";  // the gradients' norm, clipping's factor
+// AdamW, with clipping's factor and the weight average's parameters in the same pass (parameter_update.h)
 inline constexpr const char* kOptimizer = "train_step::optimizer";
-inline constexpr const char* kWeightAverage = "train_step::weight_average";
+inline constexpr const char* kWeightAverage = "train_step::weight_average";  // the average's buffers
 inline constexpr std::array<const char*, 6> kAll = {kTargets, kForward, kBackward, kClip, kOptimizer, kWeightAverage};
 }  // namespace step_phase
 

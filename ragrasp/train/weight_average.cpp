@@ -9,17 +9,12 @@ namespace ragrasp {
 
 namespace {
 
-// Every parameter and buffer of both networks, in the same (registration) order.
-template <typename F>
-void for_each_pair(models::GraspNet& to, models::GraspNet& from, F f) {
-  const auto tp = to->parameters(), fp = from->parameters();
-  const auto tb = to->buffers(), fb = from->buffers();
-  if (tp.size() != fp.size() || tb.size() != fb.size())
-    throw std::invalid_argument(fmt::format("weight average: {} parameters and {} buffers against {} and {}", tp.size(),
-                                            tb.size(), fp.size(), fb.size()));
-  torch::NoGradGuard no_grad;
-  for (std::size_t i = 0; i < tp.size(); ++i) f(tp[i], fp[i]);
-  for (std::size_t i = 0; i < tb.size(); ++i) f(tb[i], fb[i]);
+void check_same_layout(models::GraspNet& averaged, models::GraspNet& current) {
+  const std::size_t ap = averaged->parameters().size(), cp = current->parameters().size();
+  const std::size_t ab = averaged->buffers().size(), cb = current->buffers().size();
+  if (ap != cp || ab != cb)
+    throw std::invalid_argument(
+        fmt::format("weight average: {} parameters and {} buffers against {} and {}", ap, ab, cp, cb));
 }
 
 }  // namespace
@@ -28,14 +23,23 @@ double average_decay(double decay, std::int64_t step) {
   return std::min(decay, (1.0 + static_cast<double>(step)) / (10.0 + static_cast<double>(step)));
 }
 
-void update_weight_average(models::GraspNet& averaged, models::GraspNet& current, double decay, std::int64_t step) {
+AverageStep average_step(models::GraspNet& averaged, models::GraspNet& current, double decay, std::int64_t step) {
+  check_same_layout(averaged, current);
+  return {averaged->parameters(), static_cast<float>(1.0 - average_decay(decay, step))};
+}
+
+void update_averaged_buffers(models::GraspNet& averaged, models::GraspNet& current, double decay, std::int64_t step) {
+  check_same_layout(averaged, current);
   const double d = average_decay(decay, step);
-  for_each_pair(averaged, current, [d](torch::Tensor a, const torch::Tensor& c) {
+  const auto to = averaged->buffers(), from = current->buffers();
+  torch::NoGradGuard no_grad;
+  for (std::size_t i = 0; i < to.size(); ++i) {
+    torch::Tensor a = to[i];
     if (a.is_floating_point())
-      a.lerp_(c, 1.0 - d);
+      a.lerp_(from[i], 1.0 - d);
     else
-      a.copy_(c);
-  });
+      a.copy_(from[i]);
+  }
 }
 
 }  // namespace ragrasp

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "models/grasp_net.h"
+#include "ragrasp/train/parameter_update.h"
 
 namespace ragrasp {
 
@@ -13,9 +14,13 @@ namespace ragrasp {
 // (1 + step) / (10 + step)), so that the first updates, taken from random weights, are soon forgotten.
 double average_decay(double decay, std::int64_t step);
 
-// averaged = d * averaged + (1 - d) * current for every floating-point parameter and buffer, with d =
-// average_decay(decay, step); integer buffers (BatchNorm's batch counter) are copied. Both networks must
-// have the same layout (built from the same config).
-void update_weight_average(models::GraspNet& averaged, models::GraspNet& current, double decay, std::int64_t step);
+// The parameters' side of update number `step`: averaged = d * averaged + (1 - d) * current with d =
+// average_decay(decay, step), taken in the optimiser's pass right after each parameter's update
+// (update_parameters). Both networks must have the same layout (built from the same config).
+AverageStep average_step(models::GraspNet& averaged, models::GraspNet& current, double decay, std::int64_t step);
+
+// The buffers' side: the same mix for every floating-point buffer (BatchNorm's running statistics); integer
+// buffers (BatchNorm's batch counter) are copied.
+void update_averaged_buffers(models::GraspNet& averaged, models::GraspNet& current, double decay, std::int64_t step);
 
 }  // namespace ragrasp

@@ -41,7 +41,13 @@ TEST(WeightAverage, UpdateMixesEveryFloatTensorAndCopiesCounters) {
   for (const auto& t : average->parameters()) before.push_back(t.detach().clone());
   for (const auto& t : average->buffers()) before.push_back(t.clone());
 
-  update_weight_average(average, current, 0.999, 90);  // d = 0.91
+  // The parameters move in the optimiser's pass (none has a gradient here: only the average moves), the buffers
+  // after it.
+  torch::optim::AdamW optimizer(current->parameters());
+  const AverageStep step = average_step(average, current, 0.999, 90);  // d = 0.91
+  EXPECT_FLOAT_EQ(step.weight, 0.09f);
+  update_parameters(optimizer, 1.0f, &step);
+  update_averaged_buffers(average, current, 0.999, 90);
   const auto ap = average->parameters(), cp = current->parameters();
   const auto ab = average->buffers(), cb = current->buffers();
   ASSERT_EQ(before.size(), ap.size() + ab.size());
@@ -71,7 +77,8 @@ TEST(WeightAverage, RefusesNetworksOfAnotherLayout) {
   wide.architecture = Architecture::kRara;
   wide.head = head_defaults(Architecture::kRara);
   auto other = build_model(wide);
-  EXPECT_THROW(update_weight_average(slim, other, 0.9, 0), std::invalid_argument);
+  EXPECT_THROW(average_step(slim, other, 0.9, 0), std::invalid_argument);
+  EXPECT_THROW(update_averaged_buffers(slim, other, 0.9, 0), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "models/batch_norm_silu.h"
 
 #include "models/batch_norm.h"
+#include "ragrasp/core/cpu_features.h"
 
 #include <ATen/Parallel.h>
 
@@ -16,11 +17,6 @@ namespace {
 // The kernels see a channels-last activation as `rows` rows of `c` channels. Each loop over a row's channels is
 // written so that the compiler vectorises it (one lane a channel); the functions marked RAGRASP_AVX2 are compiled
 // for AVX2 and FMA whatever the build's flags, and run only where the CPU has both (batch_norm_silu_available).
-#if defined(__x86_64__) && defined(__GNUC__)
-#define RAGRASP_AVX2 __attribute__((target("avx2,fma")))
-#else
-#define RAGRASP_AVX2
-#endif
 
 // Rows summed in float before they are added to the double totals: short enough that a block's float sum
 // keeps its precision, long enough that the double additions cost nothing.
@@ -274,14 +270,7 @@ class BatchNormSiLU : public torch::autograd::Function<BatchNormSiLU> {
 
 }  // namespace
 
-bool batch_norm_silu_available() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
-#else
-  return false;
-#endif
-}
+bool batch_norm_silu_available() { return cpu_has_avx2_fma(); }
 
 bool batch_norm_silu_applies(const torch::Tensor& x) {
   return batch_norm_silu_available() && x.dim() == 4 && x.device().is_cpu() && x.scalar_type() == torch::kFloat &&

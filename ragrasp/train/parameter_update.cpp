@@ -9,17 +9,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "ragrasp/core/cpu_features.h"
+
 namespace ragrasp {
 namespace {
 
-// Compiled for AVX2 and FMA whatever the build's flags; run only where the CPU has both (one_pass_available). This
-// file is compiled without contracting a multiply and an add into one (CMakeLists.txt), so every rounding below is
-// one that is written.
-#if defined(__x86_64__) && defined(__GNUC__)
-#define RAGRASP_AVX2 __attribute__((target("avx2,fma")))
-#else
-#define RAGRASP_AVX2
-#endif
+// The loop below is compiled for AVX2 and FMA whatever the build's flags and runs only where the CPU has both
+// (one_pass_available). This file is compiled without contracting a multiply and an add into one (CMakeLists.txt),
+// so every rounding below is one that is written.
 
 // Values a thread takes at least: below it the threads' start-up outweighs the work.
 constexpr int64_t kGrainValues = 32768;
@@ -72,13 +69,8 @@ bool libtorch_kernels_fuse_multiply_adds() {
 }
 
 bool one_pass_available() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  static const bool has =
-      __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && libtorch_kernels_fuse_multiply_adds();
+  static const bool has = cpu_has_avx2_fma() && libtorch_kernels_fuse_multiply_adds();
   return has;
-#else
-  return false;
-#endif
 }
 
 // Whether the loop can run over the storage of `p` and its companions as one run of values: float32 on the CPU,
@@ -95,7 +87,7 @@ bool one_pass_applies(const torch::Tensor& p, std::initializer_list<const torch:
   return true;
 }
 
-void one_pass(torch::Tensor& p, const torch::Tensor& g, torch::Tensor& m, torch::Tensor& v, torch::Tensor* a,
+void one_pass(torch::Tensor& p, const torch::Tensor& g, torch::Tensor& m, torch::Tensor& v, const torch::Tensor* a,
               const AdamWTerms& terms) {
   float *pp = p.data_ptr<float>(), *mp = m.data_ptr<float>(), *vp = v.data_ptr<float>();
   const float* gp = g.data_ptr<float>();
@@ -109,14 +101,15 @@ void one_pass(torch::Tensor& p, const torch::Tensor& g, torch::Tensor& m, torch:
 }
 
 // LibTorch's operators, in the order clip_grad_norm_, AdamW::step and the weight average run them.
-void operator_pass(torch::Tensor& p, torch::Tensor g, torch::Tensor& m, torch::Tensor& v, torch::Tensor* a,
-                   double weight_decay, double lr, double beta1, double beta2, double sqrt_correction2, double eps,
-                   double step_size, float gradient_scale, float average_weight) {
+void operator_pass(torch::Tensor& p, torch::Tensor g, torch::Tensor& m, torch::Tensor& v, const torch::Tensor* a,
+                   const torch::optim::AdamWOptions& options, double sqrt_correction2, double step_size,
+                   float gradient_scale, float average_weight) {
+  const auto [beta1, beta2] = options.betas();
   if (gradient_scale != 1.0f) g = g * gradient_scale;
-  if (weight_decay != 0) p.mul_(1 - lr * weight_decay);
+  if (options.weight_decay() != 0) p.mul_(1 - options.lr() * options.weight_decay());
   m.mul_(beta1).add_(g, 1 - beta1);
   v.mul_(beta2).addcmul_(g, g, 1 - beta2);
-  p.addcdiv_(m, (v.sqrt() / sqrt_correction2).add_(eps), step_size);
+  p.addcdiv_(m, (v.sqrt() / sqrt_correction2).add_(options.eps()), step_size);
   if (a) a->lerp_(p, average_weight);
 }
 
@@ -139,15 +132,16 @@ void update_parameters(torch::optim::AdamW& optimizer, float gradient_scale, con
   if (average && average->parameters.size() != count)
     throw std::invalid_argument(
         fmt::format("weight average: {} parameters against the optimiser's {}", average->parameters.size(), count));
+  const float average_weight = average ? average->weight : 0.0f;
   std::size_t index = 0;
   for (auto& group : optimizer.param_groups()) {
     const auto& options = static_cast<const torch::optim::AdamWOptions&>(group.options());
     if (options.amsgrad()) throw std::invalid_argument("the one-pass AdamW has no amsgrad");
     const auto [beta1, beta2] = options.betas();
     for (torch::Tensor& p : group.params()) {
-      torch::Tensor* a = nullptr;
+      const torch::Tensor* a = nullptr;
       if (average) {
-        a = const_cast<torch::Tensor*>(&average->parameters[index]);
+        a = &average->parameters[index];
         if (a->sizes() != p.sizes())
           throw std::invalid_argument(fmt::format("weight average: parameter {} of shape {} against {}", index,
                                                   fmt::join(a->sizes(), "x"), fmt::join(p.sizes(), "x")));
@@ -155,7 +149,7 @@ void update_parameters(torch::optim::AdamW& optimizer, float gradient_scale, con
       ++index;
       const torch::Tensor& g = p.grad();
       if (!g.defined()) {
-        if (a) a->lerp_(p, average->weight);
+        if (a) a->lerp_(p, average_weight);
         continue;
       }
       // The optimiser's record of `p`, created as AdamW::step creates it (so that its checkpoints read as ever).
@@ -185,11 +179,10 @@ void update_parameters(torch::optim::AdamW& optimizer, float gradient_scale, con
                                static_cast<float>(options.eps()),
                                static_cast<float>(step_size),
                                gradient_scale,
-                               average ? average->weight : 0.0f};
+                               average_weight};
         one_pass(p, g, m, v, a, terms);
       } else {
-        operator_pass(p, g, m, v, a, options.weight_decay(), options.lr(), beta1, beta2, sqrt_correction2,
-                      options.eps(), step_size, gradient_scale, average ? average->weight : 0.0f);
+        operator_pass(p, g, m, v, a, options, sqrt_correction2, step_size, gradient_scale, average_weight);
       }
     }
   }

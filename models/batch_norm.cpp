@@ -75,18 +75,6 @@ void SyncableBatchNorm2dImpl::pretty_print(std::ostream& stream) const {
          << ", track_running_stats=" << options.track_running_stats() << ")";
 }
 
-torch::Tensor forward_fusing_batch_norm_silu(const torch::nn::Sequential& seq, torch::Tensor x) {
-  auto& children = *seq.ptr();
-  for (size_t i = 0; i < children.size(); ++i) {
-    auto* norm = dynamic_cast<SyncableBatchNorm2dImpl*>(children[i].get());
-    if (norm && i + 1 < children.size() && dynamic_cast<torch::nn::SiLUImpl*>(children[i + 1].get()))
-      x = norm->forward_silu(x), ++i;
-    else
-      x = children.begin()[i].forward(x);
-  }
-  return x;
-}
-
 int set_batchnorm_sync(torch::nn::Module& model, const std::shared_ptr<BatchNormSync>& sync) {
   int reached = 0;
   for (const auto& m : model.modules(/*include_self=*/true))

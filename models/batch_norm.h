@@ -44,9 +44,6 @@ TORCH_MODULE(SyncableBatchNorm2d);
 
 SyncableBatchNorm2d batch_norm(int64_t channels);
 
-// seq->forward(x), except that each BatchNorm followed by a SiLU runs as one (forward_silu).
-torch::Tensor forward_fusing_batch_norm_silu(const torch::nn::Sequential& seq, torch::Tensor x);
-
 // Gives every BatchNorm of `model` the sync (null: none). Returns how many it reached.
 int set_batchnorm_sync(torch::nn::Module& model, const std::shared_ptr<BatchNormSync>& sync);
 

@@ -1,5 +1,7 @@
 #include "models/conv_layer.h"
 
+#include "models/fused_sequence.h"
+
 namespace ragrasp::models {
 
 torch::nn::Conv2d conv2d(int64_t in, int64_t out, int64_t kernel, int64_t stride, int64_t groups, bool bias) {
@@ -15,6 +17,6 @@ ConvLayerImpl::ConvLayerImpl(const ConvLayerOptions& opts) : options(opts) {
   register_module("block", block);
 }
 
-torch::Tensor ConvLayerImpl::forward(const torch::Tensor& x) { return forward_fusing_batch_norm_silu(block, x); }
+torch::Tensor ConvLayerImpl::forward(const torch::Tensor& x) { return forward_fused(block, x); }
 
 }  // namespace ragrasp::models

@@ -26,7 +26,7 @@ struct ConvLayerOptions {
 };
 
 // ConvBNSiLU / ConvBN / plain conv, registered as ml-cvnets does: a Sequential `block` holding
-// `conv`, `norm` and `act`; `norm` and `act` run as one where they can (forward_fusing_batch_norm_silu).
+// `conv`, `norm` and `act`, run with the fused functions where they apply (forward_fused).
 class ConvLayerImpl : public torch::nn::Module {
  public:
   explicit ConvLayerImpl(const ConvLayerOptions& options);

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "models/conv_layer.h"
+#include "models/fused_sequence.h"
 
 namespace ragrasp::models {
 
@@ -27,7 +28,7 @@ ConvSetImpl::ConvSetImpl(const ConvSetOptions& o) {
   register_module("convset", convset);
 }
 
-torch::Tensor ConvSetImpl::forward(const torch::Tensor& x) { return forward_fusing_batch_norm_silu(convset, x); }
+torch::Tensor ConvSetImpl::forward(const torch::Tensor& x) { return forward_fused(convset, x); }
 
 DownsampleConvImpl::DownsampleConvImpl(const DownsampleConvOptions& o) {
   convdownsampling = torch::nn::Sequential();
@@ -40,9 +41,7 @@ DownsampleConvImpl::DownsampleConvImpl(const DownsampleConvOptions& o) {
   register_module("convdownsampling", convdownsampling);
 }
 
-torch::Tensor DownsampleConvImpl::forward(const torch::Tensor& x) {
-  return forward_fusing_batch_norm_silu(convdownsampling, x);
-}
+torch::Tensor DownsampleConvImpl::forward(const torch::Tensor& x) { return forward_fused(convdownsampling, x); }
 
 DetectorImpl::DetectorImpl(const DetectorOptions& o) {
   detector = torch::nn::Sequential();

@@ -1,6 +1,7 @@
 #include "models/res_block.h"
 
 #include "models/conv_layer.h"
+#include "models/fused_sequence.h"
 
 namespace ragrasp::models {
 
@@ -12,7 +13,7 @@ ResBlockImpl::ResBlockImpl(const ResBlockOptions& opts) : options(opts) {
 }
 
 torch::Tensor ResBlockImpl::forward(const torch::Tensor& x) {
-  return torch::silu(forward_fusing_batch_norm_silu(res_conv_block, x) + x);
+  return torch::silu(forward_fused(res_conv_block, x) + x);
 }
 
 }  // namespace ragrasp::models

@@ -50,6 +50,23 @@ TEST(WinogradConv, KnownValues) {
   }
 }
 
+TEST(WinogradConv, KnownValuesOnATwoByTwoImage) {
+  if (!cpu_has_avx2_fma()) GTEST_SKIP() << kNotAvailable;
+  // One tile: every output sums the whole image, 10, and every input pixel reaches all four outputs.
+  const auto x = torch::tensor({1.0f, 2.0f, 3.0f, 4.0f}).view({1, 1, 2, 2}).contiguous(kChannelsLast).requires_grad_();
+  const auto w = torch::ones({1, 1, 3, 3}).requires_grad_();
+  const auto y = winograd_conv3x3(x, w);
+  y.sum().backward();
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(y.contiguous().view({-1})[i].item<float>(), 10, 1e-5) << i;
+    EXPECT_NEAR(x.grad().contiguous().view({-1})[i].item<float>(), 4, 1e-5) << i;
+  }
+  // Weight (u, v) taps the image's rows {0}, {0, 1}, {1} for u = 0, 1, 2, and its columns alike.
+  const std::vector<float> dw = {1, 3, 2, 4, 10, 6, 3, 7, 4};
+  const auto gw = w.grad().contiguous().view({-1});
+  for (int i = 0; i < 9; ++i) EXPECT_NEAR(gw[i].item<float>(), dw[i], 1e-5) << i;
+}
+
 TEST(WinogradConv, AgreesWithConv2dForwardAndBackward) {
   if (!cpu_has_avx2_fma()) GTEST_SKIP() << kNotAvailable;
   torch::manual_seed(11);

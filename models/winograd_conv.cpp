@@ -322,8 +322,6 @@ struct WinogradConvFunction : torch::autograd::Function<WinogradConvFunction> {
     const torch::Tensor v = transformed_input(x);
     const torch::Tensor u = transformed_kernel(weight);
     ctx->save_for_backward({v, u, weight});
-    ctx->saved_data["height"] = x.size(2);
-    ctx->saved_data["width"] = x.size(3);
     return output_of(products(v, false, u, false, false), tiles_of(x));
   }
 

@@ -62,7 +62,6 @@ inline std::string fresh_temp_dir(const std::string& suite, const std::string& n
   return dir;
 }
 
-// A sweep result of `images` images with these counts of correct ones at each threshold.
 // The whole file as bytes (empty when it cannot be read).
 inline std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -71,6 +70,7 @@ inline std::string read_file(const std::string& path) {
   return s.str();
 }
 
+// A sweep result of `images` images with these counts of correct ones at each threshold.
 inline SweepResult sweep_counts(int images, std::array<int, 5> angle, std::array<int, 5> iou) {
   SweepResult r;
   r.images = images;

@@ -15,7 +15,13 @@ namespace ragrasp {
 namespace fs = std::filesystem;
 
 const char* const kEpochsCsvHeader =
+    "epoch,loss,loss_pos,loss_neg,loss_reg,sss_acc,nss_acc,mean_acc,images_per_s,seconds,sweeps_acc";
+
+namespace {
+// The layout before sweeps_acc, the last column, was recorded.
+constexpr std::string_view kEpochsCsvHeaderWithoutSweeps =
     "epoch,loss,loss_pos,loss_neg,loss_reg,sss_acc,nss_acc,mean_acc,images_per_s,seconds";
+}  // namespace
 
 std::string create_run_folder(const std::string& out_root, const std::string& model_name) {
   fs::create_directories(out_root);
@@ -30,8 +36,9 @@ std::string create_run_folder(const std::string& out_root, const std::string& mo
 std::string epochs_csv(const std::vector<EpochRow>& rows) {
   std::string out = std::string(kEpochsCsvHeader) + "\n";
   for (const EpochRow& r : rows)
-    out += fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6f},{:.6f},{:.6f},{:.3f},{:.2f}\n", r.epoch, r.loss,
-                       r.loss_pos, r.loss_neg, r.loss_reg, r.sss_acc, r.nss_acc, r.mean_acc, r.images_per_s, r.seconds);
+    out += fmt::format("{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6f},{:.6f},{:.6f},{:.3f},{:.2f},{:.6f}\n", r.epoch, r.loss,
+                       r.loss_pos, r.loss_neg, r.loss_reg, r.sss_acc, r.nss_acc, r.mean_acc, r.images_per_s, r.seconds,
+                       r.sweeps_acc);
   return out;
 }
 
@@ -39,18 +46,20 @@ std::vector<EpochRow> read_epochs_csv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open", path));
   std::string line;
-  if (!std::getline(in, line) || line != kEpochsCsvHeader)
+  if (!std::getline(in, line) || (line != kEpochsCsvHeader && line != kEpochsCsvHeaderWithoutSweeps))
     throw std::runtime_error(fmt::format("{}: not an epochs file (expected the header {})", path, kEpochsCsvHeader));
+  const std::string header = line;
+  const std::size_t columns = header == kEpochsCsvHeader ? 11 : 10;
   std::vector<EpochRow> rows;
   for (int number = 2; std::getline(in, line); ++number) {
     if (line.empty()) continue;
     std::vector<double> v;
     bool numbers = true;
     for (std::string_view field : split(line, ',')) numbers = numbers && parse_number(field, v.emplace_back());
-    if (!numbers || v.size() != 10 || v[0] != std::floor(v[0]))
-      throw std::runtime_error(
-          fmt::format("{}:{}: not a row of the ten numbers of {}", path, number, kEpochsCsvHeader));
-    const EpochRow r{static_cast<int>(v[0]), v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9]};
+    if (!numbers || v.size() != columns || v[0] != std::floor(v[0]))
+      throw std::runtime_error(fmt::format("{}:{}: not a row of the {} numbers of {}", path, number, columns, header));
+    const double sweeps = columns == 11 ? v[10] : std::nan("");
+    const EpochRow r{static_cast<int>(v[0]), v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], sweeps};
     rows.push_back(r);
   }
   return rows;

@@ -22,12 +22,16 @@ struct EpochRow {
   double sss_acc = 0, nss_acc = 0, mean_acc = 0;              // test accuracy as fractions
   double images_per_s = 0;                                    // training only
   double seconds = 0;                                         // the whole epoch, testing included
+  // The mean accuracy averaged over the ten thresholds of both sensitivity sweeps (ragrasp/core/metric.h), which
+  // breaks a tie in mean_acc (best_epoch.h); NaN in a table written before it was recorded.
+  double sweeps_acc = 0;
 };
 
-extern const char* const kEpochsCsvHeader;  // "epoch,loss,...,seconds"
+extern const char* const kEpochsCsvHeader;  // "epoch,loss,...,seconds,sweeps_acc"
 
 std::string epochs_csv(const std::vector<EpochRow>& rows);
-// Throws std::runtime_error naming the file and line when it is missing, has another header or a bad row.
+// Throws std::runtime_error naming the file and line when it is missing, has another header or a bad row. A table
+// of the previous layout (without sweeps_acc) reads with sweeps_acc NaN, so that an older run resumes.
 std::vector<EpochRow> read_epochs_csv(const std::string& path);
 
 // Two panels side by side: the loss and its three terms (log scale), and SSS, NSS and mean accuracy in %.

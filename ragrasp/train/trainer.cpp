@@ -26,6 +26,7 @@
 #include "ragrasp/report/run_results.h"
 #include "ragrasp/runtime/device.h"
 #include "ragrasp/runtime/mixed_precision.h"
+#include "ragrasp/train/best_epoch.h"
 #include "ragrasp/train/data_parallel.h"
 #include "ragrasp/train/run_folder.h"
 #include "ragrasp/train/train_step.h"
@@ -59,6 +60,27 @@ std::string subset_accuracies(const MetricAccumulator& metric) {
 
 double mean_accuracy(const MetricAccumulator& metric) {
   return metric.subsets().empty() ? metric.overall().accuracy() : metric.subset_mean().accuracy();
+}
+
+// The mean accuracy averaged over the ten thresholds of both sensitivity sweeps (EpochRow::sweeps_acc).
+double sweeps_accuracy(const MetricAccumulator& metric) {
+  const SweepResult r = metric.subsets().empty() ? metric.overall() : metric.subset_mean();
+  double sum = 0;
+  for (std::size_t i = 0; i < r.angle_accuracy.size(); ++i) sum += r.angle_accuracy[i] + r.iou_accuracy[i];
+  return sum / (2.0 * r.angle_accuracy.size());
+}
+
+// What the epoch line says after the validation scores when the epoch takes best.ckpt.
+std::string best_epoch_note(BestEpochChoice choice, int previous_best) {
+  switch (choice) {
+    case BestEpochChoice::kStays: return "";
+    case BestEpochChoice::kHigherMean: return " (best)";
+    case BestEpochChoice::kHigherSweeps:
+      return fmt::format(" (best: level with epoch {}, ahead over the sensitivity sweeps)", previous_best);
+    case BestEpochChoice::kLater:
+      return fmt::format(" (best: level with epoch {} over the sensitivity sweeps too, the later kept)", previous_best);
+  }
+  return "";
 }
 
 TestScore test_score(const MetricAccumulator& metric) {
@@ -412,8 +434,14 @@ class TrainingRun {
     row.sss_acc = subset_or_empty(metric, "SSS").accuracy();
     row.nss_acc = subset_or_empty(metric, "NSS").accuracy();
     row.mean_acc = mean_accuracy(metric);
+    row.sweeps_acc = sweeps_accuracy(metric);
     row.images_per_s = seen / train_seconds;
     row.seconds = seconds_since(epoch_start);
+    const auto held =
+        std::find_if(rows_.begin(), rows_.end(), [&](const EpochRow& r) { return r.epoch == best_epoch_; });
+    const BestEpochChoice choice = held == rows_.end() ? BestEpochChoice::kHigherMean : weigh_against_best(row, *held);
+    const bool best = choice != BestEpochChoice::kStays;
+    const std::string best_note = best_epoch_note(choice, best_epoch_);
     rows_.push_back(row);
 
     // last.ckpt goes last: it marks the epoch complete (restore() drops a table row written after it).
@@ -421,7 +449,6 @@ class TrainingRun {
       write_file_atomically(path("epochs.csv"), epochs_csv(rows_));
       write_curves_png(path("curves.png"), rows_);
     }
-    const bool best = best_epoch_ == 0 || row.mean_acc > best_accuracy_;
     if (best) {
       best_accuracy_ = row.mean_acc;
       best_epoch_ = epoch;
@@ -441,8 +468,8 @@ class TrainingRun {
         "epoch {}/{}: loss {:.4f} (L1 {:.4f}, L2 {:.4f}, L3 {:.4f}{}) | {} {}{} | {:.2f} images/s, "
         "{:.1f} s waiting for data{} | {}\n",
         epoch, config_.train.epochs, row.loss, row.loss_pos, row.loss_neg, row.loss_reg, rank_term,
-        validation_is_test_ ? "test" : "validation", subset_accuracies(metric), best ? " (best)" : "", row.images_per_s,
-        data_wait, communication, format_duration(row.seconds));
+        validation_is_test_ ? "test" : "validation", subset_accuracies(metric), best_note, row.images_per_s, data_wait,
+        communication, format_duration(row.seconds));
     return row;
   }
 

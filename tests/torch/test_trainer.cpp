@@ -103,6 +103,7 @@ void expect_same_final_weights(const std::string& straight, const std::string& r
     EXPECT_EQ(ra[i].epoch, rb[i].epoch);
     EXPECT_NEAR(ra[i].loss, rb[i].loss, 1e-5 * std::max(1.0, ra[i].loss));
     EXPECT_EQ(ra[i].mean_acc, rb[i].mean_acc);
+    EXPECT_EQ(ra[i].sweeps_acc, rb[i].sweeps_acc);
   }
   EXPECT_EQ(load_config(resumed + "/config.yaml").train.epochs, 2);
 }
@@ -111,7 +112,7 @@ void expect_complete_run_folder(const fs::path& dir, const std::string& log) {
   EXPECT_EQ(dir.filename().string(), "tiny-ragt-3-1");
   const std::string csv = test::read_file(dir / "epochs.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "epoch,loss,loss_pos,loss_neg,loss_reg,sss_acc,nss_acc,mean_acc,images_per_s,seconds");
+            "epoch,loss,loss_pos,loss_neg,loss_reg,sss_acc,nss_acc,mean_acc,images_per_s,seconds,sweeps_acc");
   const auto rows = read_epochs_csv(dir / "epochs.csv");
   ASSERT_EQ(rows.size(), 2u);
   for (int i = 0; i < 2; ++i) {
@@ -120,6 +121,9 @@ void expect_complete_run_folder(const fs::path& dir, const std::string& log) {
     EXPECT_GT(rows[i].images_per_s, 0);
     EXPECT_GE(rows[i].mean_acc, 0);
     EXPECT_LE(rows[i].mean_acc, 1);
+    // Every threshold of the sweeps is the headline's or stricter.
+    EXPECT_GE(rows[i].sweeps_acc, 0);
+    EXPECT_LE(rows[i].sweeps_acc, rows[i].mean_acc + 1e-6);
   }
   const cv::Mat curves = cv::imread((dir / "curves.png").string());
   ASSERT_FALSE(curves.empty());

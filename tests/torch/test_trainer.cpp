@@ -203,6 +203,56 @@ TEST(Trainer, ResumedRunEqualsUninterruptedOneAndTheRunFolderIsComplete) {
       << refused.output;
 }
 
+// A second epoch that ties the first on the validation mean takes best.ckpt when it is ahead over the sensitivity
+// sweeps, and when it is level there too; behind there, the first keeps it. The first epoch's figures are set, in
+// copies of a one-epoch run's epochs.csv, to the second epoch's as an uninterrupted run scores it, and the copies
+// are resumed: a resumed epoch scores as the uninterrupted one does.
+TEST(Trainer, AValidationTieGoesToTheEpochAheadOverTheSweeps) {
+  const std::string root = testing::TinyTrainingSet::get().root + "/runs-ties";
+  std::ostringstream log;
+  const std::string straight =
+      train_new_run(load_config(testing::tiny_config(root + "/cfg2", 2)), tiny_record(), quiet_settings(root, log))
+          .run_dir;
+  const EpochRow second = read_epochs_csv(straight + "/epochs.csv").at(1);
+  const std::string first =
+      train_new_run(load_config(testing::tiny_config(root + "/cfg1", 1)), tiny_record(), quiet_settings(root, log))
+          .run_dir;
+  struct Case {
+    double sweeps_shift;  // the first epoch's sweeps_acc against the second's
+    int best_epoch;
+    std::string note;  // on the second epoch's line
+  };
+  const std::vector<Case> cases{
+      {-0.01, 2, " (best: level with epoch 1, ahead over the sensitivity sweeps)"},
+      {0.0, 2, " (best: level with epoch 1 over the sensitivity sweeps too, the later kept)"},
+      {0.01, 1, ""},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const std::string run = root + "/tie-" + std::to_string(i);
+    fs::copy(first, run, fs::copy_options::recursive);
+    std::vector<EpochRow> rows = read_epochs_csv(run + "/epochs.csv");
+    ASSERT_EQ(rows.size(), 1u);
+    rows[0].mean_acc = second.mean_acc;
+    rows[0].sweeps_acc = second.sweeps_acc + cases[i].sweeps_shift;
+    write_file_atomically(run + "/epochs.csv", epochs_csv(rows));
+    std::ostringstream resumed;
+    resume_run(run, 2, quiet_settings(root, resumed));
+    const std::vector<EpochRow> after = read_epochs_csv(run + "/epochs.csv");
+    ASSERT_EQ(after.size(), 2u);
+    EXPECT_EQ(after[1].mean_acc, second.mean_acc);
+    EXPECT_EQ(after[1].sweeps_acc, second.sweeps_acc);
+    EXPECT_EQ(read_checkpoint_meta(run + "/best.ckpt").epoch, cases[i].best_epoch) << resumed.str();
+    const std::string text = resumed.str();
+    const std::size_t line = text.find("epoch 2/2: ");
+    ASSERT_NE(line, std::string::npos) << text;
+    const std::string epoch_line = text.substr(line, text.find('\n', line) - line);
+    if (cases[i].note.empty())
+      EXPECT_EQ(epoch_line.find(" (best"), std::string::npos) << epoch_line;
+    else
+      EXPECT_NE(epoch_line.find(cases[i].note + " |"), std::string::npos) << epoch_line;
+  }
+}
+
 // A model that predicts with flip averaging (model.flip_average) is scored so at the end of its run, with
 // best.ckpt's one pass beside; evaluate, detect and export follow its config unless a flag says otherwise.
 TEST(Trainer, AFlipAveragedModelIsScoredAndUsedAsItPredicts) {

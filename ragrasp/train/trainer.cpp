@@ -49,22 +49,22 @@ SweepResult subset_or_empty(const MetricAccumulator& metric, const std::string& 
   return std::find(names.begin(), names.end(), code) == names.end() ? SweepResult{} : metric.subset(code);
 }
 
+// The paper's mean row, or every image as one when the split names no subsets.
+SweepResult mean_row(const MetricAccumulator& metric) {
+  return metric.subsets().empty() ? metric.overall() : metric.subset_mean();
+}
+
 // "SSS 50.0% NSS 40.0% mean 45.0%": each subset the split has, then the paper's mean row.
 std::string subset_accuracies(const MetricAccumulator& metric) {
   std::string text;
   for (const std::string& name : metric.subsets())
     text += fmt::format("{} {:.1f}% ", name, 100 * metric.subset(name).accuracy());
-  const double mean = metric.subsets().empty() ? metric.overall().accuracy() : metric.subset_mean().accuracy();
-  return text + fmt::format("mean {:.1f}%", 100 * mean);
-}
-
-double mean_accuracy(const MetricAccumulator& metric) {
-  return metric.subsets().empty() ? metric.overall().accuracy() : metric.subset_mean().accuracy();
+  return text + fmt::format("mean {:.1f}%", 100 * mean_row(metric).accuracy());
 }
 
 // The mean accuracy averaged over the ten thresholds of both sensitivity sweeps (EpochRow::sweeps_acc).
 double sweeps_accuracy(const MetricAccumulator& metric) {
-  const SweepResult r = metric.subsets().empty() ? metric.overall() : metric.subset_mean();
+  const SweepResult r = mean_row(metric);
   double sum = 0;
   for (std::size_t i = 0; i < r.angle_accuracy.size(); ++i) sum += r.angle_accuracy[i] + r.iou_accuracy[i];
   return sum / (2.0 * r.angle_accuracy.size());
@@ -84,8 +84,7 @@ std::string best_epoch_note(BestEpochChoice choice, int previous_best) {
 }
 
 TestScore test_score(const MetricAccumulator& metric) {
-  return {subset_or_empty(metric, "SSS"), subset_or_empty(metric, "NSS"),
-          metric.subsets().empty() ? metric.overall() : metric.subset_mean(), metric.overall()};
+  return {subset_or_empty(metric, "SSS"), subset_or_empty(metric, "NSS"), mean_row(metric), metric.overall()};
 }
 
 // Rank 0 (or a process of its own) writes the run folder; the other ranks only compute.
@@ -433,7 +432,7 @@ class TrainingRun {
     row.loss_reg = sum_reg / seen;
     row.sss_acc = subset_or_empty(metric, "SSS").accuracy();
     row.nss_acc = subset_or_empty(metric, "NSS").accuracy();
-    row.mean_acc = mean_accuracy(metric);
+    row.mean_acc = mean_row(metric).accuracy();
     row.sweeps_acc = sweeps_accuracy(metric);
     row.images_per_s = seen / train_seconds;
     row.seconds = seconds_since(epoch_start);

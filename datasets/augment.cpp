@@ -17,6 +17,7 @@
 #include "datasets/letterbox.h"
 #include "datasets/prepare.h"
 #include "datasets/split.h"
+#include "datasets/synth_random.h"
 #include "ragrasp/core/files.h"
 
 namespace fs = std::filesystem;
@@ -24,10 +25,7 @@ namespace fs = std::filesystem;
 namespace ragrasp {
 namespace {
 
-// Uniform in [0, 1) from the top 53 bits: the same on every compiler, unlike std's distributions.
-double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
-// Box-Muller, both values of each pair used.
+// Box-Muller, both values of each pair used (SynthRng::normal uses one a pair, so it draws another stream).
 class Normal {
  public:
   explicit Normal(std::mt19937_64& rng) : rng_(rng) {}
@@ -36,8 +34,8 @@ class Normal {
       has_spare_ = false;
       return spare_;
     }
-    const double r = std::sqrt(-2.0 * std::log(1.0 - uniform01(rng_)));
-    const double phi = 2.0 * kPi * uniform01(rng_);
+    const double r = std::sqrt(-2.0 * std::log(1.0 - uniform_from_bits(rng_())));
+    const double phi = 2.0 * kPi * uniform_from_bits(rng_());
     spare_ = r * std::sin(phi);
     has_spare_ = true;
     return r * std::cos(phi);
@@ -53,10 +51,7 @@ class Normal {
 std::uint64_t stream_seed(std::uint64_t seed, const std::string& key) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : key) h = (h ^ c) * 1099511628211ull;
-  std::uint64_t z = seed + 0x9e3779b97f4a7c15ull * (h | 1);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
+  return splitmix64_finalise(seed + kGoldenGamma * (h | 1));
 }
 
 cv::Mat move_pixels(const cv::Mat& m, Transform t) {
@@ -236,7 +231,7 @@ AugmentSample apply_transform(const AugmentSample& sample, Transform t, std::mt1
 }
 
 AugmentSample augment_online(const AugmentSample& sample, const AugmentConfig& config, std::mt19937_64& rng) {
-  const double u = uniform01(rng);
+  const double u = uniform_from_bits(rng());
   double cumulative = 0;
   for (const AugmentStep& step : config.steps) {
     cumulative += step.probability;

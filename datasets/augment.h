@@ -32,13 +32,16 @@ double quarter_turn_fit(ImageSize size);
 // identities.
 Grasp transform_grasp(const Grasp& g, Transform t, ImageSize size);
 
+// The authors' strengths of the photometric steps: PCA lighting's alpha standard deviation, the noise's sigma.
+inline constexpr double kDefaultPcaStd = 0.08, kDefaultNoiseSigma = 25.0;
+
 // AlexNet-style PCA lighting on an 8-bit 3-channel image, as the authors' PCA.py: subtract each channel's mean,
 // divide by one standard deviation of all three centred channels (not each channel's own), take the 3x3 covariance
 // (n - 1 denominator) and its eigen-decomposition, draw alpha_i ~ N(0, std_dev), add
 // 255 * sum_i eigvec_i * alpha_i * eigval_i to every pixel, round and clip to [0, 255].
-cv::Mat pca_lighting(const cv::Mat& image, std::mt19937_64& rng, double std_dev = 0.08);
+cv::Mat pca_lighting(const cv::Mat& image, std::mt19937_64& rng, double std_dev = kDefaultPcaStd);
 // Adds N(0, sigma) to every channel of every pixel of an 8-bit image, rounds and clips to [0, 255].
-cv::Mat gaussian_noise(const cv::Mat& image, std::mt19937_64& rng, double sigma = 25.0);
+cv::Mat gaussian_noise(const cv::Mat& image, std::mt19937_64& rng, double sigma = kDefaultNoiseSigma);
 
 struct AugmentSample {
   cv::Mat image;                       // W x H, 8-bit, 3 channels for PCA lighting
@@ -68,8 +71,8 @@ struct AugmentConfig {
   // Default: the authors' seven at 1/8 each, so that online mode draws from the same distribution as
   // sampling the offline 8x set (identity with the remaining 1/8).
   std::vector<AugmentStep> steps = equally_likely_steps(all_transforms());
-  double pca_std = 0.08;
-  double noise_sigma = 25.0;
+  double pca_std = kDefaultPcaStd;
+  double noise_sigma = kDefaultNoiseSigma;
   std::uint64_t seed = 42;  // augment_offline's per-image streams; online mode uses the caller's RNG
 };
 

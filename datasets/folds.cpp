@@ -3,27 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cmath>
 #include <map>
 #include <numeric>
-#include <random>
 #include <stdexcept>
 
 #include "datasets/split.h"
 
 namespace ragrasp {
-
-namespace {
-
-// `names` sorted, then shuffled with std::mt19937_64(seed).
-std::vector<std::string> shuffled(std::vector<std::string> names, std::uint64_t seed) {
-  std::sort(names.begin(), names.end());
-  std::mt19937_64 rng(seed);
-  seeded_shuffle(names, rng);
-  return names;
-}
-
-}  // namespace
 
 std::vector<int> assign_folds(const std::vector<std::string>& images, const std::vector<std::string>& objects, int k,
                               FoldSplit split, std::uint64_t seed) {
@@ -38,7 +24,7 @@ std::vector<int> assign_folds(const std::vector<std::string>& images, const std:
   if (split == FoldSplit::kImage) {
     if (images.size() < static_cast<std::size_t>(k))
       throw std::invalid_argument(fmt::format("folds: {} images for {} folds", images.size(), k));
-    const std::vector<std::string> order = shuffled(images, seed);
+    const std::vector<std::string> order = seeded_order(images, seed);
     for (std::size_t i = 0; i < order.size(); ++i) fold[position.at(order[i])] = static_cast<int>(i % k);
     return fold;
   }
@@ -52,7 +38,7 @@ std::vector<int> assign_folds(const std::vector<std::string>& images, const std:
   std::vector<std::string> names;
   for (const auto& [name, members] : by_object) names.push_back(name);
   std::vector<std::size_t> sizes(static_cast<std::size_t>(k), 0);
-  for (const std::string& name : shuffled(names, seed)) {
+  for (const std::string& name : seeded_order(names, seed)) {
     const auto smallest = static_cast<int>(std::min_element(sizes.begin(), sizes.end()) - sizes.begin());
     for (std::size_t i : by_object.at(name)) fold[i] = smallest;
     sizes[static_cast<std::size_t>(smallest)] += by_object.at(name).size();
@@ -63,12 +49,10 @@ std::vector<int> assign_folds(const std::vector<std::string>& images, const std:
 std::vector<std::size_t> pick_share(const std::vector<std::string>& images, double share, std::uint64_t seed) {
   if (!(share >= 0 && share < 1)) throw std::invalid_argument(fmt::format("a share of {} (allowed: [0, 1))", share));
   const std::size_t n = images.size();
-  std::size_t count = static_cast<std::size_t>(std::llround(share * static_cast<double>(n)));
-  if (share > 0 && n > 1) count = std::clamp<std::size_t>(count, 1, n - 1);
-  if (n <= 1) count = 0;
+  const std::size_t count = share_count(share, n);
   std::map<std::string, std::size_t> position;
   for (std::size_t i = 0; i < n; ++i) position.emplace(images[i], i);
-  const std::vector<std::string> order = shuffled(images, seed);
+  const std::vector<std::string> order = seeded_order(images, seed);
   std::vector<std::size_t> picked;
   for (std::size_t i = 0; i < count; ++i) picked.push_back(position.at(order[i]));
   std::sort(picked.begin(), picked.end());

@@ -19,16 +19,15 @@ constexpr std::array<Choice<FoldSplit>, 2> choice_names(FoldSplit) {
 }
 
 // The fold (0 to k - 1) of each image. `images` names each image uniquely; `objects` says which object each
-// shows (object-wise folds only; an empty name is an object of its own). Image-wise: the images, sorted by
-// name, shuffled with std::mt19937_64(seed) (datasets/split.h), dealt round-robin. Object-wise: the objects,
-// sorted and shuffled the same way, each given to the fold with the fewest images so far (the first of
-// equals). Throws std::invalid_argument when k < 2, when there are fewer images (or objects) than folds, or
-// when two images have the same name.
+// shows (object-wise folds only; an empty name is an object of its own). Image-wise: the images in
+// seeded_order (datasets/split.h), dealt round-robin. Object-wise: the objects in seeded_order, each given to
+// the fold with the fewest images so far (the first of equals). Throws std::invalid_argument when k < 2, when
+// there are fewer images (or objects) than folds, or when two images have the same name.
 std::vector<int> assign_folds(const std::vector<std::string>& images, const std::vector<std::string>& objects, int k,
                               FoldSplit split, std::uint64_t seed);
 
-// The positions in `images` of a seeded share of them: round(share * n) images (at least one when share > 0
-// and n > 1, never all of them), chosen by shuffling the names with std::mt19937_64(seed), returned sorted.
+// The positions in `images` of a seeded share of them: the first share_count(share, n) of the names in
+// seeded_order (datasets/split.h), returned sorted.
 std::vector<std::size_t> pick_share(const std::vector<std::string>& images, double share, std::uint64_t seed);
 
 }  // namespace ragrasp

@@ -470,12 +470,6 @@ Point2 FruitBody::spine_point(double t) const {
 
 double FruitBody::tangent_at(double t) const { return theta + std::atan2(2 * bend * t, half_length); }
 
-Point2 FruitBody::to_local(Point2 p) const {
-  const double dx = p.x - origin.x, dy = p.y - origin.y;
-  const double c = std::cos(theta), s = std::sin(theta);
-  return {dx * c + dy * s, -dx * s + dy * c};
-}
-
 cv::Rect FruitBody::bounds() const {
   double x0 = origin.x, x1 = origin.x, y0 = origin.y, y1 = origin.y;
   for (int i = 0; i <= 40; ++i) {

@@ -74,8 +74,6 @@ struct FruitBody {
   Point2 spine_point(double t) const;
   // Direction of the spine at t, radians.
   double tangent_at(double t) const;
-  // Image pixels to the local (u, v).
-  Point2 to_local(Point2 p) const;
   // A rectangle that holds the whole fruit.
   cv::Rect bounds() const;
 };

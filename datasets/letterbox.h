@@ -19,7 +19,8 @@ struct Letterbox {
 
 Letterbox letterbox_for(ImageSize source, ImageSize input);
 
-// Pads and resizes; interpolation defaults to area (the authors' choice); use INTER_NEAREST for depth.
+// Pads and resizes; interpolation defaults to area (the authors' choice); depth takes INTER_NEAREST_EXACT, which
+// samples at pixel centres as the area resize does (prepare_sample).
 cv::Mat letterbox_image(const cv::Mat& image, ImageSize input, int interpolation = cv::INTER_AREA);
 
 // Raw-image pixels to model-input pixels: scales the centre and sides, then applies the h > w swap

@@ -98,25 +98,29 @@ Checked check(const Candidate& c) {
     out.sample.centre_offsets = std::move(labels.centre_offsets);
     out.sample.object_ids = std::move(labels.object_ids);
   }
-  if (!c.depth_path.empty() && out.sample.image_size.width > 0) {
-    try {
-      const cv::Mat depth = cv::imread(c.depth_path, cv::IMREAD_UNCHANGED);
-      if (depth.empty())
-        out.issues.push_back({c.depth_path, "depth image does not decode"});
-      else if (depth.cols != out.sample.image_size.width || depth.rows != out.sample.image_size.height)
-        out.issues.push_back({c.depth_path, fmt::format("depth is {}x{}, the image {}x{}", depth.cols, depth.rows,
-                                                        out.sample.image_size.width, out.sample.image_size.height)});
-    } catch (const std::exception& e) {
-      out.issues.push_back({c.depth_path, fmt::format("depth image does not decode: {}", e.what())});
-    }
-  }
+  if (!c.depth_path.empty() && out.sample.image_size.width > 0)
+    if (std::optional<DataIssue> issue = depth_issue(c.depth_path, out.sample.image_size))
+      out.issues.push_back(std::move(*issue));
   return out;
 }
 
 }  // namespace
 
+std::optional<DataIssue> depth_issue(const std::string& depth_path, ImageSize image) {
+  try {
+    const cv::Mat depth = cv::imread(depth_path, cv::IMREAD_UNCHANGED);
+    if (depth.empty()) return DataIssue{depth_path, "depth image does not decode"};
+    if (depth.cols != image.width || depth.rows != image.height)
+      return DataIssue{depth_path, fmt::format("depth is {}x{}, the image {}x{}", depth.cols, depth.rows, image.width,
+                                               image.height)};
+  } catch (const std::exception& e) {
+    return DataIssue{depth_path, fmt::format("depth image does not decode: {}", e.what())};
+  }
+  return std::nullopt;
+}
+
 const std::vector<std::string>& nbmod_subsets() {
-  static const std::vector<std::string> subsets = {"single-simple", "single-complex", "multi-object"};
+  static const std::vector<std::string> subsets = {kSingleSimpleFolder, kSingleComplexFolder, kMultiObjectFolder};
   return subsets;
 }
 

@@ -4,11 +4,13 @@
 //   <root>/label/<subset>/<stem>.xml    roLabelImg XML, pixels of the raw image
 //   depth (optional)                    a pattern relative to <root>, see NbmodReaderOptions
 // Bad data goes into a DataReport; the policy decides whether it is skipped or refused.
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "datasets/data_issues.h"
 #include "datasets/label_io.h"
+#include "datasets/nbmod_subsets.h"
 #include "ragrasp/core/grasp.h"
 
 namespace ragrasp {
@@ -19,8 +21,7 @@ const std::vector<std::string>& nbmod_subsets();
 std::string nbmod_subset_folder(const std::string& name_or_code);
 // The same for each of a list, in its order.
 std::vector<std::string> nbmod_subset_folders(const std::vector<std::string>& names_or_codes);
-// The inverse: "single-simple" -> "SSS", "single-complex" -> "NSS", "multi-object" -> "MOS"; other names
-// unchanged.
+// The inverse: a folder name to its code SSS, NSS or MOS; other names unchanged.
 std::string subset_code(const std::string& folder);
 
 struct NbmodSample {
@@ -36,13 +37,16 @@ struct NbmodSample {
   std::vector<int> object_ids;         // which object of the scene each grasp is, when the XML says; else empty
 };
 
+// Where NBMOD's depth images are looked for by default: a pattern of NbmodReaderOptions::depth_pattern.
+inline constexpr const char* kDefaultDepthPattern = "depth/{subset}/{stem_without_r}d.png";
+
 struct NbmodReaderOptions {
   // Subset folders (or codes SSS/NSS/MOS) to scan, in this order.
   std::vector<std::string> subsets = nbmod_subsets();
   // Depth path relative to the root. Placeholders: {subset}, {stem} (000035r), {stem_without_r} (000035).
   // NBMOD does not document its depth naming; for depth beside the RGB image, use
   // "img/{subset}/{stem_without_r}d.png". Empty: no depth. A missing depth file is not an error.
-  std::string depth_pattern = "depth/{subset}/{stem_without_r}d.png";
+  std::string depth_pattern = kDefaultDepthPattern;
   BadDataPolicy policy = BadDataPolicy::skip;
   int threads = 0;  // images are decoded in parallel; 0: OpenMP's default
 };
@@ -60,6 +64,10 @@ struct NbmodScan {
 // are ignored) and a missing subset folder are reported as well.
 // Throws std::runtime_error when the root does not exist, or, under refuse, when anything was reported.
 NbmodScan scan_nbmod(const std::string& root, const NbmodReaderOptions& options = {});
+
+// The problem with a sample's depth file, if any: it does not decode, or its size is not the image's. Never
+// throws: a reader reports the problem under its policy.
+std::optional<DataIssue> depth_issue(const std::string& depth_path, ImageSize image);
 
 // The depth path that `pattern` gives for one sample ("" when the pattern is empty).
 std::string nbmod_depth_path(const std::string& root, const std::string& pattern, const std::string& subset,

@@ -27,6 +27,7 @@ namespace ragrasp {
 namespace {
 
 const char* const kDepthExtensions[] = {".png", ".tiff", ".tif"};
+const char* const kInfoFile = "dataset.json";
 
 void create_folder(const fs::path& dir) {
   std::error_code ec;
@@ -72,6 +73,12 @@ std::vector<Grasp> prepare_sample(const NbmodSample& s, const SampleImages& imag
 
 void create_prepared_folders(const std::string& out_root, const std::vector<std::string>& subsets,
                              const std::set<std::string>& with_depth) {
+  const fs::path info = fs::path(out_root) / kInfoFile;
+  std::error_code ec;
+  // Flushed, so that a power cut cannot bring the old file back over the new samples.
+  if (fs::remove(info, ec)) flush_filesystem(out_root);
+  if (ec)
+    throw std::runtime_error(fmt::format("{}: cannot remove the old set's file: {}", info.string(), ec.message()));
   std::vector<fs::path> folders;
   for (const std::string& subset : subsets) {
     folders.push_back(fs::path(out_root) / "images" / subset);
@@ -221,7 +228,7 @@ PrepareResult finish_prepared_set(NbmodScan scan, const Split& split,
     create_folder(fs::path(out_root) / "labels-drawn");
     write_image((fs::path(out_root) / "labels-drawn" / (s.subset + "_" + s.stem + ".png")).string(), image);
   }
-  write_dataset_info((fs::path(out_root) / "dataset.json").string(), info);
+  write_dataset_info((fs::path(out_root) / kInfoFile).string(), info);
   return PrepareResult{std::move(info), split, std::move(scan.report)};
 }
 
@@ -270,7 +277,7 @@ DatasetInfo read_dataset_info(const std::string& path) {
 PreparedDataset load_prepared(const std::string& root, const std::string& split_path) {
   PreparedDataset set;
   set.root = root;
-  set.info = read_dataset_info((fs::path(root) / "dataset.json").string());
+  set.info = read_dataset_info((fs::path(root) / kInfoFile).string());
   set.split = read_split(split_path.empty() ? (fs::path(root) / "split.json").string() : split_path);
   nlohmann::json objects = nlohmann::json::object();
   const fs::path objects_path = fs::path(root) / "objects.json";

@@ -35,18 +35,18 @@ struct PrepareOptions {
   // The raw tree's format (datasets/realdata_reader.h); none: detected from the tree.
   std::optional<GraspSetFormat> format;
   ImageSize input_size = square_input(kPaperInputSize);
-  std::size_t test_per_subset = 500;
+  std::size_t test_per_subset = kDefaultTestPerSubset;
   // > 0: the test images are this share of each subset instead (Cornell and Jacquard have no fixed split).
   double test_share = 0;
   // Of each subset's non-test images, held out as validation (datasets/split.h).
   double validation_share = kDefaultValidationShare;
-  std::uint64_t seed = 42;
+  std::uint64_t seed = kDefaultSplitSeed;
   // The paper's accuracy tables use SSS and NSS only. Folder names or codes (SSS, NSS, MOS); MOS, when
   // listed, goes to training only.
-  std::vector<std::string> subsets = {"single-simple", "single-complex"};
+  std::vector<std::string> subsets = {kSingleSimpleFolder, kSingleComplexFolder};
   BadDataPolicy policy = BadDataPolicy::skip;
   int threads = 0;  // OpenMP threads over images; 0: OpenMP's default. The output does not depend on it.
-  std::string depth_pattern = "depth/{subset}/{stem_without_r}d.png";  // see NbmodReaderOptions
+  std::string depth_pattern = kDefaultDepthPattern;  // see NbmodReaderOptions
   // > 0: so many prepared images, spread over the set, are drawn with their labels into labels-drawn/, to
   // see that a conversion put the grasps on the objects.
   int draw = 0;
@@ -91,8 +91,10 @@ void check_prepare_options(const PrepareOptions& options);
 // The seeded split of the samples' stems (datasets/split.h); every subset listed has an entry.
 Split split_samples(const std::vector<NbmodSample>& samples, const std::vector<std::string>& subsets,
                     const PrepareOptions& options);
-// images/ and labels/ for each subset, depth/ for those in with_depth, with any temporary files that a killed
-// run left there removed.
+// Removes the dataset.json of a set that out_root held before, so that a run that stops midway does not leave
+// an old dataset.json over a mix of old and new files; then creates images/ and labels/ for each subset, depth/
+// for those in with_depth, with any temporary files that a killed run left there removed. Call it before
+// writing any sample.
 void create_prepared_folders(const std::string& out_root, const std::vector<std::string>& subsets,
                              const std::set<std::string>& with_depth);
 // Writes one sample's letterboxed image, depth and model-space labels; returns those labels. The sample's

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string_view>
 
@@ -242,6 +243,9 @@ NbmodScan scan_grasp_set(const std::string& root, GraspSetFormat format, BadData
       if (issues.empty())
         for (std::string& problem : grasp_problems(out.grasps, out.image_size))
           issues.push_back({s.label_path, std::move(problem)});
+      if (!s.depth_path.empty())
+        if (std::optional<DataIssue> issue = depth_issue(s.depth_path, out.image_size))
+          issues.push_back(std::move(*issue));
     } catch (const std::exception& e) {
       issues.push_back({s.image_path, e.what()});
     }

@@ -49,8 +49,8 @@ std::vector<Grasp> read_cornell_cpos(const std::string& path);
 // object id. Throws std::runtime_error naming the file and line.
 std::map<int, std::string> read_cornell_objects(const std::string& path);
 
-// The samples of a Cornell or Jacquard tree in the raw-sample form prepare takes (every image decoded and
-// its labels checked as NBMOD's are), one subset named after the format ("cornell", "jacquard"), stems
+// The samples of a Cornell or Jacquard tree in the raw-sample form prepare takes (every image decoded, its
+// labels and depth checked as NBMOD's are), one subset named after the format ("cornell", "jacquard"), stems
 // sorted, each with the object it shows: Jacquard's object folder; Cornell's object from a z.txt in the tree
 // where there is one, else the source image (pcdXXXX), so that the crops of one image stay together. Bad
 // files are reported; `policy` decides whether they are skipped or refused.

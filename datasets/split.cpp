@@ -29,12 +29,26 @@ void seeded_shuffle(std::vector<std::string>& items, std::mt19937_64& rng) {
   }
 }
 
+std::vector<std::string> seeded_order(std::vector<std::string> names, std::uint64_t seed) {
+  std::sort(names.begin(), names.end());
+  std::mt19937_64 rng(seed);
+  seeded_shuffle(names, rng);
+  return names;
+}
+
+std::size_t share_count(double share, std::size_t n) {
+  if (n <= 1) return 0;
+  const auto count = static_cast<std::size_t>(std::llround(share * static_cast<double>(n)));
+  return share > 0 ? std::clamp<std::size_t>(count, 1, n - 1) : count;
+}
+
 Split make_split(const std::map<std::string, std::vector<std::string>>& stems_by_subset, const SplitOptions& options) {
   if (!(options.validation_share >= 0 && options.validation_share < 1))
     throw std::invalid_argument(fmt::format("split: validation share {} is not in [0, 1)", options.validation_share));
   Split split;
   split.seed = options.seed;
   split.test_per_subset = options.test_per_subset;
+  split.test_share = options.test_share;
   split.validation_share = options.validation_share;
   for (const auto& [subset, stems_in] : stems_by_subset) {
     std::vector<std::string> stems = stems_in;
@@ -48,19 +62,14 @@ Split make_split(const std::map<std::string, std::vector<std::string>>& stems_by
       out.train = std::move(stems);
       continue;
     }
-    std::mt19937_64 rng(options.seed);
-    seeded_shuffle(stems, rng);
+    stems = seeded_order(std::move(stems), options.seed);
     const std::size_t n_test =
         options.test_share > 0
             ? std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(options.test_share * stems.size())))
             : options.test_per_subset;
     const std::size_t n_test_kept = std::min(n_test, stems.size());
     const std::size_t rest = stems.size() - n_test_kept;
-    const std::size_t n_validation =
-        options.validation_share > 0 && rest >= 2
-            ? std::clamp<std::size_t>(static_cast<std::size_t>(std::llround(options.validation_share * rest)), 1,
-                                      rest - 1)
-            : 0;
+    const std::size_t n_validation = share_count(options.validation_share, rest);
     const auto validation_end = stems.begin() + n_test_kept + n_validation;
     out.test.assign(stems.begin(), stems.begin() + n_test_kept);
     out.validation.assign(stems.begin() + n_test_kept, validation_end);
@@ -72,12 +81,17 @@ Split make_split(const std::map<std::string, std::vector<std::string>>& stems_by
 
 void write_split(const std::string& path, const Split& split) {
   nlohmann::json j;
+  const bool by_share = split.test_share > 0;
   j["seed"] = split.seed;
-  j["test_per_subset"] = split.test_per_subset;
+  if (by_share)
+    j["test_share"] = split.test_share;
+  else
+    j["test_per_subset"] = split.test_per_subset;
   j["validation_share"] = split.validation_share;
-  j["shuffle"] =
-      "per subset: sorted stems, std::mt19937_64(seed), Fisher-Yates (ragrasp seeded_shuffle); "
-      "the first test_per_subset are the test set, the next validation_share of the rest the validation set";
+  j["shuffle"] = fmt::format(
+      "per subset: sorted stems, std::mt19937_64(seed), Fisher-Yates (ragrasp seeded_shuffle); the first {} are "
+      "the test set, the next validation_share of the rest the validation set",
+      by_share ? "round(test_share * n), at least one," : "test_per_subset");
   nlohmann::json subsets = nlohmann::json::object();
   for (const auto& [name, s] : split.subsets)
     subsets[name] = {{"train", s.train}, {"validation", s.validation}, {"test", s.test}};
@@ -92,7 +106,8 @@ Split read_split(const std::string& path) {
     const nlohmann::json j = nlohmann::json::parse(in);
     Split split;
     split.seed = j.at("seed").get<std::uint64_t>();
-    split.test_per_subset = j.at("test_per_subset").get<std::size_t>();
+    split.test_share = j.value("test_share", 0.0);
+    if (split.test_share <= 0) split.test_per_subset = j.at("test_per_subset").get<std::size_t>();
     split.validation_share = j.value("validation_share", 0.0);
     for (const auto& [name, s] : j.at("subsets").items()) {
       SubsetSplit& out = split.subsets[name];

@@ -34,7 +34,7 @@ void stamp_mask(const Layer& layer, cv::Mat& mask, uchar value = 255);
 void cast_shadow(const Layer& layer, const Light& light, float strength, cv::Mat& shadow);
 
 // Low-frequency noise in [0, 1] over an image of the given size, with features about cell pixels wide.
-// Writes into out, reusing its buffer: on these machines fresh pages cost more than filling them.
+// Writes into out, reusing its buffer, so that a caller that keeps `out` allocates no image per call.
 void smooth_noise(cv::Size size, double cell, SynthRng& rng, cv::Mat& out);
 // The same with features cell_x wide and cell_y high (streaks, grain).
 void smooth_noise(cv::Size size, double cell_x, double cell_y, SynthRng& rng, cv::Mat& out);

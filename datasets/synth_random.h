@@ -1,20 +1,29 @@
 #pragma once
-// The random source of the synthetic scenes. Self-contained on purpose: std::*_distribution and cv::RNG
-// are not specified bit for bit, and the generator promises identical files for one seed everywhere.
+// The random source of the synthetic scenes, and the seed hash and [0, 1) conversion that the other seeded
+// streams share. Self-contained on purpose: std::*_distribution and cv::RNG are not specified bit for bit, and
+// the generator promises identical files for one seed everywhere.
 #include <cmath>
 #include <cstdint>
 
 namespace ragrasp {
 
-// SplitMix64's finaliser: a well-mixed 64-bit hash, used to derive per-image and per-object seeds.
-inline uint64_t mix64(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
+// SplitMix64's increment, 2^64 over the golden ratio.
+inline constexpr uint64_t kGoldenGamma = 0x9E3779B97F4A7C15ull;
+
+// SplitMix64's finaliser: a well-mixed 64-bit hash.
+inline uint64_t splitmix64_finalise(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
 }
 
+// One SplitMix64 step: used to derive per-image and per-object seeds.
+inline uint64_t mix64(uint64_t x) { return splitmix64_finalise(x + kGoldenGamma); }
+
 inline uint64_t mix64(uint64_t a, uint64_t b) { return mix64(a ^ mix64(b)); }
+
+// [0, 1) from the top 53 bits of a 64-bit draw.
+inline double uniform_from_bits(uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
 
 // xoshiro256** seeded through SplitMix64.
 class SynthRng {
@@ -39,7 +48,7 @@ class SynthRng {
   }
 
   // [0, 1) with 53 random bits.
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  double uniform() { return uniform_from_bits(next()); }
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
   // An integer in [lo, hi], both included.
   int integer(int lo, int hi) { return lo + static_cast<int>(uniform() * (hi - lo + 1)); }

@@ -148,7 +148,7 @@ float fast_normal(SynthRng& rng) {
   return (sum / 65536.0f - 2.0f) * 1.7320508f;
 }
 
-// Whole-image buffers kept per thread between scenes: on these machines fresh pages cost more than filling them.
+// Whole-image buffers kept per thread between scenes, so that a scene refills them instead of allocating its own.
 struct Workspace {
   Backdrop backdrop;
   cv::Mat taken, shadow, contact, small, field, lit;
@@ -536,9 +536,9 @@ std::string stem_for(int number) {
 
 const char* synth_subset_folder(SynthSubset subset) {
   switch (subset) {
-    case SynthSubset::SingleSimple: return "single-simple";
-    case SynthSubset::SingleComplex: return "single-complex";
-    case SynthSubset::MultiObject: return "multi-object";
+    case SynthSubset::SingleSimple: return kSingleSimpleFolder;
+    case SynthSubset::SingleComplex: return kSingleComplexFolder;
+    case SynthSubset::MultiObject: return kMultiObjectFolder;
   }
   return "";
 }

@@ -11,6 +11,7 @@
 
 #include "datasets/fruit_shapes.h"
 #include "datasets/label_io.h"
+#include "datasets/nbmod_subsets.h"
 #include "ragrasp/core/grasp.h"
 #include "ragrasp/core/grasp_pose.h"
 
@@ -20,7 +21,7 @@ constexpr int kSynthWidth = 640, kSynthHeight = 480;
 
 enum class SynthSubset { SingleSimple, SingleComplex, MultiObject };
 
-// NBMOD's folder names: "single-simple", "single-complex", "multi-object".
+// NBMOD's folder name of the subset (datasets/nbmod_subsets.h).
 const char* synth_subset_folder(SynthSubset subset);
 
 struct SynthFruit {

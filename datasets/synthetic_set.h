@@ -2,8 +2,8 @@
 // The synthetic scenes rendered straight into a prepared set, with no raw tree between: the files that
 // generate_synthetic_nbmod followed by prepare_dataset would write (the same letterboxed pixels, depth, labels,
 // split and anchors; dataset.json's source says "synthetic ..."), without encoding the 640x480 images as PNG and
-// decoding them twice (once to check them, once to letterbox them), which was most of the time the built-in data
-// took. `ragrasp synth` still writes the raw tree, for other tools and sizes.
+// decoding them twice (once to check them, once to letterbox them). `ragrasp synth` still writes the raw tree,
+// for other tools and sizes.
 #include <string>
 
 #include "datasets/prepare.h"

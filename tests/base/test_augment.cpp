@@ -240,7 +240,7 @@ TEST(Augment, PcaLightingKeepsLabelsChangesColoursIsSeeded) {
   EXPECT_GT(unclipped, 1000);
 }
 
-TEST(Augment, PcaLightingStaysInRangeAndMatchesItsFormula) {
+TEST(Augment, PcaLightingSaturatesAndMatchesItsFormula) {
   // A two-colour image: the covariance and its eigenvectors are known in closed form, so the shift is too.
   cv::Mat image(32, 32, CV_8UC3);
   for (int r = 0; r < 32; ++r)
@@ -248,10 +248,6 @@ TEST(Augment, PcaLightingStaysInRangeAndMatchesItsFormula) {
       image.at<cv::Vec3b>(r, c) = (r + c) % 2 ? cv::Vec3b(250, 250, 5) : cv::Vec3b(5, 5, 250);
   std::mt19937_64 rng(11), replay(11);
   const cv::Mat lit = pca_lighting(image, rng, 0.5);  // a large std to hit the clip limits
-  double min_v, max_v;
-  cv::minMaxLoc(lit.reshape(1), &min_v, &max_v);
-  EXPECT_GE(min_v, 0);
-  EXPECT_LE(max_v, 255);
   // Standardised channels are +-1 with correlations (1, 1, -1): covariance n/(n-1) * [[1,1,-1],[1,1,-1],
   // [-1,-1,1]], one eigenvalue 3n/(n-1) with eigenvector (1, 1, -1)/sqrt(3), the others 0.
   const double n = 32 * 32, lambda = 3 * n / (n - 1);
@@ -259,7 +255,13 @@ TEST(Augment, PcaLightingStaysInRangeAndMatchesItsFormula) {
                u2 = static_cast<double>(replay() >> 11) * 0x1.0p-53;
   const double alpha = 0.5 * std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
   const double shift = 255 * alpha * lambda / std::sqrt(3.0);  // sign of the eigenvector cancels out
-  const cv::Vec3b p = lit.at<cv::Vec3b>(0, 0);                 // (5, 5, 250) + s * (1, 1, -1), s = +-shift
+  // A shift of more than 5 takes one colour's channels past 0 and 255: they saturate there, not wrap around.
+  ASSERT_GT(std::fabs(shift), 5);
+  double min_v, max_v;
+  cv::minMaxLoc(lit.reshape(1), &min_v, &max_v);
+  EXPECT_EQ(min_v, 0);
+  EXPECT_EQ(max_v, 255);
+  const cv::Vec3b p = lit.at<cv::Vec3b>(0, 0);  // (5, 5, 250) + s * (1, 1, -1), s = +-shift
   const double s = p[0] - 5.0;
   EXPECT_NEAR(std::fabs(s), std::min(std::fabs(shift), 250.0), 1.0) << "shift " << shift;
   EXPECT_EQ(p[0], p[1]);

@@ -102,6 +102,20 @@ TEST(Prepare, ASetOverAKilledRunsFilesHasTheSameFilesAndNoDeadTemporaries) {
   EXPECT_EQ(test::expect_same_tree(a.str(), b.str()), 24u);  // 11 images and their labels, split.json, dataset.json
 }
 
+// Preparing again into a set's folder removes its dataset.json before any sample is written: a run that fails
+// midway must not leave the old one vouching for a mix of old and new files.
+TEST(Prepare, AFailedPrepareOverAnOldSetLeavesNoDatasetJson) {
+  TempDir raw("prep_again_raw"), out("prep_again_out");
+  write_tree(raw.str());
+  prepare_dataset(raw.str(), out.str(), tiny_options());
+  ASSERT_TRUE(std::filesystem::exists(out / "dataset.json"));
+  // A folder where one image goes: its file cannot be moved into place.
+  std::filesystem::remove(out / "images/single-simple/000003r.png");
+  std::filesystem::create_directories(out / "images/single-simple/000003r.png/in-the-way");
+  EXPECT_THROW(prepare_dataset(raw.str(), out.str(), tiny_options()), std::runtime_error);
+  EXPECT_FALSE(std::filesystem::exists(out / "dataset.json"));
+}
+
 TEST(Prepare, FlushingAFolderThatIsNotThereNamesIt) {
   try {
     flush_filesystem("/nonexistent/prepared");
@@ -378,6 +392,36 @@ TEST(Split, FileRoundTrip) {
   test::write_text(dir / "bad.json", "{\"seed\": 1}");
   EXPECT_THROW(read_split(dir / "bad.json"), std::runtime_error);
   EXPECT_THROW(read_split(dir / "missing.json"), std::runtime_error);
+}
+
+// split.json names the rule that chose the test images: a share of each subset, or so many per subset.
+TEST(Split, FileRecordsTheTestRuleUsed) {
+  TempDir dir("split_rule");
+  std::map<std::string, std::vector<std::string>> stems;
+  for (int i = 0; i < 20; ++i) stems[kSss].push_back(fmt::format("{:06d}r", i));
+  SplitOptions options;
+  options.test_share = 0.1;
+  const Split by_share = make_split(stems, options);
+  EXPECT_EQ(by_share.subsets.at(kSss).test.size(), 2u);
+  write_split(dir / "share.json", by_share);
+  const nlohmann::json share = nlohmann::json::parse(test::file_bytes(dir / "share.json"));
+  EXPECT_EQ(share.at("test_share"), 0.1);
+  EXPECT_FALSE(share.contains("test_per_subset"));
+  EXPECT_NE(share.at("shuffle").get<std::string>().find("the first round(test_share * n)"), std::string::npos)
+      << share.at("shuffle");
+  EXPECT_EQ(read_split(dir / "share.json").test_share, 0.1);
+
+  options.test_share = 0;
+  options.test_per_subset = 3;
+  write_split(dir / "count.json", make_split(stems, options));
+  const nlohmann::json count = nlohmann::json::parse(test::file_bytes(dir / "count.json"));
+  EXPECT_EQ(count.at("test_per_subset"), 3);
+  EXPECT_FALSE(count.contains("test_share"));
+  EXPECT_NE(count.at("shuffle").get<std::string>().find("the first test_per_subset"), std::string::npos)
+      << count.at("shuffle");
+  const Split back = read_split(dir / "count.json");
+  EXPECT_EQ(back.test_share, 0);
+  EXPECT_EQ(back.test_per_subset, 3u);
 }
 
 }  // namespace

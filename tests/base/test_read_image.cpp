@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "error_message.h"
 #include "ragrasp/core/files.h"
 #include "test_support.h"
 
@@ -28,12 +29,7 @@ std::string jpeg_header(unsigned width, unsigned height) {
 }
 
 std::string message_of(const std::string& path) {
-  try {
-    read_image(path);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "read";
+  return test::runtime_error_of([&] { read_image(path); }, "read");
 }
 
 TEST(ReadImage, RoundTripsPngAndJpeg) {

@@ -266,6 +266,31 @@ TEST(RealData, CornellCposAndObjects) {
   EXPECT_THROW(scan_grasp_set(root, GraspSetFormat::kCornell, BadDataPolicy::refuse), std::runtime_error);
 }
 
+// A depth file is checked as NBMOD's are: one that does not decode, or of another size than its image, is a
+// problem of that file, and its sample is skipped (or the tree refused).
+TEST(RealData, CornellDepthThatDoesNotFitIsReported) {
+  test::TempDir dir("realdata_depth");
+  const std::string folder = dir / "tree/01";
+  std::filesystem::create_directories(folder);
+  for (const char* n : {"0100", "0101", "0102"}) {
+    cv::imwrite(folder + "/pcd" + n + "r.png", cv::Mat(120, 160, CV_8UC3, cv::Scalar(200, 200, 200)));
+    test::write_text(folder + "/pcd" + n + "cpos.txt", "10 10\n50 10\n50 30\n10 30\n");
+  }
+  ASSERT_TRUE(cv::imwrite(folder + "/pcd0100d.tiff", cv::Mat(120, 160, CV_32FC1, cv::Scalar(0.5))));
+  test::write_text(folder + "/pcd0101d.tiff", "not a tiff");
+  ASSERT_TRUE(cv::imwrite(folder + "/pcd0102d.tiff", cv::Mat(60, 80, CV_32FC1, cv::Scalar(0.5))));
+  const NbmodScan scan = scan_grasp_set(dir / "tree", GraspSetFormat::kCornell);
+  ASSERT_EQ(scan.samples.size(), 1u);
+  EXPECT_EQ(scan.samples[0].stem, "pcd0100r");
+  EXPECT_EQ(scan.report.skipped, 2u);
+  ASSERT_EQ(scan.report.issues.size(), 2u) << scan.report.format();
+  EXPECT_NE(scan.report.issues[0].file.find("pcd0101d.tiff"), std::string::npos);
+  EXPECT_NE(scan.report.issues[0].problem.find("depth image does not decode"), std::string::npos);
+  EXPECT_NE(scan.report.issues[1].file.find("pcd0102d.tiff"), std::string::npos);
+  EXPECT_EQ(scan.report.issues[1].problem, "depth is 80x60, the image 160x120");
+  EXPECT_THROW(scan_grasp_set(dir / "tree", GraspSetFormat::kCornell, BadDataPolicy::refuse), std::runtime_error);
+}
+
 TEST(RealData, FormatsAreDetected) {
   EXPECT_EQ(detect_format(kJacquard), GraspSetFormat::kJacquard);
   EXPECT_EQ(detect_format(kCornell), GraspSetFormat::kCornell);

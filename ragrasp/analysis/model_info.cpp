@@ -21,11 +21,12 @@ int64_t numel(const std::vector<int64_t>& s) {
   return s.empty() ? 0 : n;
 }
 
-}  // namespace
-
+// A parameter of the unused template layer (`...transformer_encoder_layer.*`).
 bool is_template_parameter(const std::string& name) {
   return name.find("transformer_encoder_layer.") != std::string::npos;
 }
+
+}  // namespace
 
 MacCount count_macs(models::GraspNet& net, ImageSize input_size) {
   torch::NoGradGuard no_grad;

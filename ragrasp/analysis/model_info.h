@@ -30,7 +30,4 @@ struct ModelInfo {
 MacCount count_macs(models::GraspNet& net, ImageSize input_size);
 ModelInfo describe_model(const ModelConfig& config, models::GraspNet& net);
 
-// A parameter of the unused template layer (`...transformer_encoder_layer.*`).
-bool is_template_parameter(const std::string& name);
-
 }  // namespace ragrasp

@@ -74,7 +74,7 @@ void visit_model(V& v, ModelConfig& m) {
 template <typename V>
 void visit_train(V& v, TrainConfig& t) {
   v.value("batch_size", t.batch_size, Check<int>([](const int& b) { return b >= 1 && b <= kMaxBatchSize; }),
-          "from 1 to 4096 images");
+          fmt::format("from 1 to {} images", kMaxBatchSize));
   v.value("epochs", t.epochs, positive<int>(), "a positive integer");
   v.value("lambda_pos", t.loss.pos, non_negative<double>(), "a number >= 0");
   v.value("lambda_neg", t.loss.neg, non_negative<double>(), "a number >= 0");

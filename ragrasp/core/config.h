@@ -140,7 +140,7 @@ struct LossWeights {
   double rank = 0.0;
 };
 
-// The authors' AdamW: torch's defaults (the paper's text prints beta2 0.99; docs/method.md §8).
+// The authors' AdamW: torch's defaults (the paper's text prints beta2 0.99; docs/method.md §4.3).
 struct OptimizerConfig {
   double lr = 1e-3, beta1 = 0.9, beta2 = 0.999, eps = 1e-8, weight_decay = 0.01;
   double clip_grad_norm = 0;  // > 0: the gradients' global L2 norm is clipped to this before each step
@@ -165,7 +165,7 @@ struct TrainConfig {
   // (ragrasp/train/weight_average.h); 0, the paper's: the weights themselves.
   double ema_decay = 0;
   // The training forward pass under autocast: fp32 (the paper's), bf16 (CPU with bf16 instructions, or GPU),
-  // fp16 (GPU only). The test scores after each epoch are computed in fp32.
+  // fp16 (GPU only). The validation scores after each epoch are computed in fp32.
   Precision precision = Precision::kFloat32;
   // The first fp32_epochs epochs run in fp32 whatever `precision` says (docs/recipes.md).
   int fp32_epochs = 0;

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -82,7 +83,8 @@ void flush_filesystem(const std::string& path) {
 
 namespace {
 
-// write_atomically; with Flush::kByCaller, without the listing of the target's folder for stale temporaries.
+// write(tmp) writes the new file at tmp, which is then renamed to `path` (files.h's write_file_atomically); with
+// Flush::kByCaller, without the listing of the target's folder for stale temporaries.
 void replace_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write,
                         Flush flush) {
   const fs::path target(path);
@@ -105,10 +107,6 @@ void replace_atomically(const std::string& path, const std::function<void(const 
 }
 
 }  // namespace
-
-void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write) {
-  replace_atomically(path, write, Flush::kEach);
-}
 
 void write_file_atomically(const std::string& path, const std::string& content, Flush flush) {
   replace_atomically(

@@ -1,11 +1,10 @@
 #pragma once
-// Reading and writing files. Every file ragrasp writes goes through write_atomically: the content goes to a
+// Reading and writing files. Every file ragrasp writes goes through write_file_atomically: the content goes to a
 // temporary file `<name>.tmp.<pid>` in the same folder, which is renamed over the target only when it is
 // complete, so that a crash or a full disk never leaves a half-written file where a whole one was. The
 // temporary file is removed on any failure, and temporary files of the same target that a dead process left
 // behind are removed on the next write. The files of a data set, thousands at a time, are flushed by their
 // writer at once instead (Flush::kByCaller).
-#include <functional>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -21,12 +20,9 @@ enum class Flush {
               // the file that marks the set complete: one flush and one listing a folder, not one a file
 };
 
-// `write(tmp)` writes the new file at `tmp` (a name beside `path`); on success it is renamed to `path`. On
-// any failure the temporary file is removed and std::runtime_error names `path` and the reason (the OS's,
-// e.g. "No space left on device", where there is one); an exception of `write` is rethrown that way.
-void write_atomically(const std::string& path, const std::function<void(const std::string& tmp)>& write);
-
-// write_atomically with `content` as the file's bytes (with Flush::kEach, flushed to the disk before the rename).
+// Writes `content` to a temporary file beside `path` (with Flush::kEach, flushed to the disk), then renames it to
+// `path`. On any failure the temporary file is removed and std::runtime_error names `path` and the reason (the
+// OS's, e.g. "No space left on device", where there is one).
 void write_file_atomically(const std::string& path, const std::string& content, Flush flush = Flush::kEach);
 
 // Encodes `image` in the format of the path's extension (.png, .jpg, .tiff, ...) and writes it atomically.

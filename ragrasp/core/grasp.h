@@ -17,6 +17,8 @@ struct Point2 {
   double x = 0, y = 0;
 };
 
+inline double degrees(double radians) { return radians * 180.0 / kPi; }
+
 // Wraps an angle in radians into [0, pi).
 double wrap_pi(double theta);
 // Wraps an angle in degrees into [0, 180).

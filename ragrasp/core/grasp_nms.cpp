@@ -11,8 +11,6 @@
 namespace ragrasp {
 namespace {
 
-double degrees(double radians) { return radians * 180.0 / kPi; }
-
 // What the comparisons need of a candidate, worked out once rather than once per pair.
 struct Prepared {
   Grasp grasp;

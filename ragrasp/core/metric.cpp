@@ -11,8 +11,6 @@
 namespace ragrasp {
 namespace {
 
-double degrees(double radians) { return radians * 180.0 / kPi; }
-
 // What both sweeps need from one image: the smallest angle distance among labels that pass the headline
 // IoU, and the largest IoU among labels that pass the headline angle.
 struct ImageScore {
@@ -114,6 +112,8 @@ SweepResult MetricAccumulator::subset_mean() const {
   for (const auto& [name, counts] : subsets_) results.push_back(with_accuracies(counts));
   return mean_of_subsets(results);
 }
+
+SweepResult MetricAccumulator::mean_row() const { return subsets_.size() > 1 ? subset_mean() : overall(); }
 
 namespace {
 

@@ -54,11 +54,13 @@ class MetricAccumulator {
   std::vector<std::string> subsets() const;  // sorted by name
   // mean_of_subsets over every subset; throws std::invalid_argument when there are none.
   SweepResult subset_mean() const;
+  // The paper's headline figure: the subsets' mean when the images fall into several subsets, else all images.
+  SweepResult mean_row() const;
 
   // The counts (images, then the angle and IoU counts of each threshold) overall and of each of `subsets`, in
   // that order, as one list of numbers; add_counts adds such a list back. Ranks that scored shards of one split
   // add up their lists to pool them. A subset without images stays absent.
-  static constexpr std::size_t kCountsPerEntry = 11;
+  static constexpr std::size_t kCountsPerEntry = 1 + kAngleSweepDeg.size() + kIouSweep.size();
   std::vector<double> counts(const std::vector<std::string>& subsets) const;
   // Throws std::invalid_argument when the list's length does not match `subsets`.
   void add_counts(const std::vector<std::string>& subsets, const std::vector<double>& counts);

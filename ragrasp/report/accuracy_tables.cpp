@@ -10,7 +10,6 @@ namespace {
 
 std::string angle_key(double degrees) { return fmt::format("{:g}", degrees); }
 std::string iou_key(double iou) { return fmt::format("{:.2f}", iou); }
-std::string percent(double fraction) { return fmt::format("{:.1f}", 100.0 * fraction); }
 
 std::vector<std::string> angle_headers() {
   std::vector<std::string> headers;
@@ -69,6 +68,8 @@ std::array<double, 5> accuracies_of(const nlohmann::json& sweep, const std::stri
 }
 
 }  // namespace
+
+std::string percent(double fraction) { return fmt::format("{:.1f}", 100.0 * fraction); }
 
 nlohmann::ordered_json sweep_json(const SweepResult& result) {
   nlohmann::ordered_json angle = nlohmann::ordered_json::object(), iou = nlohmann::ordered_json::object();

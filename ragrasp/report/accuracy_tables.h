@@ -15,6 +15,9 @@ nlohmann::ordered_json sweep_json(const SweepResult& result);
 // std::runtime_error saying what is missing or of the wrong type.
 SweepResult sweep_from_json(const nlohmann::json& json);
 
+// A fraction as a percentage with one decimal, as the tables print it: 0.9876 -> "98.8".
+std::string percent(double fraction);
+
 // One row of Table 3: a model's results on the two test subsets.
 struct ModelResults {
   std::string model;

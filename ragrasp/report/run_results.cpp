@@ -26,8 +26,6 @@ TestScore score_from_json(const nlohmann::json& j) {
                    sweep_from_json(j.at("overall"))};
 }
 
-std::string percent(double fraction) { return fmt::format("{:.1f}", 100 * fraction); }
-
 }  // namespace
 
 void write_results(const std::string& run_dir, const RunResults& r) {

@@ -26,16 +26,20 @@ namespace {
 const char* const kTsvHeader = "model\tconfig\tstatus\trun\tseconds";
 const char* const kChartFile = "accuracy_vs_anchors.png";
 
-// The architectures in the paper's order, with their names and chart colours (BGR).
+// An architecture's name and chart colour (BGR); charts list the architectures in kPaperArchitectureOrder.
 struct ArchitectureStyle {
-  Architecture architecture;
   const char* name;
   cv::Scalar colour;
 };
-const ArchitectureStyle kArchitectures[] = {{Architecture::kRara, "RARA", {0, 140, 255}},
-                                            {Architecture::kRast, "RAST", {0, 160, 0}},
-                                            {Architecture::kRagt2, "RAGT-2", {200, 80, 0}},
-                                            {Architecture::kRagt3, "RAGT-3", {40, 40, 200}}};
+ArchitectureStyle style_of(Architecture a) {
+  switch (a) {
+    case Architecture::kRara: return {"RARA", {0, 140, 255}};
+    case Architecture::kRast: return {"RAST", {0, 160, 0}};
+    case Architecture::kRagt2: return {"RAGT-2", {200, 80, 0}};
+    case Architecture::kRagt3: return {"RAGT-3", {40, 40, 200}};
+  }
+  return {"", {}};
+}
 
 fs::path resolve(const std::string& path, const fs::path& sweep_dir) {
   const fs::path p(path);
@@ -52,8 +56,6 @@ std::string cell(std::string text) {
   }
   return out;
 }
-
-std::string percent(double fraction) { return fmt::format("{:.1f}", 100.0 * fraction); }
 
 // Architecture and anchors from the first of `configs` that loads.
 void read_anchors(SweepModel& m, const std::vector<fs::path>& configs) {
@@ -230,8 +232,7 @@ struct AnchorPoint {
   double sss, nss, mean;  // in %
 };
 
-}  // namespace
-
+// Throws std::runtime_error naming the file, and the line where one is malformed.
 std::vector<SweepLine> read_sweep_tsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open (not a sweep folder?)", path));
@@ -268,6 +269,7 @@ std::vector<SweepLine> read_sweep_tsv(const std::string& path) {
   return out;
 }
 
+// Reads models.tsv and every run it names.
 std::vector<SweepModel> load_sweep(const std::string& sweep_dir) {
   const fs::path dir(sweep_dir);
   std::vector<SweepModel> models;
@@ -289,6 +291,7 @@ std::vector<SweepModel> load_sweep(const std::string& sweep_dir) {
   return models;
 }
 
+// report.md; throws std::runtime_error for a `sensitivity` name that is not in the sweep.
 std::string sweep_report_markdown(const std::string& title, const std::vector<SweepModel>& models,
                                   const std::vector<std::string>& sensitivity) {
   int done = 0, failed = 0, pending = 0;
@@ -317,6 +320,8 @@ std::string sweep_report_markdown(const std::string& title, const std::vector<Sw
   return md;
 }
 
+// One 640x420 panel of mean, SSS and NSS accuracy against anchors when the done models are of one
+// architecture; else three such panels side by side (mean, SSS, NSS) with one series per architecture.
 cv::Mat accuracy_vs_anchors_chart(const std::vector<SweepModel>& models) {
   std::map<Architecture, std::vector<AnchorPoint>> points;
   for (const ModelRuns& g : group_by_model(models)) {
@@ -338,9 +343,7 @@ cv::Mat accuracy_vs_anchors_chart(const std::vector<SweepModel>& models) {
   if (points.size() <= 1) {
     LineChart chart{"Accuracy against anchors", "anchors", "accuracy (%)", {}, {}};
     if (!points.empty()) {
-      for (const auto& style : kArchitectures)
-        if (style.architecture == points.begin()->first)
-          chart.title = std::string(style.name) + ": accuracy against anchors";
+      chart.title = std::string(style_of(points.begin()->first).name) + ": accuracy against anchors";
       const auto& list = points.begin()->second;
       for (const auto& [label, field, colour] : {std::tuple{"mean", &AnchorPoint::mean, cv::Scalar(40, 40, 40)},
                                                  std::tuple{"SSS", &AnchorPoint::sss, cv::Scalar(200, 120, 0)},
@@ -355,10 +358,11 @@ cv::Mat accuracy_vs_anchors_chart(const std::vector<SweepModel>& models) {
   for (const auto& [label, field] : {std::pair{"Mean", &AnchorPoint::mean}, std::pair{"SSS", &AnchorPoint::sss},
                                      std::pair{"NSS", &AnchorPoint::nss}}) {
     LineChart chart{fmt::format("{} accuracy against anchors", label), "anchors", "accuracy (%)", {}, {}};
-    for (const auto& style : kArchitectures) {
-      const auto it = points.find(style.architecture);
+    for (Architecture a : kPaperArchitectureOrder) {
+      const auto it = points.find(a);
       if (it == points.end()) continue;
       auto [x, y] = column(it->second, field);
+      const ArchitectureStyle style = style_of(a);
       chart.series.push_back({style.name, y, style.colour, x});
     }
     panels.push_back(draw_line_chart(chart, panel));
@@ -367,6 +371,8 @@ cv::Mat accuracy_vs_anchors_chart(const std::vector<SweepModel>& models) {
   cv::hconcat(panels, image);
   return image;
 }
+
+}  // namespace
 
 std::vector<SweepModel> write_sweep_report(const std::string& sweep_dir, const std::vector<std::string>& sensitivity) {
   const auto models = load_sweep(sweep_dir);

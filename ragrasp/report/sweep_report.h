@@ -7,7 +7,6 @@
 // (SWEEP_DIR/accuracy_vs_anchors.png) and, for the models asked for, the sensitivity tables of the
 // paper's Tables 4 to 7.
 #include <array>
-#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,9 +30,6 @@ struct SweepLine {
   std::optional<double> seconds;  // empty or "-" in the file: unknown
 };
 
-// Throws std::runtime_error naming the file, and the line where one is malformed.
-std::vector<SweepLine> read_sweep_tsv(const std::string& path);
-
 // A model of the sweep as the report shows it.
 struct SweepModel {
   SweepLine line;
@@ -45,20 +41,11 @@ struct SweepModel {
   int epoch = 0, epochs = 0;                   // the evaluated checkpoint's epoch, of all trained
 };
 
-// Reads models.tsv and every run it names. Relative paths in the tsv are taken from SWEEP_DIR when they
-// exist there, else from the current folder.
-std::vector<SweepModel> load_sweep(const std::string& sweep_dir);
-
-// report.md. `sensitivity` names models of the sweep (as in the tsv, or sanitised: "ragt-3-3" for
-// "RAGT-3/3"); throws std::runtime_error for a name that is not in it.
-std::string sweep_report_markdown(const std::string& title, const std::vector<SweepModel>& models,
-                                  const std::vector<std::string>& sensitivity);
-
-// One 640x420 panel of mean, SSS and NSS accuracy against anchors when the done models are of one
-// architecture; else three such panels side by side (mean, SSS, NSS) with one series per architecture.
-cv::Mat accuracy_vs_anchors_chart(const std::vector<SweepModel>& models);
-
-// Reads the sweep and writes report.md and accuracy_vs_anchors.png into it, each atomically.
+// Reads the sweep (relative paths in models.tsv are taken from SWEEP_DIR when they exist there, else from the
+// current folder) and writes report.md and accuracy_vs_anchors.png into it, each atomically. `sensitivity`
+// names models of the sweep (as in the tsv, or sanitised: "ragt-3-3" for "RAGT-3/3"). Throws
+// std::runtime_error when models.tsv is missing or malformed (naming the file and line), or for a `sensitivity`
+// name that is not in the sweep.
 std::vector<SweepModel> write_sweep_report(const std::string& sweep_dir, const std::vector<std::string>& sensitivity);
 
 }  // namespace ragrasp

@@ -120,6 +120,25 @@ TEST(Metric, SubsetsAndTheirMean) {
   EXPECT_EQ(MetricAccumulator().overall().accuracy(), 0.0);
 }
 
+// The headline figure: the subsets' mean with several subsets, all images with one subset or none.
+TEST(Metric, TheMeanRowIsTheSubsetsMeanOnlyWhenThereAreSeveral) {
+  MetricAccumulator several;
+  several.add(kSquare, {kSquare}, "SSS");
+  several.add(shifted_for_iou(0.1), {kSquare}, "SSS");
+  for (int i = 0; i < 3; ++i) several.add(kSquare, {kSquare}, "NSS");
+  EXPECT_DOUBLE_EQ(several.mean_row().accuracy(), 0.75);  // (0.5 + 1) / 2, where all images give 0.8
+
+  MetricAccumulator one;
+  one.add(shifted_for_iou(0.1), {kSquare}, "NSS");
+  one.add(kSquare, {kSquare});  // overall only
+  EXPECT_EQ(one.mean_row().images, 2);
+  EXPECT_DOUBLE_EQ(one.mean_row().accuracy(), 0.5);
+
+  MetricAccumulator none;
+  none.add(kSquare, {kSquare});
+  EXPECT_DOUBLE_EQ(none.mean_row().accuracy(), 1.0);
+}
+
 // Two runs' test sets as one: counts summed, accuracies of the sums (not the mean of unequal runs' accuracies).
 TEST(Metric, PooledSetsSumTheCountsAndTakeTheAccuraciesOfTheSums) {
   const SweepResult a = test::sweep_counts(100, {90, 80, 70, 60, 50}, {90, 85, 80, 75, 70});

@@ -6,6 +6,8 @@
 // `transformer_encoder_layer`, which the authors' checkpoints and the paper's parameter counts contain.
 #include <torch/torch.h>
 
+#include "ragrasp/core/config.h"
+
 namespace ragrasp::models {
 
 // The fixed code pe[p][2i] = sin(p / 10000^(2i/d)), pe[p][2i+1] = cos(...), shape [1, tokens, d].
@@ -41,7 +43,7 @@ struct EncoderLayerOptions {
   TORCH_ARG(int64_t, dim);
   TORCH_ARG(int64_t, ffn_dim);
   TORCH_ARG(int64_t, heads) = 4;
-  TORCH_ARG(double, dropout) = 0.1;
+  TORCH_ARG(double, dropout) = kAuthorsDropout;
 };
 
 class EncoderLayerImpl : public torch::nn::Module {
@@ -77,7 +79,7 @@ struct GlobalTransformerOptions {
   TORCH_ARG(int64_t, tokens);  // H*W at the configured input size: the size of the stored position code
   TORCH_ARG(int64_t, heads) = 4;
   TORCH_ARG(int64_t, layers) = 4;
-  TORCH_ARG(double, dropout) = 0.1;
+  TORCH_ARG(double, dropout) = kAuthorsDropout;
 };
 
 class GlobalTransformerImpl : public torch::nn::Module {

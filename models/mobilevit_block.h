@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include "models/conv_layer.h"
+#include "ragrasp/core/config.h"
 
 namespace ragrasp::models {
 
@@ -16,7 +17,7 @@ struct MobileViTBlockOptions {
   TORCH_ARG(int64_t, layers);
   TORCH_ARG(int64_t, heads) = 4;
   TORCH_ARG(int64_t, patch) = 2;
-  TORCH_ARG(double, dropout) = 0.1;
+  TORCH_ARG(double, dropout) = kAuthorsDropout;
 };
 
 class MobileViTBlockImpl : public torch::nn::Module {

@@ -5,6 +5,8 @@
 // authors' ffn_dropout is 0 (ml-cvnets' model_config.py): the module stays, so the indices match theirs.
 #include <torch/torch.h>
 
+#include "ragrasp/core/config.h"
+
 namespace ragrasp::models {
 
 // ml-cvnets' MultiHeadAttention: one fused qkv projection, scaled dot-product attention, output projection.
@@ -25,8 +27,8 @@ struct MobileViTTransformerOptions {
   TORCH_ARG(int64_t, dim);
   TORCH_ARG(int64_t, ffn_dim);
   TORCH_ARG(int64_t, heads) = 4;
-  TORCH_ARG(double, dropout) = 0.1;      // after attention and after the feed-forward block
-  TORCH_ARG(double, ffn_dropout) = 0.0;  // between the feed-forward block's two linear layers
+  TORCH_ARG(double, dropout) = kAuthorsDropout;  // after attention and after the feed-forward block
+  TORCH_ARG(double, ffn_dropout) = 0.0;          // between the feed-forward block's two linear layers
 };
 
 class MobileViTTransformerImpl : public torch::nn::Module {

@@ -5,6 +5,7 @@
 
 #include "models/conv_layer.h"
 #include "models/global_transformer.h"
+#include "ragrasp/core/config.h"
 
 namespace ragrasp::models {
 
@@ -16,7 +17,7 @@ struct SemiTransformerBlockOptions {
   TORCH_ARG(int64_t, tokens);  // at the half-resolution grid
   TORCH_ARG(int64_t, heads) = 4;
   TORCH_ARG(int64_t, layers) = 4;
-  TORCH_ARG(double, dropout) = 0.1;
+  TORCH_ARG(double, dropout) = kAuthorsDropout;
 };
 
 class SemiTransformerBlockImpl : public torch::nn::Module {

@@ -20,7 +20,7 @@ namespace {
 
 struct BenchArgs {
   std::string config, weights, json, data;
-  std::vector<int> batches{1, 8};
+  std::vector<int> batches = BenchOptions{}.batches;
   std::vector<std::string> paths = BenchOptions{}.paths;
   InferenceFlags flags;
   BenchOptions options;

@@ -87,11 +87,9 @@ struct PrecisionCost {
   double max_confidence_diff = 0;  // largest |confidence of that grasp - fp32's| over the images
 };
 
-SweepResult headline(const MetricAccumulator& m) { return m.subsets().size() > 1 ? m.subset_mean() : m.overall(); }
-
 PrecisionCost precision_cost(const CheckpointEvaluation& e, const CheckpointEvaluation& fp32) {
   PrecisionCost c;
-  c.mean = headline(e.metric), c.fp32_mean = headline(fp32.metric);
+  c.mean = e.metric.mean_row(), c.fp32_mean = fp32.metric.mean_row();
   c.images = static_cast<int>(e.best.size());
   for (std::size_t i = 0; i < e.best.size(); ++i) {
     c.same_box += e.best[i].row == fp32.best[i].row;

@@ -21,10 +21,12 @@ namespace ragrasp::cli {
 
 namespace {
 
+constexpr double kBytesPerMb = 1 << 20;
+
 struct ServeArgs {
   std::string config, weights, camera;
   ServerOptions server;
-  double max_body_mb = 32;
+  double max_body_mb = static_cast<double>(server.max_body_bytes) / kBytesPerMb;
   GraspFlags grasps;
   InferenceFlags flags;
 };
@@ -34,7 +36,7 @@ void run(ServeArgs args) {
   if (args.server.token.empty())
     if (const char* token = std::getenv("RAGRASP_SERVE_TOKEN")) args.server.token = token;
   if (!args.camera.empty()) args.server.camera = load_camera(args.camera);
-  args.server.max_body_bytes = static_cast<std::size_t>(args.max_body_mb * (1 << 20));
+  args.server.max_body_bytes = static_cast<std::size_t>(args.max_body_mb * kBytesPerMb);
   args.server.detect = args.grasps.options();
   // SIGTERM and SIGINT go to one thread that asks the server to drain. They are blocked before any thread
   // starts (torch's and OpenMP's pools start with the predictor), so that none of those takes the signal and

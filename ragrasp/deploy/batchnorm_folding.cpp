@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <stdexcept>
+#include <string>
 
 #include "models/batch_norm.h"
 #include "ragrasp/ram/registry.h"
@@ -10,6 +11,14 @@
 namespace ragrasp {
 
 namespace {
+
+// register_parameter refuses a name already taken, and a bias-free Conv2d has registered "bias" (undefined):
+// the folded bias replaces the entry of the module's parameter table, which a derived type may name.
+struct ParameterTable : torch::nn::Module {
+  static torch::Tensor& entry(torch::nn::Module& m, const std::string& name) {
+    return (m.*&ParameterTable::parameters_)[name];
+  }
+};
 
 // Folds `bn` into `conv` (eval-mode statistics), in double precision.
 void fold_into(torch::nn::Conv2dImpl& conv, const models::SyncableBatchNorm2dImpl& bn) {
@@ -22,34 +31,36 @@ void fold_into(torch::nn::Conv2dImpl& conv, const models::SyncableBatchNorm2dImp
   const auto bias = conv.bias.defined() ? conv.bias.to(torch::kDouble) : torch::zeros_like(mean);
   const auto weight = conv.weight.to(torch::kDouble) * scale.reshape({-1, 1, 1, 1});
   conv.weight.set_data(weight.to(dtype).contiguous());
-  // A bias-free Conv2d registers "bias" as an undefined parameter; forward() reads the member.
-  conv.bias = ((bias - mean) * scale + beta).to(dtype);
+  // Registered, so that to(), clone and named_parameters() see it; forward() reads the member.
+  torch::Tensor& registered = ParameterTable::entry(conv, "bias");
+  registered = ((bias - mean) * scale + beta).to(dtype);
+  registered.set_requires_grad(conv.weight.requires_grad());
+  conv.bias = registered;
   conv.options.bias(true);
 }
 
-FoldSummary fold_sequential(torch::nn::SequentialImpl& seq) {
-  FoldSummary summary;
+// Returns how many BatchNorms it folded.
+int fold_sequential(torch::nn::SequentialImpl& seq) {
+  int folded = 0;
   const auto children = seq.named_children();  // registration order = forward order
   auto it = seq.begin();
   torch::nn::Conv2dImpl* previous_conv = nullptr;
   for (std::size_t i = 0; i < children.size() && it != seq.end(); ++i, ++it) {
     const std::shared_ptr<torch::nn::Module>& child = children[i].value();
     if (auto* bn = dynamic_cast<models::SyncableBatchNorm2dImpl*>(child.get())) {
-      if (previous_conv == nullptr || !bn->options.track_running_stats()) {
-        ++summary.kept;
-      } else {
+      if (previous_conv != nullptr && bn->options.track_running_stats()) {
         fold_into(*previous_conv, *bn);
         torch::nn::Identity identity;
         seq.replace_module(children[i].key(), identity);
         *it = torch::nn::AnyModule(identity);
-        ++summary.folded;
+        ++folded;
       }
       previous_conv = nullptr;
       continue;
     }
     previous_conv = dynamic_cast<torch::nn::Conv2dImpl*>(child.get());
   }
-  return summary;
+  return folded;
 }
 
 }  // namespace
@@ -62,7 +73,7 @@ FoldSummary fold_batchnorms(torch::nn::Module& module) {
     if (auto* seq = dynamic_cast<torch::nn::SequentialImpl*>(m.get())) sequentials.push_back(seq);
     if (dynamic_cast<models::SyncableBatchNorm2dImpl*>(m.get())) ++batchnorms;
   }
-  for (auto* seq : sequentials) summary.folded += fold_sequential(*seq).folded;
+  for (auto* seq : sequentials) summary.folded += fold_sequential(*seq);
   summary.kept = batchnorms - summary.folded;
   return summary;
 }

@@ -19,7 +19,7 @@ bool same_leading_sizes(const torch::Tensor& a, const torch::Tensor& b) {
   return a.dim() == b.dim() && a.sizes().slice(0, a.dim() - 2).equals(b.sizes().slice(0, b.dim() - 2));
 }
 
-// A constant int input equal to `want` (or to want + rank for negative dims the tracer wrote as positive).
+// A constant int input equal to `want`.
 bool is_dim(torch::jit::Value* v, int64_t want) {
   const auto c = torch::jit::toIValue(v);
   return c && c->isInt() && c->toInt() == want;

@@ -8,6 +8,7 @@
 #include "datasets/letterbox.h"
 #include "datasets/prepare.h"
 #include "ragrasp/core/files.h"
+#include "ragrasp/deploy/even_spread.h"
 #include "ragrasp/deploy/int8_quantization.h"
 #include "ragrasp/deploy/torchscript_export.h"
 #include "ragrasp/io/image_folder.h"
@@ -20,13 +21,6 @@ namespace ragrasp {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::vector<std::string> spread(const std::vector<std::string>& files, int count) {
-  std::vector<std::string> out;
-  const std::size_t n = std::min<std::size_t>(files.size(), static_cast<std::size_t>(count));
-  for (std::size_t i = 0; i < n; ++i) out.push_back(files[i * files.size() / n]);
-  return out;
-}
 
 std::vector<std::string> image_paths(const std::vector<PreparedSample>& samples) {
   std::vector<std::string> out;
@@ -65,7 +59,7 @@ Int8Calibration calibration_for(const std::string& weights, const std::string& d
     what = "training images of the run " + run.string();
   }
   if (all.empty()) throw std::invalid_argument(fmt::format("int8 calibration: no images among the {}", what));
-  c.images = spread(all, kCalibrationImages);
+  c.images = spread_evenly(all, kCalibrationImages);
   c.source = with_count(c.images.size(), all.size(), what);
   if (!weights.empty() && !fs::is_directory(weights) && fs::path(weights).extension() == ".ckpt")
     c.cache = (fs::path(weights).parent_path() / (fs::path(weights).stem().string() + ".int8.pt")).string();

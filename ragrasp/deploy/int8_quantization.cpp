@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <cstdint>
+#include <filesystem>
 #include <set>
 #include <stdexcept>
 
@@ -274,24 +275,9 @@ Int8InProcess optimise_int8_for_this_process(torch::jit::Module& quantised) {
   return done;
 }
 
-torch::jit::Module with_decoding(const torch::jit::Module& raw_net, const AnchorConfig& anchors) {
-  tj::Module decoder = traced_function(
-      "GraspDecoder", "raw", torch::zeros({1, 6 * anchors.anchors, anchors.grid_height(), anchors.grid_width()}),
-      [&anchors](const torch::Tensor& raw) { return decode(raw, anchors); });
-  tj::Module m("__torch__.ragrasp.DecodingGraspNet");
-  m.register_module("net", raw_net);
-  m.register_module("decoder", decoder);
-  m.register_attribute("training", c10::BoolType::get(), false);
-  m.define(R"(
-def forward(self, images):
-    return self.decoder.forward(self.net.forward(images))
-)");
-  m.eval();
-  return m;
-}
-
 std::string int8_key(models::GraspNet& net, const std::vector<std::string>& calibration_files) {
-  // FNV-1a, 64 bits, over every tensor's bytes in state-dict order, then over the file names.
+  // FNV-1a, 64 bits, over every tensor's bytes in state-dict order, then over each file's name, size and last
+  // write time (a set prepared again under the same names is other images).
   std::uint64_t h = 1469598103934665603ull;
   const auto add = [&h](const void* data, std::size_t n) {
     const auto* p = static_cast<const unsigned char*>(data);
@@ -307,7 +293,15 @@ std::string int8_key(models::GraspNet& net, const std::vector<std::string>& cali
   };
   tensors(net->named_parameters());
   tensors(net->named_buffers());
-  for (const std::string& f : calibration_files) add(f.data(), f.size() + 1);
+  for (const std::string& f : calibration_files) {
+    add(f.data(), f.size() + 1);
+    // A file that cannot be read adds the error values; reading it for the calibration names the problem.
+    std::error_code error;
+    const std::uintmax_t size = std::filesystem::file_size(f, error);
+    const auto written = std::filesystem::last_write_time(f, error).time_since_epoch().count();
+    add(&size, sizeof size);
+    add(&written, sizeof written);
+  }
   const int levels = int8_activation_levels();  // a calibration made for 7-bit activations is another one
   add(&levels, sizeof levels);
   return fmt::format("{:016x}", h);

@@ -56,12 +56,9 @@ struct Int8InProcess {
 };
 Int8InProcess optimise_int8_for_this_process(torch::jit::Module& quantised);
 
-// A module whose forward(images) returns decode(net(images), anchors): the decoded boxes [N, Hg*Wg*k, 6] of
-// a raw-output module (the quantised one), traced from ragrasp::decode.
-torch::jit::Module with_decoding(const torch::jit::Module& raw_net, const AnchorConfig& anchors);
-
-// A digest of the net's parameters and buffers and of the calibration's files: the same net calibrated on the
-// same images has the same key, so that a kept calibration is reused only for what it was made from.
+// A digest of the net's parameters and buffers and of the calibration's files (their names, sizes and last
+// write times): the same net calibrated on the same images has the same key, so that a kept calibration is
+// reused only for what it was made from.
 std::string int8_key(models::GraspNet& net, const std::vector<std::string>& calibration_files);
 
 }  // namespace ragrasp

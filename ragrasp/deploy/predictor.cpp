@@ -22,8 +22,6 @@ Predictor::Predictor(const Config& config, const std::string& weights, const Inf
   engine_ = std::make_unique<InferenceEngine>(config.model, net, anchors_, options);
 }
 
-torch::Tensor Predictor::raw(const torch::Tensor& images) { return engine_->raw(images); }
-
 ImageDetections Predictor::detect(const cv::Mat& bgr, const DetectOptions& options) {
   return detect(std::vector<cv::Mat>{bgr}, options).front();
 }

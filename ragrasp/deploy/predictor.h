@@ -39,15 +39,13 @@ class Predictor {
   ImageDetections detect(const cv::Mat& bgr, const DetectOptions& options);
   // The same for several images of any sizes in one batch.
   std::vector<ImageDetections> detect(const std::vector<cv::Mat>& bgr, const DetectOptions& options);
-  // The raw head output for a batch of model-ready images [N, 3, S, S].
-  torch::Tensor raw(const torch::Tensor& images);
 
   const AnchorConfig& anchors() const { return anchors_; }
   const ModelConfig& model_config() const { return config_.model; }
   const LoadSummary& weights() const { return weights_; }
   const InferenceEngine& engine() const { return *engine_; }
 
-  // The optimised TorchScript path on default_inference_device().
+  // The optimised TorchScript path on default_device() (ragrasp/runtime/device.h).
   static InferenceOptions default_options();
 
  private:

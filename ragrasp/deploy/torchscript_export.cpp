@@ -115,6 +115,22 @@ def forward(self, images):
   return m;
 }
 
+torch::jit::Module with_decoding(const torch::jit::Module& raw_net, const AnchorConfig& anchors) {
+  torch::jit::Module decoder = traced_function(
+      "GraspDecoder", "raw", torch::zeros({1, 6 * anchors.anchors, anchors.grid_height(), anchors.grid_width()}),
+      [&anchors](const torch::Tensor& raw) { return decode(raw, anchors); });
+  torch::jit::Module m("__torch__.ragrasp.DecodingGraspNet");
+  m.register_module("net", raw_net);
+  m.register_module("decoder", decoder);
+  m.register_attribute("training", c10::BoolType::get(), false);
+  m.define(R"(
+def forward(self, images):
+    return self.decoder.forward(self.net.forward(images))
+)");
+  m.eval();
+  return m;
+}
+
 void rewrite_silu(const std::shared_ptr<torch::jit::Graph>& graph) {
   torch::jit::SubgraphRewriter rewriter;
   rewriter.RegisterRewritePattern(R"IR(

@@ -58,6 +58,10 @@ torch::jit::Module traced_function(const std::string& name, const std::string& i
 // (flip_views) as one batch of 4N through raw_net, then average_flip_views. Any batch size.
 torch::jit::Module with_flip_averaging(const torch::jit::Module& raw_net, const AnchorConfig& anchors);
 
+// A module whose forward(images) returns decode(net(images), anchors): the decoded boxes [N, Hg*Wg*k, 6] of
+// a raw-output module (a quantised or a flip-averaging one), traced from ragrasp::decode.
+torch::jit::Module with_decoding(const torch::jit::Module& raw_net, const AnchorConfig& anchors);
+
 // torch::jit::freeze: the weights become constants, BatchNorms fold into the convolutions; then SiLU is
 // written as x * sigmoid(x) (rewrite_silu). The result serialises (torch::jit::optimize_for_inference's oneDNN
 // form does not: apply that after loading).

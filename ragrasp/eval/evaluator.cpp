@@ -12,6 +12,7 @@
 #include "datasets/nbmod_reader.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/core/files.h"
+#include "ragrasp/deploy/even_spread.h"
 #include "ragrasp/io/checkpoint.h"
 #include "ragrasp/io/grasp_batches.h"
 #include "ragrasp/io/run_record.h"
@@ -119,9 +120,7 @@ FlipAveragedScores evaluate_model_flip_averaged(models::GraspNet& net, const std
 std::vector<std::string> write_detection_images(models::GraspNet& net, const std::vector<PreparedSample>& samples,
                                                 const AnchorConfig& anchors, const std::string& dir, int count,
                                                 const EvalOptions& options) {
-  std::vector<PreparedSample> picked;
-  const std::size_t n = std::min<std::size_t>(samples.size(), static_cast<std::size_t>(std::max(count, 0)));
-  for (std::size_t i = 0; i < n; ++i) picked.push_back(samples[i * samples.size() / n]);
+  const std::vector<PreparedSample> picked = spread_evenly(samples, count);
   const std::vector<Detection> best = best_detections(net, picked, anchors, options);
   fs::create_directories(dir);
   std::vector<std::string> written;

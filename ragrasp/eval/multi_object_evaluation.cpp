@@ -17,6 +17,9 @@ namespace ragrasp {
 
 MultiObjectEvaluation evaluate_multi_object(const std::string& run_or_file, const std::string& root,
                                             const NmsOptions& nms, const InferenceOptions& inference, int batch_size) {
+  if (batch_size < 1)
+    throw std::invalid_argument(
+        fmt::format("multi-object evaluation: the batch size must be at least 1, not {}", batch_size));
   MultiObjectEvaluation out;
   out.checkpoint = checkpoint_of_run(run_or_file);
   out.root = root;

@@ -20,7 +20,8 @@ struct MultiObjectEvaluation {
 };
 
 // `run_or_file` as evaluate_checkpoint takes it; `nms` gives the NMS thresholds (its max_grasps is raised to
-// kMaxTopN where lower). Throws std::runtime_error naming the root when it holds no multi-object scene.
+// kMaxTopN where lower). Throws std::runtime_error naming the root when it holds no multi-object scene,
+// std::invalid_argument for a batch size below 1.
 MultiObjectEvaluation evaluate_multi_object(const std::string& run_or_file, const std::string& root,
                                             const NmsOptions& nms, const InferenceOptions& inference,
                                             int batch_size = 8);

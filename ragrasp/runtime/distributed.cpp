@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <map>
+#include <string_view>
 #include <thread>
 
 #include "ragrasp/core/text.h"
@@ -37,11 +38,16 @@ std::string env_text(const char* name, const std::string& fallback) {
   return text != nullptr && *text != '\0' ? std::string(text) : fallback;
 }
 
-// SLURM_NTASKS_PER_NODE may read "2(x3)" on uneven allocations; its first count is this node's share.
+// SLURM_NTASKS_PER_NODE may read "2(x3)" or "2(x3),1" on uneven allocations; its first count is this node's share.
 std::optional<int> slurm_tasks_per_node() {
   const char* text = std::getenv("SLURM_NTASKS_PER_NODE");
   if (text == nullptr || *text == '\0') return std::nullopt;
-  return std::max(1, std::atoi(text));
+  const std::string_view all(text);
+  int value = 0;
+  if (!parse_integer(all.substr(0, all.find_first_of("(,")), value) || value < 1)
+    throw std::invalid_argument(
+        fmt::format("SLURM_NTASKS_PER_NODE={}: expected a positive count of tasks, as in 2 or 2(x3)", text));
+  return value;
 }
 
 }  // namespace
@@ -83,8 +89,7 @@ struct ProcessGroup::Impl {
   c10::intrusive_ptr<c10d::Store> store;  // this job's keys, under the prefix "ragrasp/"
 };
 
-ProcessGroup::ProcessGroup(RankPlace place, std::chrono::seconds timeout)
-    : place_(std::move(place)), timeout_(timeout), impl_(std::make_unique<Impl>()) {}
+ProcessGroup::ProcessGroup(RankPlace place) : place_(std::move(place)), impl_(std::make_unique<Impl>()) {}
 
 ProcessGroup::~ProcessGroup() = default;
 
@@ -104,7 +109,7 @@ std::shared_ptr<gloo::transport::Device> gloo_device(const std::string& master_a
 
 std::shared_ptr<ProcessGroup> ProcessGroup::join(const RankPlace& place, std::chrono::seconds timeout,
                                                  const torch::Device& device, CollectiveBackend backend) {
-  std::shared_ptr<ProcessGroup> group(new ProcessGroup(place, timeout));
+  std::shared_ptr<ProcessGroup> group(new ProcessGroup(place));
   const std::string where = fmt::format("{}:{}", place.master_addr, place.master_port);
   const std::string me = fmt::format("rank {} of {}", place.rank, place.world_size);
   const bool one_machine = place.local_world_size == place.world_size;
@@ -292,8 +297,7 @@ void ProcessGroup::fail(const std::string& what, const std::string& cause) {
 bool distributed_available() { return false; }
 
 struct ProcessGroup::Impl {};
-ProcessGroup::ProcessGroup(RankPlace place, std::chrono::seconds timeout)
-    : place_(std::move(place)), timeout_(timeout) {}
+ProcessGroup::ProcessGroup(RankPlace place) : place_(std::move(place)) {}
 ProcessGroup::~ProcessGroup() = default;
 
 namespace {

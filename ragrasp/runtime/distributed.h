@@ -21,6 +21,10 @@
 
 namespace ragrasp {
 
+inline constexpr const char* kDefaultMasterAddr = "127.0.0.1";
+inline constexpr int kDefaultMasterPort = 29500;
+inline constexpr int kDefaultDistributedTimeoutS = 60;
+
 // Where one rank stands in the job, as torchrun (RANK, WORLD_SIZE, LOCAL_RANK, LOCAL_WORLD_SIZE, MASTER_ADDR,
 // MASTER_PORT) or SLURM's srun (SLURM_PROCID, SLURM_NTASKS, SLURM_LOCALID, SLURM_NTASKS_PER_NODE) sets it.
 struct RankPlace {
@@ -28,8 +32,8 @@ struct RankPlace {
   int world_size = 1;
   int local_rank = 0;
   int local_world_size = 1;
-  std::string master_addr = "127.0.0.1";
-  int master_port = 29500;
+  std::string master_addr = kDefaultMasterAddr;
+  int master_port = kDefaultMasterPort;
 };
 
 // What carries the collectives. kAuto: shared memory when every rank of the job is on this machine and on
@@ -40,9 +44,6 @@ constexpr std::array<Choice<CollectiveBackend>, 3> choice_names(CollectiveBacken
            {CollectiveBackend::kGloo, "gloo"},
            {CollectiveBackend::kSharedMemory, "shared-memory"}}};
 }
-
-inline constexpr int kDefaultMasterPort = 29500;
-inline constexpr int kDefaultDistributedTimeoutS = 60;
 
 // The place the environment gives, or nothing when it names no job (no WORLD_SIZE, no SLURM_NTASKS, or a world
 // of one). Throws std::invalid_argument naming the variable when one is malformed or out of range.
@@ -73,8 +74,6 @@ class ProcessGroup {
 
   int rank() const { return place_.rank; }
   int size() const { return place_.world_size; }
-  const RankPlace& place() const { return place_; }
-  std::chrono::seconds timeout() const { return timeout_; }
 
   // The c10d group, for torch's Reducer.
   const c10::intrusive_ptr<c10d::ProcessGroup>& c10d_group() const { return group_; }
@@ -89,17 +88,15 @@ class ProcessGroup {
 
   // Records that this rank has completed `steps` global steps (the failure messages of its peers say so).
   void completed_step(std::int64_t steps);
-  std::int64_t last_completed_step() const { return last_step_; }
 
   // Throws the DistributedError for a collective that failed with `cause`: asks the store which peers are still
   // there (each rank whose collective failed says so) and names the others.
   [[noreturn]] void fail(const std::string& what, const std::string& cause);
 
  private:
-  ProcessGroup(RankPlace place, std::chrono::seconds timeout);
+  explicit ProcessGroup(RankPlace place);
   struct Impl;
   RankPlace place_;
-  std::chrono::seconds timeout_;
   c10::intrusive_ptr<c10d::ProcessGroup> group_;
   std::unique_ptr<Impl> impl_;
   std::int64_t last_step_ = 0;

@@ -28,6 +28,16 @@ void pass_on(int signal) {
     if (pid > 0) kill(pid, signal);
 }
 
+// Without the rank that could not start, the others would wait for it until the rendezvous timeout.
+void stop_started_ranks() {
+  pass_on(SIGTERM);
+  for (pid_t& pid : running_ranks) {
+    if (pid <= 0) continue;
+    while (waitpid(pid, nullptr, 0) < 0 && errno == EINTR) continue;
+    pid = 0;
+  }
+}
+
 }  // namespace
 
 int free_local_port() {
@@ -86,8 +96,11 @@ int launch_local_ranks(const LaunchPlan& plan) {
   for (int local = 0; local < plan.nproc_per_node; ++local) {
     const int rank = plan.node_rank * plan.nproc_per_node + local;
     const pid_t pid = fork();
-    if (pid < 0)
-      throw std::runtime_error(fmt::format("launcher: cannot start rank {} ({})", rank, std::strerror(errno)));
+    if (pid < 0) {
+      const std::string why = std::strerror(errno);
+      stop_started_ranks();
+      throw std::runtime_error(fmt::format("launcher: cannot start rank {} ({})", rank, why));
+    }
     if (pid == 0) {
       setenv("RANK", std::to_string(rank).c_str(), 1);
       setenv("WORLD_SIZE", std::to_string(world).c_str(), 1);

@@ -7,15 +7,17 @@
 #include <chrono>
 #include <string>
 
+#include "ragrasp/runtime/distributed.h"
+
 namespace ragrasp {
 
 struct LaunchPlan {
   int nproc_per_node = 1;
   int nnodes = 1;
   int node_rank = 0;
-  std::string master_addr = "127.0.0.1";
+  std::string master_addr = kDefaultMasterAddr;
   int master_port = 0;  // 0: a free port of this machine (one node only)
-  std::chrono::seconds timeout{60};
+  std::chrono::seconds timeout{kDefaultDistributedTimeoutS};
 };
 
 // Set in the environment of the ranks this launcher starts (so that they do not launch again).
@@ -26,7 +28,8 @@ int free_local_port();
 
 // Runs this program's own command line (as /proc/self/cmdline holds it) once per local rank and returns the exit code
 // of the job: 0 when every rank succeeded, else the first failure's code (128 + the signal for a rank that was killed).
-// Throws std::runtime_error when a rank cannot be started or no free port is found.
+// Throws std::runtime_error when a rank cannot be started (the ones already started are terminated first) or no
+// free port is found.
 int launch_local_ranks(const LaunchPlan& plan);
 
 }  // namespace ragrasp

@@ -132,6 +132,26 @@ TEST_P(EveryHead, FoldedCopyMatchesEagerAndLeavesTheModelAlone) {
   EXPECT_TRUE(torch::equal(eager_raw(net, x), before));
 }
 
+// Module::to() moves registered parameters only: a folded bias held by the member alone would stay behind (on
+// the CPU while the weights go to a GPU).
+TEST(BatchNormFolding, FoldedBiasesAreRegisteredParameters) {
+  const Config config = small_config("ragt-2-3");
+  models::GraspNet net = random_net(config.model);
+  models::GraspNet folded = folded_copy(config.model, net);
+  folded->to(torch::kFloat64);
+  int convs = 0;
+  for (const auto& item : folded->named_modules()) {
+    const auto* conv = item.value()->as<torch::nn::Conv2dImpl>();
+    if (conv == nullptr || !conv->options.bias()) continue;
+    ++convs;
+    const auto parameters = item.value()->named_parameters(/*recurse=*/false);
+    ASSERT_TRUE(parameters.contains("bias")) << item.key();
+    EXPECT_TRUE(parameters["bias"].is_same(conv->bias)) << item.key();
+    EXPECT_EQ(conv->bias.scalar_type(), torch::kFloat64) << item.key();
+  }
+  EXPECT_GT(convs, 50);
+}
+
 TEST_P(EveryHead, TracedModuleHoldsTheEagerNamesAndTakesAnyBatch) {
   const Config config = small_config(GetParam());
   models::GraspNet net = random_net(config.model);
@@ -489,11 +509,11 @@ TEST(CliBench, PrintsEveryPathAndWritesTheJson) {
   EXPECT_GT(report["peak_gmacs_per_s"].get<double>(), 0);
   EXPECT_EQ(report["peak_matmul_size"], 256);
   // The training step's profile: its phases in the order the step runs them (clipping only where the config
-  // clips), each within the step, and its five largest operators, largest first.
+  // clips), each once per step, and its five largest operators, largest first.
   std::vector<std::string> phases;
   for (const auto& phase : report["train_profile"]["phases"]) {
     phases.push_back(phase["name"].get<std::string>());
-    EXPECT_GE(phase["total_ms"].get<double>(), 0);
+    EXPECT_EQ(phase["calls"].get<double>(), 1) << phase.dump();
   }
   const std::vector<std::string> expected = {"train_step::targets", "train_step::forward", "train_step::backward",
                                              "train_step::optimizer"};

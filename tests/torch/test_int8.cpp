@@ -218,6 +218,10 @@ TEST(Int8, KeptCalibrationIsReusedOnlyForTheSameWeightsAndImages) {
   EXPECT_FALSE(kept);
   calibrated_int8(config.model, net, anchors, fewer, &kept);
   EXPECT_TRUE(kept);
+  // The same file names holding other images (smaller ones, so that the sizes differ too): calibrated again.
+  image_files_of(random_images(2, 96, 5), dir);
+  calibrated_int8(config.model, net, anchors, fewer, &kept);
+  EXPECT_FALSE(kept);
   fs::remove_all(dir);
 }
 

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
@@ -329,17 +330,16 @@ TEST(Initialisation, AuthorsSchemeGivesEveryLayerTheAuthorsStatistics) {
   EXPECT_GT(in_proj.std().item<double>(), 0.03);  // not 0.02: not the Linear scheme
 }
 
-// The authors' dropouts: 0.1 after attention and after the FFN, none between the MobileViT FFN's linear layers.
+// The authors' dropouts by default: 0.1 after attention and after the FFN, none between the MobileViT FFN's
+// linear layers.
 TEST(Initialisation, MobileViTTransformerHasTheAuthorsDropouts) {
-  models::MobileViTTransformer layer(models::MobileViTTransformerOptions(64, 128).dropout(kAuthorsDropout));
-  std::vector<double> rates;
+  models::MobileViTTransformer layer(models::MobileViTTransformerOptions(64, 128));
+  std::map<std::string, double> rates;
   for (const auto& item : layer->named_modules())
-    if (const auto* dropout = item.value()->as<torch::nn::DropoutImpl>()) rates.push_back(dropout->options.p());
-  ASSERT_EQ(rates.size(), 3u);
-  const auto modules = layer->named_modules();
-  EXPECT_EQ(modules["pre_norm_mha.2"]->as<torch::nn::DropoutImpl>()->options.p(), 0.1);
-  EXPECT_EQ(modules["pre_norm_ffn.3"]->as<torch::nn::DropoutImpl>()->options.p(), 0.0);
-  EXPECT_EQ(modules["pre_norm_ffn.5"]->as<torch::nn::DropoutImpl>()->options.p(), 0.1);
+    if (const auto* dropout = item.value()->as<torch::nn::DropoutImpl>()) rates[item.key()] = dropout->options.p();
+  const std::map<std::string, double> expected{
+      {"pre_norm_mha.2", 0.1}, {"pre_norm_ffn.3", 0.0}, {"pre_norm_ffn.5", 0.1}};
+  EXPECT_EQ(rates, expected);
   // The FFN's linear layers keep the authors' indices: pre_norm_ffn.1 and .4.
   EXPECT_EQ(layer->named_parameters()["pre_norm_ffn.4.weight"].sizes(), (std::vector<int64_t>{64, 128}));
 }

@@ -67,13 +67,22 @@ T read_value(torch::serialize::InputArchive& archive, const std::string& path, c
   c10::IValue value;
   if (!archive.try_read(key, value))
     throw std::runtime_error(fmt::format("{}: ragrasp checkpoint without '{}'", path, key));
-  return value.to<T>();
+  try {
+    return value.to<T>();
+  } catch (const c10::Error&) {
+    // IValue::to throws a bare c10::Error that names neither the file nor the key.
+    throw std::runtime_error(fmt::format("{}: ragrasp checkpoint whose '{}' is of type {}, not {}", path, key,
+                                         value.type()->str(), c10::getTypePtr<T>()->str()));
+  }
 }
 
 CheckpointMeta read_meta(torch::serialize::InputArchive& archive, const std::string& path) {
   c10::IValue format;
   if (!archive.try_read(kFormatKey, format))
     throw std::runtime_error(fmt::format("{}: a LibTorch archive, but not a ragrasp checkpoint", path));
+  if (!format.isInt())
+    throw std::runtime_error(fmt::format("{}: ragrasp checkpoint whose '{}' is of type {}, not int", path, kFormatKey,
+                                         format.type()->str()));
   if (format.toInt() > kFormatVersion)
     throw std::runtime_error(
         fmt::format("{}: checkpoint format {} is newer than this ragrasp ({})", path, format.toInt(), kFormatVersion));

@@ -19,7 +19,7 @@ struct CheckpointMeta {
   ImageSize input_size;
   double anchor_w = 0, anchor_h = 0;
   int epoch = 0;             // epochs completed
-  double best_accuracy = 0;  // best test accuracy so far
+  double best_accuracy = 0;  // best mean accuracy so far on the images that choose best.ckpt
   std::string config_yaml;   // the resolved config of the run
 };
 

@@ -13,24 +13,16 @@
 #include <thread>
 
 #include "datasets/split.h"
+#include "datasets/synth_random.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/io/image_tensor.h"
 
 namespace ragrasp {
 
-namespace {
-
 // SplitMix64's finaliser: nearby inputs (epoch 1, 2, ...) give unrelated seeds.
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
+std::uint64_t epoch_seed(std::uint64_t seed, int epoch) {
+  return mix64(mix64(seed) ^ static_cast<std::uint64_t>(epoch));
 }
-
-}  // namespace
-
-std::uint64_t epoch_seed(std::uint64_t seed, int epoch) { return mix(mix(seed) ^ static_cast<std::uint64_t>(epoch)); }
 
 std::vector<PreparedSample> first_per_subset(const std::vector<PreparedSample>& samples, std::size_t limit) {
   if (limit == 0) return samples;
@@ -62,7 +54,7 @@ Batch resized(const Batch& batch, ImageSize size) {
 }
 
 std::mt19937_64 sample_rng(std::uint64_t seed, int epoch, std::size_t index) {
-  return std::mt19937_64(mix(epoch_seed(seed, epoch) ^ mix(static_cast<std::uint64_t>(index) + 1)));
+  return std::mt19937_64(mix64(epoch_seed(seed, epoch) ^ mix64(static_cast<std::uint64_t>(index) + 1)));
 }
 
 AugmentSample load_sample(const PreparedSample& sample, const AugmentConfig* augment, std::mt19937_64& rng, int view) {

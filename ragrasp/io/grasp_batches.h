@@ -1,6 +1,6 @@
 #pragma once
 // The data pipeline of training and evaluation: samples of a prepared split, in batches of model-ready
-// image tensors [B, 3, S, S] (RGB, float in [0, 1]) and their labels (model-input pixels). Images are
+// image tensors [B, 3, H, W] (RGB, float in [0, 1]) and their labels (model-input pixels). Images are
 // decoded, augmented online and converted on worker threads, a few batches ahead of the consumer.
 //
 // An epoch holds each sample once (augmented online by one drawn step), or, with `all_views`, each sample in
@@ -26,7 +26,7 @@ namespace ragrasp {
 inline constexpr int kDrawnView = -1;
 
 struct Batch {
-  torch::Tensor images;                             // [B, 3, S, S] float, CPU
+  torch::Tensor images;                             // [B, 3, H, W] float, CPU
   std::vector<std::vector<Grasp>> labels;           // per image, model-input pixels
   std::vector<std::vector<double>> centre_offsets;  // per image: one per label, or empty when the set has none
   std::vector<std::size_t> indices;                 // each image's index among the pipeline's samples

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "datasets/folds.h"
 #include "ragrasp/core/files.h"
 
 namespace ragrasp {
@@ -38,7 +39,17 @@ RunRecord read_run_record(const std::string& run_dir) {
     r.weights_start = json.value("weights_start", "");
     r.folds = json.value("folds", 0);
     r.fold = json.value("fold", 0);
-    r.fold_split = json.value("fold_split", "image");
+    r.fold_split = json.value("fold_split", r.fold_split);
+    // Checked here, so that a bad value names run.json rather than surfacing in the split.
+    if (r.folds < 0 || r.folds == 1)
+      throw std::runtime_error(fmt::format("{}: 'folds' is {}: 0 (no cross-validation) or at least 2", path, r.folds));
+    if (r.folds == 0 && r.fold != 0)
+      throw std::runtime_error(fmt::format("{}: 'fold' is {} without 'folds'", path, r.fold));
+    if (r.folds > 0 && (r.fold < 1 || r.fold > r.folds))
+      throw std::runtime_error(fmt::format("{}: 'fold' is {}, not a fold from 1 to {}", path, r.fold, r.folds));
+    if (!is_choice<FoldSplit>(r.fold_split))
+      throw std::runtime_error(
+          fmt::format("{}: 'fold_split' is '{}', not {}", path, r.fold_split, choice_list<FoldSplit>()));
     r.validation_share = json.value("validation_share", 0.0);
     r.split_seed = json.value("split_seed", std::uint64_t{42});
     return r;

@@ -32,7 +32,8 @@ struct RunRecord {
 };
 
 void write_run_record(const std::string& run_dir, const RunRecord& record);
-// Throws std::runtime_error naming the file when it is missing or incomplete.
+// Throws std::runtime_error naming the file when it is missing or incomplete, and the file and key for a fold plan
+// that cannot be (folds 1 or below 0, a fold outside 1 to folds, an unknown fold_split).
 RunRecord read_run_record(const std::string& run_dir);
 
 }  // namespace ragrasp

@@ -699,8 +699,7 @@ PythonStateDict read_state_dict(const std::string& path, const std::vector<std::
   if (std::filesystem::is_directory(path, ec)) fail(path, "a directory, not a checkpoint file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, "cannot open the file");
-  const std::string head = read_head(in, 64);
-  if (head.rfind("PK", 0) != 0) fail_not_zip(path, head);
+  if (!is_zip_checkpoint(path)) fail_not_zip(path, read_head(in, 64));
   try {
     // The reader finds the archive's folder prefix ("<name>/") itself: record names here are relative.
     caffe2::serialize::PyTorchStreamReader reader(path);

@@ -62,8 +62,11 @@ void join_job(TrainArgs& args, const CLI::App& cmd, const RankPlace& place, std:
   }
 }
 
-// Without --validation-share, a cross-validation holds out a tenth of each fold's training part.
-constexpr double kFoldValidationShare = 0.1;
+// A cross-validation runs its folds one after another in one process, whether it starts or resumes.
+void refuse_ranks_for_folds(const TrainSettings& settings) {
+  if (settings.group)
+    throw std::runtime_error("train: --folds runs its folds one after another in one process: drop the ranks");
+}
 
 void print_cross_validation(const CrossValidationResult& r) {
   for (std::size_t i = 0; i < r.folds.size(); ++i)
@@ -113,6 +116,7 @@ void run(TrainArgs& args, const CLI::App& cmd) {
                                              recorded.model.name, given.model.name, args.config));
     }
     if (is_cross_validation(args.resume)) {
+      refuse_ranks_for_folds(args.settings);
       if (cmd.count("--epochs") > 0)
         throw std::runtime_error("train: --epochs cannot change on --resume of a cross-validation");
       print_cross_validation(resume_cross_validation(args.resume, args.settings));
@@ -137,13 +141,12 @@ void run(TrainArgs& args, const CLI::App& cmd) {
     record.validation_share = args.validation_share;
     record.split_seed = args.split_seed;
     if (args.folds > 0) {
-      if (args.settings.group)
-        throw std::runtime_error("train: --folds runs its folds one after another in one process: drop the ranks");
+      refuse_ranks_for_folds(args.settings);
       FoldPlan plan;
       plan.folds = args.folds;
       plan.split = parse_choice<FoldSplit>(args.split, "--split");
       plan.seed = args.split_seed;
-      plan.validation_share = cmd.count("--validation-share") > 0 ? args.validation_share : kFoldValidationShare;
+      if (cmd.count("--validation-share") > 0) plan.validation_share = args.validation_share;
       print_cross_validation(cross_validate(config, record, plan, args.settings));
       return;
     }
@@ -164,19 +167,22 @@ void add_train_command(CLI::App& app) {
                   "Prepared set, or raw NBMOD tree (prepared into DIR/prepared-<size>); default: synthetic scenes "
                   "in data/synthetic");
   cmd->add_option("--epochs", args->epochs,
-                  "Epochs in all, at least 1 (default: the config's); with --resume, extends the run")
+                  "Epochs in all, at least 1 (default: the config's); with --resume, extends the run (fewer "
+                  "than it has done are refused)")
       ->check(at_least(1));
   cmd->add_option("--resume", args->resume, "Run folder to continue from its last.ckpt");
   cmd->add_option("--out", args->settings.out_root, "Folder of run folders")->capture_default_str();
   add_input_size_option(cmd, args->input_size,
                         std::string("Model input size, ") + kInputSizeRule + " (default: the config's)");
-  cmd->add_option("--batch-size", args->batch_size, "Images per step, 1 to 4096 (default: the config's)")
+  cmd->add_option("--batch-size", args->batch_size,
+                  fmt::format("Images per step, 1 to {} (default: the config's)", kMaxBatchSize))
       ->check(in_range(1, kMaxBatchSize));
   cmd->add_option("--workers", args->settings.workers, "Threads that load and augment images, 1 to 64")
       ->check(in_range(1, 64))
       ->capture_default_str();
   cmd->add_option("--folds", args->folds,
-                  "K-fold cross-validation over the whole prepared set: K runs, each tested on one fold (K >= 2)")
+                  "K-fold cross-validation over the whole prepared set: K runs, each tested on one fold, K from 2 "
+                  "to 100")
       ->check(in_range(2, 100));
   cmd->add_option("--split", args->split,
                   "How --folds splits: image (shuffled images) or object (an object's images stay together)")
@@ -187,8 +193,9 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--validation-share", args->validation_share,
                   "Choose best.ckpt on this share of the set's non-test images instead of the prepared validation "
-                  "split (--folds: of each fold's training part, 0.1 by default)")
-      ->check(CLI::Range(0.001, 0.5));
+                  "split (--folds: of each fold's training part, " +
+                      fmt::format("{}", FoldPlan{}.validation_share) + " by default)")
+      ->check(in_range(0.001, 0.5));
   cmd->add_option("--pretrained", args->pretrained,
                   "Start the backbone from Apple's ImageNet MobileViT-S checkpoint (sets model.pretrained)")
       ->check(CLI::ExistingFile);

@@ -42,6 +42,26 @@ void write_plan(const std::string& dir, const RunRecord& record, const FoldPlan&
   write_file_atomically((fs::path(dir) / kPlanFile).string(), json.dump(1) + "\n");
 }
 
+// folds.md of a finished cross-validation.
+std::string cross_validation_markdown(const std::string& model, const FoldPlan& plan,
+                                      const CrossValidationResult& result) {
+  std::string md = fmt::format("# {}-fold cross-validation: {}\n\n", plan.folds, model);
+  md += fmt::format(
+      "{}-wise folds (seed {}); each fold's best.ckpt was chosen on a {:g} % validation share of its training part, "
+      "and its test fold was scored once, at the end. Accuracy: the most confident grasp of each test image, correct "
+      "within 30 deg and at IoU >= 0.25 of some label.\n\n",
+      name_of(plan.split), plan.seed, 100 * plan.validation_share);
+  md += "| Fold | Test images | Best epoch | best.ckpt (%) | last.ckpt (%) | Run folder |\n|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < result.folds.size(); ++i) {
+    const FoldScore& f = result.folds[i];
+    md += fmt::format("| {} | {} | {} | {:.1f} | {:.1f} | `{}` |\n", i + 1, f.test_images, f.best_epoch, 100 * f.best,
+                      100 * f.last, fs::path(f.run_dir).filename().string());
+  }
+  md += fmt::format("| **Mean ± std** | | | **{:.1f} ± {:.1f}** | {:.1f} ± {:.1f} | |\n", 100 * result.mean,
+                    100 * result.std_dev, 100 * result.last_mean, 100 * result.last_std_dev);
+  return md;
+}
+
 // Runs (or finishes) every fold of the folder, then writes the report.
 CrossValidationResult run_folds(const std::string& dir, const Config& config, RunRecord record, const FoldPlan& plan,
                                 TrainSettings settings) {
@@ -121,25 +141,6 @@ CrossValidationResult resume_cross_validation(const std::string& dir, const Trai
     throw std::runtime_error(fmt::format("{}: not a cross-validation plan ({})", path, e.what()));
   }
   return run_folds(dir, load_config((fs::path(dir) / "config.yaml").string()), record, plan, settings);
-}
-
-std::string cross_validation_markdown(const std::string& model, const FoldPlan& plan,
-                                      const CrossValidationResult& result) {
-  std::string md = fmt::format("# {}-fold cross-validation: {}\n\n", plan.folds, model);
-  md += fmt::format(
-      "{}-wise folds (seed {}); each fold's best.ckpt was chosen on a {:g} % validation share of its training part, "
-      "and its test fold was scored once, at the end. Accuracy: the most confident grasp of each test image, correct "
-      "within 30 deg and at IoU >= 0.25 of some label.\n\n",
-      name_of(plan.split), plan.seed, 100 * plan.validation_share);
-  md += "| Fold | Test images | Best epoch | best.ckpt (%) | last.ckpt (%) | Run folder |\n|---|---|---|---|---|---|\n";
-  for (std::size_t i = 0; i < result.folds.size(); ++i) {
-    const FoldScore& f = result.folds[i];
-    md += fmt::format("| {} | {} | {} | {:.1f} | {:.1f} | `{}` |\n", i + 1, f.test_images, f.best_epoch, 100 * f.best,
-                      100 * f.last, fs::path(f.run_dir).filename().string());
-  }
-  md += fmt::format("| **Mean ± std** | | | **{:.1f} ± {:.1f}** | {:.1f} ± {:.1f} | |\n", 100 * result.mean,
-                    100 * result.std_dev, 100 * result.last_mean, 100 * result.last_std_dev);
-  return md;
 }
 
 }  // namespace ragrasp

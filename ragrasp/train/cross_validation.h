@@ -48,8 +48,4 @@ CrossValidationResult cross_validate(const Config& config, RunRecord record, con
 bool is_cross_validation(const std::string& dir);
 CrossValidationResult resume_cross_validation(const std::string& dir, const TrainSettings& settings);
 
-// folds.md of a finished cross-validation.
-std::string cross_validation_markdown(const std::string& model, const FoldPlan& plan,
-                                      const CrossValidationResult& result);
-
 }  // namespace ragrasp

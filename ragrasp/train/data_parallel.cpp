@@ -107,8 +107,7 @@ DataParallel::Timing DataParallel::timing() {
     const auto it = data.ints_map.find(key);
     return it == data.ints_map.end() ? 0.0 : static_cast<double>(it->second) * 1e-9;
   };
-  return {seconds("avg_backward_compute_time"), seconds("avg_backward_comm_time"),
-          seconds("avg_backward_compute_comm_overlap_time")};
+  return {seconds("avg_backward_comm_time"), seconds("avg_backward_compute_comm_overlap_time")};
 }
 
 }  // namespace ragrasp

@@ -41,10 +41,10 @@ class DataParallel {
   void before_forward();
   void before_backward(const torch::Tensor& output);
 
-  // c10d's running means over the steps so far, in seconds: backward's computation and its communication,
-  // and how much of the communication overlapped the computation. 0 before a step has run.
+  // c10d's running means over the steps so far, in seconds: backward's communication and how much of it
+  // overlapped backward's computation. 0 before a step has run.
   struct Timing {
-    double backward_compute = 0, backward_comm = 0, overlap = 0;
+    double backward_comm = 0, overlap = 0;
   };
   Timing timing();
 

@@ -65,9 +65,16 @@ std::vector<EpochRow> read_epochs_csv(const std::string& path) {
   return rows;
 }
 
-void write_curves_png(const std::string& path, const std::vector<EpochRow>& rows) {
+void write_curves_png(const std::string& path, const std::vector<EpochRow>& rows, bool scored_on_test) {
   LineChart loss{"Training loss", "epoch", "loss (log scale)", {}, {}, true};
-  LineChart accuracy{"Test accuracy (angle <= 30 deg, IoU >= 0.25)", "epoch", "accuracy (%)", {}, {}, false, 0, 100};
+  LineChart accuracy{std::string(scored_on_test ? "Test" : "Validation") + " accuracy (angle <= 30 deg, IoU >= 0.25)",
+                     "epoch",
+                     "accuracy (%)",
+                     {},
+                     {},
+                     false,
+                     0,
+                     100};
   std::vector<double> total, pos, neg, reg, sss, nss, mean;
   for (const EpochRow& r : rows) {
     loss.x.push_back(r.epoch);

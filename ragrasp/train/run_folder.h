@@ -19,9 +19,10 @@ std::string create_run_folder(const std::string& out_root, const std::string& mo
 struct EpochRow {
   int epoch = 0;
   double loss = 0, loss_pos = 0, loss_neg = 0, loss_reg = 0;  // means over the epoch's images
-  double sss_acc = 0, nss_acc = 0, mean_acc = 0;              // test accuracy as fractions
-  double images_per_s = 0;                                    // training only
-  double seconds = 0;                                         // the whole epoch, testing included
+  // Fractions, on the images that choose best.ckpt: the validation share, or the test images when there is none.
+  double sss_acc = 0, nss_acc = 0, mean_acc = 0;
+  double images_per_s = 0;  // training only
+  double seconds = 0;       // the whole epoch, testing included
   // The mean accuracy averaged over the ten thresholds of both sensitivity sweeps (ragrasp/core/metric.h), which
   // breaks a tie in mean_acc (best_epoch.h); NaN in a table written before it was recorded.
   double sweeps_acc = 0;
@@ -34,7 +35,8 @@ std::string epochs_csv(const std::vector<EpochRow>& rows);
 // of the previous layout (without sweeps_acc) reads with sweeps_acc NaN, so that an older run resumes.
 std::vector<EpochRow> read_epochs_csv(const std::string& path);
 
-// Two panels side by side: the loss and its three terms (log scale), and SSS, NSS and mean accuracy in %.
-void write_curves_png(const std::string& path, const std::vector<EpochRow>& rows);
+// Two panels side by side: the loss and its three terms (log scale), and SSS, NSS and mean accuracy in % on the
+// images that choose best.ckpt: the validation images, or the test images of a run without them.
+void write_curves_png(const std::string& path, const std::vector<EpochRow>& rows, bool scored_on_test);
 
 }  // namespace ragrasp

@@ -49,22 +49,17 @@ SweepResult subset_or_empty(const MetricAccumulator& metric, const std::string& 
   return std::find(names.begin(), names.end(), code) == names.end() ? SweepResult{} : metric.subset(code);
 }
 
-// The paper's mean row, or every image as one when the split names no subsets.
-SweepResult mean_row(const MetricAccumulator& metric) {
-  return metric.subsets().empty() ? metric.overall() : metric.subset_mean();
-}
-
 // "SSS 50.0% NSS 40.0% mean 45.0%": each subset the split has, then the paper's mean row.
 std::string subset_accuracies(const MetricAccumulator& metric) {
   std::string text;
   for (const std::string& name : metric.subsets())
     text += fmt::format("{} {:.1f}% ", name, 100 * metric.subset(name).accuracy());
-  return text + fmt::format("mean {:.1f}%", 100 * mean_row(metric).accuracy());
+  return text + fmt::format("mean {:.1f}%", 100 * metric.mean_row().accuracy());
 }
 
 // The mean accuracy averaged over the ten thresholds of both sensitivity sweeps (EpochRow::sweeps_acc).
 double sweeps_accuracy(const MetricAccumulator& metric) {
-  const SweepResult r = mean_row(metric);
+  const SweepResult r = metric.mean_row();
   double sum = 0;
   for (std::size_t i = 0; i < r.angle_accuracy.size(); ++i) sum += r.angle_accuracy[i] + r.iou_accuracy[i];
   return sum / (2.0 * r.angle_accuracy.size());
@@ -84,7 +79,7 @@ std::string best_epoch_note(BestEpochChoice choice, int previous_best) {
 }
 
 TestScore test_score(const MetricAccumulator& metric) {
-  return {subset_or_empty(metric, "SSS"), subset_or_empty(metric, "NSS"), mean_row(metric), metric.overall()};
+  return {subset_or_empty(metric, "SSS"), subset_or_empty(metric, "NSS"), metric.mean_row(), metric.overall()};
 }
 
 // Rank 0 (or a process of its own) writes the run folder; the other ranks only compute.
@@ -206,9 +201,12 @@ class TrainingRun {
     if (static_cast<int>(rows_.size()) != done_)
       throw std::runtime_error(
           fmt::format("{}: {} rows for the {} epochs of {}", path("epochs.csv"), rows_.size(), done_, last));
+    catch_up_best_checkpoint();
     log_ << fmt::format("resumed {} after epoch {} (best mean accuracy {:.1f}% at epoch {})\n", dir_, done_,
                         100 * best_accuracy_, best_epoch_);
   }
+
+  int completed_epochs() const { return done_; }
 
   TrainResult run() {
     log_ << fmt::format(
@@ -284,6 +282,25 @@ class TrainingRun {
 
   // The weights that are scored and saved as the run's result: the average when the config keeps one.
   models::GraspNet& scored() { return average_ ? average_ : net_; }
+
+  // The epoch table's row of `epoch`; null when it has none.
+  const EpochRow* row_of(int epoch) const {
+    const auto it = std::find_if(rows_.begin(), rows_.end(), [&](const EpochRow& r) { return r.epoch == epoch; });
+    return it == rows_.end() ? nullptr : &*it;
+  }
+
+  // A run killed after last.ckpt and before best.ckpt (run_epoch writes them in that order) holds a best.ckpt of an
+  // earlier epoch where the last one took it: the last epoch's weights, which last.ckpt holds, become best.ckpt.
+  void catch_up_best_checkpoint() {
+    const EpochRow *latest = row_of(done_), *held = row_of(best_epoch_);
+    if (best_epoch_ >= done_ || latest == nullptr || held == nullptr ||
+        weigh_against_best(*latest, *held) == BestEpochChoice::kStays)
+      return;
+    log_ << fmt::format("{}: epoch {} took best.ckpt from epoch {} before the run stopped; it now holds epoch {}\n",
+                        path("best.ckpt"), done_, best_epoch_, done_);
+    best_epoch_ = done_;
+    if (writes()) save_checkpoint(path("best.ckpt"), scored(), nullptr, meta(done_));
+  }
 
   void make_step() {
     step_ = std::make_unique<TrainStep>(config_, net_, average_, settings_.device,
@@ -432,29 +449,28 @@ class TrainingRun {
     row.loss_reg = sum_reg / seen;
     row.sss_acc = subset_or_empty(metric, "SSS").accuracy();
     row.nss_acc = subset_or_empty(metric, "NSS").accuracy();
-    row.mean_acc = mean_row(metric).accuracy();
+    row.mean_acc = metric.mean_row().accuracy();
     row.sweeps_acc = sweeps_accuracy(metric);
     row.images_per_s = seen / train_seconds;
     row.seconds = seconds_since(epoch_start);
-    const auto held =
-        std::find_if(rows_.begin(), rows_.end(), [&](const EpochRow& r) { return r.epoch == best_epoch_; });
-    const BestEpochChoice choice = held == rows_.end() ? BestEpochChoice::kHigherMean : weigh_against_best(row, *held);
+    const EpochRow* held = row_of(best_epoch_);
+    const BestEpochChoice choice = held == nullptr ? BestEpochChoice::kHigherMean : weigh_against_best(row, *held);
     const bool best = choice != BestEpochChoice::kStays;
     const std::string best_note = best_epoch_note(choice, best_epoch_);
     rows_.push_back(row);
 
-    // last.ckpt goes last: it marks the epoch complete (restore() drops a table row written after it).
-    if (writes()) {
-      write_file_atomically(path("epochs.csv"), epochs_csv(rows_));
-      write_curves_png(path("curves.png"), rows_);
-    }
     if (best) {
       best_accuracy_ = row.mean_acc;
       best_epoch_ = epoch;
-      if (writes()) save_checkpoint(path("best.ckpt"), scored(), nullptr, meta(epoch));
     }
-    if (writes())
+    // last.ckpt marks the epoch complete: restore() drops a table row written before it. best.ckpt comes after it,
+    // so that a kill between the two leaves the previous best.ckpt whole and restore() can catch up.
+    if (writes()) {
+      write_file_atomically(path("epochs.csv"), epochs_csv(rows_));
+      write_curves_png(path("curves.png"), rows_, validation_is_test_);
       save_checkpoint(path("last.ckpt"), scored(), &step_->optimizer(), meta(epoch), average_ ? &net_ : nullptr);
+      if (best) save_checkpoint(path("best.ckpt"), scored(), nullptr, meta(epoch));
+    }
     done_ = epoch;
     std::string communication;
     if (DataParallel* parallel = step_->data_parallel()) {
@@ -599,12 +615,16 @@ TrainResult resume_run(const std::string& run_dir, int epochs, const TrainSettin
   if (!fs::is_regular_file(config_path))
     throw std::runtime_error(fmt::format("{}: not a run folder (no config.yaml)", run_dir));
   Config config = load_config(config_path);
-  if (epochs > 0 && epochs != config.train.epochs) {
-    config.train.epochs = epochs;
-    if (writes_run_folder(settings)) write_file_atomically(config_path, config_to_yaml(config, kConfigComment));
-  }
+  const int recorded_epochs = config.train.epochs;
+  if (epochs > 0) config.train.epochs = epochs;
   TrainingRun run(config, read_run_record(run_dir), settings, /*new_run=*/false);
   run.restore(run_dir);
+  // The run's config.yaml changes only once the run has resumed, and never to fewer epochs than it has done.
+  if (epochs > 0 && epochs < run.completed_epochs())
+    throw std::runtime_error(fmt::format("{}: --epochs {} is fewer than the {} epochs the run has done", run_dir,
+                                         epochs, run.completed_epochs()));
+  if (epochs > 0 && epochs != recorded_epochs && writes_run_folder(settings))
+    write_file_atomically(config_path, config_to_yaml(config, kConfigComment));
   return run.run();
 }
 

@@ -1,11 +1,11 @@
 #pragma once
 // The training loop (docs/method.md §3-5): AdamW with the config's settings (the paper's: no schedule), the
 // three-term loss with the config's weights, one step per batch (under autocast when train.precision asks),
-// the test split scored after every epoch (with the weight average when train.ema_decay keeps one), and a run
-// folder (ragrasp/train/run_folder.h) with a checkpoint after every epoch. Seeded and repeatable: the initial
-// weights follow from the config's seed, and every epoch (its order, augmentations and dropout) from
-// (seed, epoch) alone, so a run killed and resumed from last.ckpt ends with the same weights as one
-// that never stopped.
+// the validation images scored after every epoch to choose best.ckpt and the test split once at the end (with the
+// weight average when train.ema_decay keeps one), and a run folder (ragrasp/train/run_folder.h) with a checkpoint after
+// every epoch. Seeded and repeatable: the initial weights follow from the config's seed, and every epoch (its order,
+// augmentations and dropout) from (seed, epoch) alone, so a run killed and resumed from last.ckpt ends with the same
+// weights as one that never stopped.
 #include <torch/torch.h>
 
 #include <iosfwd>
@@ -49,8 +49,9 @@ struct TrainResult {
 TrainResult train_new_run(Config config, const RunRecord& record, const TrainSettings& settings);
 
 // Continues the run in `run_dir` from its last.ckpt (weights, optimiser state, epoch counter) with the
-// config and data recorded in the folder, up to `epochs` in all (0: the run's config's). Throws
-// std::runtime_error naming last.ckpt when it is missing or unreadable.
+// config and data recorded in the folder, up to `epochs` in all (0: the run's config's; a new count is written to
+// its config.yaml once the run has resumed). Throws std::runtime_error naming last.ckpt when it is missing or
+// unreadable, and naming the folder when `epochs` is fewer than it has done; neither changes a file.
 TrainResult resume_run(const std::string& run_dir, int epochs, const TrainSettings& settings);
 
 }  // namespace ragrasp

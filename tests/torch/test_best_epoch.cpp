@@ -29,7 +29,7 @@ TEST(BestEpoch, AHigherValidationMeanTakesItWhateverTheSweeps) {
 }
 
 TEST(BestEpoch, TheSweepsBreakATieAndTheLaterEpochAFullOne) {
-  // The job of 2026-12-25: 142 of 190 NSS and 60 of 60 SSS validation scenes right after both epochs; the second
+  // A main job's tie: 142 of 190 NSS and 60 of 60 SSS validation scenes right after both epochs; the second
   // epoch's grasps right more often at the stricter thresholds.
   const double mean = (142.0 / 190 + 1.0) / 2;
   EXPECT_EQ(weigh_against_best(scored(2, mean, 0.853), scored(1, mean, 0.841)), BestEpochChoice::kHigherSweeps);

@@ -131,6 +131,15 @@ void expect_centres_inside(const std::string& json, double width, double height)
   }
 }
 
+// A finished run of the tiny model, `epochs` long, in `out`; returns its folder.
+std::string tiny_run(const Workspace& w, const std::string& out, int epochs) {
+  const CliRun run =
+      test::run_ragrasp("train " + w.config + " --data " + testing::TinyTrainingSet::get().prepared + " --epochs " +
+                        std::to_string(epochs) + " --train-limit 2 --test-limit 1 --detections 0 --out " + out);
+  EXPECT_EQ(run.code, 0) << run.output;
+  return out + "/tiny-ragt-3-1";
+}
+
 std::vector<BadInput> catalogue() {
   using W = const Workspace&;
   using D = const std::string&;
@@ -456,16 +465,25 @@ std::vector<BadInput> catalogue() {
   row({"unclear",
        "ResumeWithoutLastCheckpoint",
        [](W w, D d) {
-         const CliRun first =
-             test::run_ragrasp("train " + w.config + " --data " + testing::TinyTrainingSet::get().prepared +
-                               " --train-limit 2 --test-limit 1 --detections 0 --out " + d);
-         EXPECT_EQ(first.code, 0) << first.output;
-         const std::string run = d + "/tiny-ragt-3-1";
+         const std::string run = tiny_run(w, d, 1);
          fs::remove(run + "/last.ckpt");
-         return Invocation{"train --resume " + run + " --epochs 2", {run + "/epochs.csv", run + "/best.ckpt"}};
+         return Invocation{"train --resume " + run + " --epochs 2",
+                           {run + "/epochs.csv", run + "/best.ckpt", run + "/config.yaml"}};
        },
        kRefused,
        {"last.ckpt: no such checkpoint, though", "epochs.csv records completed epochs"},
+       "",
+       nullptr});
+  // A resumed run cannot be cut below the epochs it has done, and its config keeps its length.
+  row({"flags",
+       "ResumeToFewerEpochsThanDone",
+       [](W w, D d) {
+         const std::string run = tiny_run(w, d, 2);
+         return Invocation{"train --resume " + run + " --epochs 1",
+                           {run + "/config.yaml", run + "/epochs.csv", run + "/last.ckpt", run + "/best.ckpt"}};
+       },
+       kRefused,
+       {"tiny-ragt-3-1", "--epochs 1 is fewer than the 2 epochs the run has done"},
        "",
        nullptr});
   return rows;

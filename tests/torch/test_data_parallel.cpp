@@ -91,7 +91,10 @@ TEST(DistributedPlace, ReadsTorchrunsAndSlurmsVariables) {
   const std::vector<std::pair<std::map<std::string, std::string>, std::string>> bad{
       {{{"WORLD_SIZE", "2"}, {"RANK", "2"}}, "RANK=2"},
       {{{"WORLD_SIZE", "two"}, {"RANK", "0"}}, "WORLD_SIZE=two"},
-      {{{"WORLD_SIZE", "2"}}, "RANK is not"}};
+      {{{"WORLD_SIZE", "2"}}, "RANK is not"},
+      {{{"SLURM_NTASKS", "2"}, {"SLURM_PROCID", "0"}, {"SLURM_NTASKS_PER_NODE", "two"}}, "SLURM_NTASKS_PER_NODE=two"},
+      {{{"SLURM_NTASKS", "2"}, {"SLURM_PROCID", "0"}, {"SLURM_NTASKS_PER_NODE", "0(x2)"}},
+       "SLURM_NTASKS_PER_NODE=0(x2)"}};
   for (const auto& [values, named] : bad) {
     ScopedEnv env(values);
     try {

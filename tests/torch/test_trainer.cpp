@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include "cli_runner.h"
 #include "datasets/label_io.h"
@@ -203,20 +204,26 @@ TEST(Trainer, ResumedRunEqualsUninterruptedOneAndTheRunFolderIsComplete) {
       << refused.output;
 }
 
+// Runs of the tiny model under `root` that differ only in length: two epochs, then one (the first's first epoch).
+std::pair<std::string, std::string> two_and_one_epoch_runs(const std::string& root) {
+  std::ostringstream log;
+  const std::string two =
+      train_new_run(load_config(testing::tiny_config(root + "/cfg2", 2)), tiny_record(), quiet_settings(root, log))
+          .run_dir;
+  const std::string one =
+      train_new_run(load_config(testing::tiny_config(root + "/cfg1", 1)), tiny_record(), quiet_settings(root, log))
+          .run_dir;
+  return {two, one};
+}
+
 // A second epoch that ties the first on the validation mean takes best.ckpt when it is ahead over the sensitivity
 // sweeps, and when it is level there too; behind there, the first keeps it. The first epoch's figures are set, in
 // copies of a one-epoch run's epochs.csv, to the second epoch's as an uninterrupted run scores it, and the copies
 // are resumed: a resumed epoch scores as the uninterrupted one does.
 TEST(Trainer, AValidationTieGoesToTheEpochAheadOverTheSweeps) {
   const std::string root = testing::TinyTrainingSet::get().root + "/runs-ties";
-  std::ostringstream log;
-  const std::string straight =
-      train_new_run(load_config(testing::tiny_config(root + "/cfg2", 2)), tiny_record(), quiet_settings(root, log))
-          .run_dir;
+  const auto [straight, first] = two_and_one_epoch_runs(root);
   const EpochRow second = read_epochs_csv(straight + "/epochs.csv").at(1);
-  const std::string first =
-      train_new_run(load_config(testing::tiny_config(root + "/cfg1", 1)), tiny_record(), quiet_settings(root, log))
-          .run_dir;
   struct Case {
     double sweeps_shift;  // the first epoch's sweeps_acc against the second's
     int best_epoch;
@@ -250,6 +257,42 @@ TEST(Trainer, AValidationTieGoesToTheEpochAheadOverTheSweeps) {
       EXPECT_EQ(epoch_line.find(" (best"), std::string::npos) << epoch_line;
     else
       EXPECT_NE(epoch_line.find(cases[i].note + " |"), std::string::npos) << epoch_line;
+  }
+}
+
+// A run killed after writing last.ckpt and before best.ckpt holds the best.ckpt of an earlier epoch. Resumed, it
+// catches up: the last epoch's weights (last.ckpt's) become best.ckpt when its figures take it, and best.ckpt
+// stays where they do not. The kill is played by copying a one-epoch run's best.ckpt into a two-epoch run.
+TEST(Trainer, AResumeCatchesUpTheBestCheckpointThatAKillLeftBehind) {
+  const std::string root = testing::TinyTrainingSet::get().root + "/runs-catch-up";
+  const auto [straight, first] = two_and_one_epoch_runs(root);
+  const Config config = load_config(straight + "/config.yaml");
+  const auto weights = [&](const std::string& checkpoint) {
+    auto net = build_model(config.model);
+    load_checkpoint(checkpoint, net, nullptr, config.model.name);
+    std::vector<torch::Tensor> out;
+    for (const torch::Tensor& p : net->parameters()) out.push_back(p.detach().clone());
+    return out;
+  };
+  for (const bool second_ahead : {true, false}) {
+    const std::string run = root + (second_ahead ? "/ahead" : "/behind");
+    fs::copy(straight, run, fs::copy_options::recursive);
+    fs::copy_file(first + "/best.ckpt", run + "/best.ckpt", fs::copy_options::overwrite_existing);
+    std::vector<EpochRow> rows = read_epochs_csv(run + "/epochs.csv");
+    ASSERT_EQ(rows.size(), 2u);
+    rows[0].mean_acc = second_ahead ? 0.5 : 0.9;
+    rows[1].mean_acc = second_ahead ? 0.9 : 0.5;
+    write_file_atomically(run + "/epochs.csv", epochs_csv(rows));
+    std::ostringstream resumed;
+    resume_run(run, 0, quiet_settings(root, resumed));
+    EXPECT_EQ(read_checkpoint_meta(run + "/best.ckpt").epoch, second_ahead ? 2 : 1) << resumed.str();
+    EXPECT_EQ(resumed.str().find("epoch 2 took best.ckpt from epoch 1 before the run stopped") != std::string::npos,
+              second_ahead)
+        << resumed.str();
+    const std::vector<torch::Tensor> best = weights(run + "/best.ckpt"),
+                                     expected = weights(second_ahead ? run + "/last.ckpt" : first + "/best.ckpt");
+    ASSERT_EQ(best.size(), expected.size());
+    for (std::size_t i = 0; i < best.size(); ++i) EXPECT_TRUE(torch::equal(best[i], expected[i])) << i;
   }
 }
 

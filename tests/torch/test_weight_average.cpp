@@ -40,6 +40,8 @@ TEST(WeightAverage, UpdateMixesEveryFloatTensorAndCopiesCounters) {
   std::vector<torch::Tensor> before;
   for (const auto& t : average->parameters()) before.push_back(t.detach().clone());
   for (const auto& t : average->buffers()) before.push_back(t.clone());
+  std::vector<torch::Tensor> current_before;
+  for (const auto& t : current->parameters()) current_before.push_back(t.detach().clone());
 
   // The parameters move in the optimiser's pass (none has a gradient here: only the average moves), the buffers
   // after it.
@@ -67,8 +69,9 @@ TEST(WeightAverage, UpdateMixesEveryFloatTensorAndCopiesCounters) {
   }
   EXPECT_LT(worst, 1e-6);
   EXPECT_GT(counters, 10);  // one per BatchNorm
-  // The current weights are left alone, and carry no gradient history from the update.
-  for (const auto& t : average->parameters()) EXPECT_FALSE(t.grad().defined());
+  // The current weights are left alone: only the average moves.
+  ASSERT_EQ(current_before.size(), cp.size());
+  for (std::size_t i = 0; i < cp.size(); ++i) EXPECT_TRUE(torch::equal(cp[i], current_before[i])) << i;
 }
 
 TEST(WeightAverage, RefusesNetworksOfAnotherLayout) {

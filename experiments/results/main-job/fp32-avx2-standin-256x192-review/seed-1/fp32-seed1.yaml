@@ -1,0 +1,3 @@
+base: ../../fp32-avx2-standin/fp32.yaml
+train:
+  seed: 1

@@ -247,7 +247,6 @@ void add_evaluate_command(CLI::App& app) {
       if (!args->predictions.empty()) throw CLI::ValidationError("give --predictions or --checkpoint, not both");
       EvalOptions options;
       options.inference = args->flags.options(args->checkpoint);
-      options.device = options.inference.device;
       options.flip_average = args->flags.flip_average;
       options.raw_weights = args->raw_weights;
       if (args->images == "all" && args->data.empty())

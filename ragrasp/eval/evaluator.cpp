@@ -75,12 +75,11 @@ std::vector<Detection> best_detections(const RawForward& forward, const std::vec
 std::vector<Detection> best_detections(models::GraspNet& net, const std::vector<PreparedSample>& samples,
                                        const AnchorConfig& anchors, const EvalOptions& options) {
   net->eval();
-  const RawForward single = [&](const torch::Tensor& images) { return net->forward(images.to(options.device)); };
+  const torch::Device device = options.inference.device;
+  const RawForward single = [&](const torch::Tensor& images) { return net->forward(images.to(device)); };
   if (!options.flip_average.value_or(false)) return best_detections(single, samples, anchors, options);
   return best_detections(
-      [&](const torch::Tensor& images) {
-        return flip_averaged_raw(single, images.to(options.device), anchors.anchors);
-      },
+      [&](const torch::Tensor& images) { return flip_averaged_raw(single, images.to(device), anchors.anchors); },
       samples, anchors, options);
 }
 
@@ -88,7 +87,7 @@ FlipAveragedDetections flip_averaged_detections(models::GraspNet& net, const std
                                                 const AnchorConfig& anchors, const EvalOptions& options) {
   net->eval();
   const RawForwards both = [&](const torch::Tensor& images) {
-    const torch::Tensor raw = net->forward(flip_views(images.to(options.device)));
+    const torch::Tensor raw = net->forward(flip_views(images.to(options.inference.device)));
     return std::vector<torch::Tensor>{average_flip_views(raw, anchors.anchors), raw.narrow(0, 0, images.size(0))};
   };
   std::vector<std::vector<Detection>> out = best_detections_of(both, 2, samples, anchors, options);
@@ -188,7 +187,6 @@ CheckpointEvaluation evaluate_checkpoint(const std::string& run_or_file, const s
   // The anchors the model was trained with (recorded in the checkpoint), whatever the evaluation set's mean.
   const AnchorConfig anchors = anchors_of_weights(config.model, out.checkpoint);
   InferenceOptions inference = options.inference;
-  inference.device = options.device;
   inference.flip_average = options.flip_average.value_or(config.model.flip_average);
   InferenceEngine engine(config.model, net, anchors, inference);
   out.engine = engine.description();

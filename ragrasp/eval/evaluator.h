@@ -19,9 +19,8 @@ namespace ragrasp {
 struct EvalOptions {
   int batch_size = 8;
   int workers = 1;
-  torch::Device device = torch::kCPU;
-  // How evaluate_checkpoint runs the model (its device is `device`): by default the optimised TorchScript
-  // path. The functions that take a GraspNet run it eagerly, as the trainer does between epochs.
+  // How evaluate_checkpoint runs the model: by default the optimised TorchScript path. The functions that take a
+  // GraspNet run it eagerly on inference.device, as the trainer does between epochs.
   InferenceOptions inference{};
   // Average each image's raw output with those of its three flips (ragrasp/ram/flip_average.h): four passes
   // per image, ragrasp's test-time augmentation, not the paper's method. Unset: the functions that take a

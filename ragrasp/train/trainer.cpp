@@ -381,7 +381,7 @@ class TrainingRun {
     EvalOptions o;
     o.batch_size = config_.train.batch_size;
     o.workers = settings_.workers;
-    o.device = settings_.device;
+    o.inference.device = settings_.device;
     o.flip_average = flips;
     return o;
   }

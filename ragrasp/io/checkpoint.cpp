@@ -208,11 +208,15 @@ CheckpointMeta load_checkpoint(const std::string& path, models::GraspNet& net, t
         if (after[name].sizes().vec() != shape)
           throw std::runtime_error(fmt::format("{}: '{}' has another shape than in {}", path, name, expected_model));
       c10::IValue stored;
-      if (archive.try_read(checksum_key(key), stored) && stored.toInt() != weights_checksum(into))
+      const bool has_checksum = archive.try_read(checksum_key(key), stored);
+      if (has_checksum && !stored.isInt())
+        throw std::runtime_error(fmt::format("{}: ragrasp checkpoint whose '{}' is of type {}, not int", path,
+                                             checksum_key(key), stored.type()->str()));
+      if (!has_checksum && meta.format >= 2)
+        throw std::runtime_error(fmt::format("{}: no checksum of its '{}'", path, key));
+      if (has_checksum && stored.toInt() != weights_checksum(into))
         throw std::runtime_error(fmt::format(
             "{}: the '{}' do not match their checksum: the file is damaged (a disk or copy error)", path, key));
-      if (meta.format >= 2 && !stored.isInt())
-        throw std::runtime_error(fmt::format("{}: no checksum of its '{}'", path, key));
     };
     load_into(net, "weights");
     if (training) load_into(*training, kTrainingWeightsKey);

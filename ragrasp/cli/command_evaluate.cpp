@@ -209,7 +209,7 @@ void add_evaluate_command(CLI::App& app) {
   cmd->add_option("--duplicates", args->duplicates,
                   "Several rows for one image: refuse, or keep the most-confident (the confidence column, else the "
                   "first row)")
-      ->check(CLI::IsMember({name_of(DuplicateRows::kRefuse), name_of(DuplicateRows::kMostConfident)}))
+      ->check(choice_check<DuplicateRows>())
       ->capture_default_str();
   cmd->add_option("--checkpoint", args->checkpoint, "Run folder (its best.ckpt) or ragrasp checkpoint to score");
   cmd->add_option("--data", args->data, "Prepared set for --checkpoint (default: the run's own test images)");

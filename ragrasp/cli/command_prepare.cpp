@@ -68,7 +68,7 @@ void add_prepare_command(CLI::App& app) {
       "prepare", "Letterbox a raw NBMOD, Cornell or Jacquard tree to the model input, split it, compute anchors");
   cmd->add_option("raw", args->raw, "Raw data set root (NBMOD: img/, label/, depth/; Cornell; Jacquard)")->required();
   cmd->add_option("--format", args->format, "nbmod, cornell or jacquard; auto: detected from the tree")
-      ->check(CLI::IsMember({"auto", "nbmod", "cornell", "jacquard"}))
+      ->check(choice_check<GraspSetFormat>({"auto"}))
       ->capture_default_str();
   cmd->add_option("out", args->out, "Output folder of the prepared set")->required();
   add_input_size_option(cmd, args->options.input_size, std::string("Model input size, ") + kInputSizeRule)
@@ -76,8 +76,10 @@ void add_prepare_command(CLI::App& app) {
   cmd->add_option("--test-per-subset", args->options.test_per_subset, "Test images per subset, >= 0 (MOS: train only)")
       ->check(at_least(0))
       ->capture_default_str();
-  cmd->add_option("--test-share", args->options.test_share,
-                  "The test images as this share of each subset instead (Cornell, Jacquard: 0.1 by default)")
+  cmd->add_option(
+         "--test-share", args->options.test_share,
+         fmt::format("The test images as this share of each subset instead (Cornell, Jacquard: {:g} by default)",
+                     kDefaultTestShare))
       ->check(in_range(0, 0.99));
   cmd->add_option("--validation-share", args->options.validation_share,
                   "Of each subset's non-test images, the share held out as validation (chooses best.ckpt)")
@@ -88,7 +90,7 @@ void add_prepare_command(CLI::App& app) {
       ->delimiter(',')
       ->capture_default_str();
   cmd->add_option("--on-bad-data", args->on_bad_data, "skip: leave bad samples out; refuse: stop, naming them all")
-      ->check(CLI::IsMember({"skip", "refuse"}))
+      ->check(choice_check<BadDataPolicy>())
       ->capture_default_str();
   cmd->add_option("--depth-pattern", args->options.depth_pattern,
                   "Depth path under RAW; {subset}, {stem}, {stem_without_r}; empty: no depth")

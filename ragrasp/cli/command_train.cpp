@@ -31,8 +31,8 @@ struct TrainArgs {
   std::size_t train_limit = 0, test_limit = 0;
   std::string augment = "auto";
   int folds = 0;
-  std::string split = name_of(FoldSplit::kImage);
-  std::uint64_t split_seed = 42;
+  std::string split = name_of(FoldPlan{}.split);
+  std::uint64_t split_seed = kDefaultSplitSeed;
   double validation_share = kPreparedValidation;
   std::string pretrained;
   DeviceFlags runtime;
@@ -180,13 +180,15 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--workers", args->settings.workers, "Threads that load and augment images, 1 to 64")
       ->check(in_range(1, 64))
       ->capture_default_str();
-  cmd->add_option("--folds", args->folds,
-                  "K-fold cross-validation over the whole prepared set: K runs, each tested on one fold, K from 2 "
-                  "to 100")
-      ->check(in_range(2, 100));
+  CLI::Option* folds =
+      cmd->add_option("--folds", args->folds,
+                      "K-fold cross-validation over the whole prepared set: K runs, each tested on one fold, K from 2 "
+                      "to 100")
+          ->check(in_range(2, 100));
   cmd->add_option("--split", args->split,
                   "How --folds splits: image (shuffled images) or object (an object's images stay together)")
-      ->check(CLI::IsMember({name_of(FoldSplit::kImage), name_of(FoldSplit::kObject)}))
+      ->check(choice_check<FoldSplit>())
+      ->needs(folds)
       ->capture_default_str();
   cmd->add_option("--split-seed", args->split_seed, "Seed of the folds and of the validation share (>= 0)")
       ->check(at_least(0))
@@ -218,7 +220,8 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--master-addr", args->launch.master_addr, "Address of the machine of rank 0")->capture_default_str();
   cmd->add_option("--master-port", args->launch.master_port,
-                  "Port of rank 0's rendezvous, 1 to 65535 (default: a free one; with --nnodes, 29500)")
+                  fmt::format("Port of rank 0's rendezvous, 1 to 65535 (default: a free one; with --nnodes, {})",
+                              kDefaultMasterPort))
       ->check(in_range(1, 65535));
   cmd->add_option("--dist-timeout", args->dist_timeout_s,
                   "Seconds a rank waits for its peers before it stops and names the missing one, 5 to 86400")
@@ -227,8 +230,7 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--dist-backend", args->dist_backend,
                   "What carries the ranks' collectives; auto: shared memory when every rank is on this machine's "
                   "CPU, else gloo (NCCL for GPU ranks where LibTorch has it)")
-      ->check(CLI::IsMember({name_of(CollectiveBackend::kAuto), name_of(CollectiveBackend::kGloo),
-                             name_of(CollectiveBackend::kSharedMemory)}))
+      ->check(choice_check<CollectiveBackend>())
       ->capture_default_str();
   cmd->add_option("--detections", args->settings.detection_images, "Test images drawn into detections/ (0: none)")
       ->check(at_least(0))

@@ -11,6 +11,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "ragrasp/core/choices.h"
 #include "ragrasp/core/config.h"
@@ -41,6 +42,13 @@ inline CLI::Validator in_range(double lo, double hi) {
       description);
 }
 inline CLI::Validator at_least(double lo) { return in_range(lo, std::numeric_limits<double>::max()); }
+
+// A flag's check that its value is one of the names in E's table (ragrasp/core/choices.h), or one of `extra`.
+template <typename E>
+CLI::Validator choice_check(std::vector<std::string> extra = {}) {
+  for (const Choice<E>& c : choice_names(E{})) extra.emplace_back(c.name);
+  return CLI::IsMember(extra);
+}
 inline const CLI::Validator kInputSizeRange(
     [](std::string& text) -> std::string {
       const std::optional<ImageSize> size = parse_input_size(text);

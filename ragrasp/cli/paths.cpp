@@ -57,6 +57,7 @@ void check_output_files(const std::vector<NamedPath>& outputs, const std::vector
 }
 
 void check_output_folder(const NamedPath& output, const std::vector<NamedPath>& inputs) {
+  if (output.path.empty()) throw std::invalid_argument(fmt::format("{}: an empty path, not a folder", output.flag));
   refuse_inputs(output, inputs);
   fs::path existing = fs::absolute(output.path).lexically_normal();
   while (!fs::exists(existing) && existing.has_parent_path() && existing != existing.parent_path())

@@ -51,7 +51,7 @@ RunRecord read_run_record(const std::string& run_dir) {
       throw std::runtime_error(
           fmt::format("{}: 'fold_split' is '{}', not {}", path, r.fold_split, choice_list<FoldSplit>()));
     r.validation_share = json.value("validation_share", 0.0);
-    r.split_seed = json.value("split_seed", std::uint64_t{42});
+    r.split_seed = json.value("split_seed", kDefaultSplitSeed);
     return r;
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(fmt::format("{}: not a complete run record: {}", path, e.what()));

@@ -6,6 +6,9 @@
 #include <cstdint>
 #include <string>
 
+#include "datasets/folds.h"
+#include "datasets/split.h"
+
 namespace ragrasp {
 
 inline constexpr double kPreparedValidation = -1;
@@ -17,13 +20,13 @@ struct RunRecord {
   // Cross-validation (datasets/folds.h): with folds > 0 the run tests on fold `fold` (1-based) of `folds` of
   // the whole set, split by `fold_split` (image or object), and trains on the others.
   int folds = 0, fold = 0;
-  std::string fold_split = "image";
+  std::string fold_split = name_of(FoldSplit::kImage);
   // What picks best.ckpt (ragrasp/io/run_split.h). kPreparedValidation: the prepared split's validation
   // images (a set without them: kDefaultValidationShare of its training part); > 0: this share of the set's
   // non-test images (of the fold's training part in a cross-validation), seeded by split_seed; 0: the test
   // images (runs from before validation splits; their results say so).
   double validation_share = kPreparedValidation;
-  std::uint64_t split_seed = 42;  // of the folds and of the validation share
+  std::uint64_t split_seed = kDefaultSplitSeed;  // of the folds and of the validation share
   // Why the run trains in another precision than its config asked for (ragrasp/runtime/mixed_precision.h:
   // precision_for); empty when it does not.
   std::string precision_fallback;

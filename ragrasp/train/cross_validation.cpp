@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ragrasp/core/files.h"
+#include "ragrasp/core/metric.h"
 #include "ragrasp/core/text.h"
 #include "ragrasp/report/run_results.h"
 
@@ -49,8 +50,8 @@ std::string cross_validation_markdown(const std::string& model, const FoldPlan& 
   md += fmt::format(
       "{}-wise folds (seed {}); each fold's best.ckpt was chosen on a {:g} % validation share of its training part, "
       "and its test fold was scored once, at the end. Accuracy: the most confident grasp of each test image, correct "
-      "within 30 deg and at IoU >= 0.25 of some label.\n\n",
-      name_of(plan.split), plan.seed, 100 * plan.validation_share);
+      "within {:g} deg and at IoU >= {:g} of some label.\n\n",
+      name_of(plan.split), plan.seed, 100 * plan.validation_share, kAngleThresholdDeg, kIouThreshold);
   md += "| Fold | Test images | Best epoch | best.ckpt (%) | last.ckpt (%) | Run folder |\n|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < result.folds.size(); ++i) {
     const FoldScore& f = result.folds[i];
@@ -133,6 +134,9 @@ CrossValidationResult resume_cross_validation(const std::string& dir, const Trai
     plan.split = parse_choice<FoldSplit>(json.at("split").get<std::string>(), "fold split");
     plan.seed = json.at("seed").get<std::uint64_t>();
     plan.validation_share = json.at("validation_share").get<double>();
+    if (plan.folds < 2) throw std::runtime_error(fmt::format("'folds' is {}, not at least 2", plan.folds));
+    if (!(plan.validation_share > 0 && plan.validation_share < 1))
+      throw std::runtime_error(fmt::format("'validation_share' is {}, not between 0 and 1", plan.validation_share));
     record.data = json.at("data").get<std::string>();
     record.train_limit = json.at("train_limit").get<std::size_t>();
     record.test_limit = json.at("test_limit").get<std::size_t>();

@@ -22,8 +22,8 @@ namespace ragrasp {
 struct FoldPlan {
   int folds = 5;
   FoldSplit split = FoldSplit::kImage;
-  std::uint64_t seed = 42;        // of the folds and of the validation shares
-  double validation_share = 0.1;  // of each fold's training part
+  std::uint64_t seed = kDefaultSplitSeed;  // of the folds and of the validation shares
+  double validation_share = 0.1;           // of each fold's training part
 };
 
 struct FoldScore {

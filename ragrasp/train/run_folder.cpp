@@ -5,8 +5,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "ragrasp/core/files.h"
+#include "ragrasp/core/metric.h"
 #include "ragrasp/core/text.h"
 #include "ragrasp/report/line_chart.h"
 
@@ -21,6 +23,8 @@ namespace {
 // The layout before sweeps_acc, the last column, was recorded.
 constexpr std::string_view kEpochsCsvHeaderWithoutSweeps =
     "epoch,loss,loss_pos,loss_neg,loss_reg,sss_acc,nss_acc,mean_acc,images_per_s,seconds";
+// An epoch's number must fit an int ("inf" and 1e10 parse as numbers too).
+constexpr double kMaxEpochNumber = std::numeric_limits<int>::max();
 }  // namespace
 
 std::string create_run_folder(const std::string& out_root, const std::string& model_name) {
@@ -56,7 +60,7 @@ std::vector<EpochRow> read_epochs_csv(const std::string& path) {
     std::vector<double> v;
     bool numbers = true;
     for (std::string_view field : split(line, ',')) numbers = numbers && parse_number(field, v.emplace_back());
-    if (!numbers || v.size() != columns || v[0] != std::floor(v[0]))
+    if (!numbers || v.size() != columns || v[0] != std::floor(v[0]) || !(v[0] >= 1 && v[0] <= kMaxEpochNumber))
       throw std::runtime_error(fmt::format("{}:{}: not a row of the {} numbers of {}", path, number, columns, header));
     const double sweeps = columns == 11 ? v[10] : std::nan("");
     const EpochRow r{static_cast<int>(v[0]), v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], sweeps};
@@ -67,7 +71,8 @@ std::vector<EpochRow> read_epochs_csv(const std::string& path) {
 
 void write_curves_png(const std::string& path, const std::vector<EpochRow>& rows, bool scored_on_test) {
   LineChart loss{"Training loss", "epoch", "loss (log scale)", {}, {}, true};
-  LineChart accuracy{std::string(scored_on_test ? "Test" : "Validation") + " accuracy (angle <= 30 deg, IoU >= 0.25)",
+  LineChart accuracy{fmt::format("{} accuracy (angle <= {:g} deg, IoU >= {:g})", scored_on_test ? "Test" : "Validation",
+                                 kAngleThresholdDeg, kIouThreshold),
                      "epoch",
                      "accuracy (%)",
                      {},

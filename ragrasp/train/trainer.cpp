@@ -174,7 +174,8 @@ class TrainingRun {
   }
 
   // Back to the end of the last completed epoch of the run in `dir`.
-  void restore(const std::string& dir) {
+  // Refuses `requested_epochs` (--epochs; 0: none asked) fewer than last.ckpt has done before it changes a file.
+  void restore(const std::string& dir, int requested_epochs) {
     dir_ = dir;
     make_step();
     const std::string last = path("last.ckpt");
@@ -192,6 +193,9 @@ class TrainingRun {
                                          : load_checkpoint(last, net_, optimizer, config_.model.name);
     step_->place_loaded_state();
     done_ = meta.epoch;
+    if (requested_epochs > 0 && requested_epochs < done_)
+      throw std::runtime_error(
+          fmt::format("{}: --epochs {} is fewer than the {} epochs the run has done", dir_, requested_epochs, done_));
     best_accuracy_ = meta.best_accuracy;
     best_epoch_ = read_checkpoint_meta(path("best.ckpt")).epoch;
     // A run killed between writing the table and the checkpoint has a row too many.
@@ -205,8 +209,6 @@ class TrainingRun {
     log_ << fmt::format("resumed {} after epoch {} (best mean accuracy {:.1f}% at epoch {})\n", dir_, done_,
                         100 * best_accuracy_, best_epoch_);
   }
-
-  int completed_epochs() const { return done_; }
 
   TrainResult run() {
     log_ << fmt::format(
@@ -421,7 +423,7 @@ class TrainingRun {
       } catch (const c10::Error& e) {
         // With ranks, a failed collective inside backward (the Reducer's) surfaces as LibTorch's error.
         if (group()) group()->fail(where(), e.what_without_backtrace());
-        throw;
+        throw std::runtime_error(fmt::format("{}: {}", where(), e.what_without_backtrace()));
       } catch (const std::runtime_error& e) {
         if (group()) group()->fail(where(), e.what());
         throw std::runtime_error(fmt::format("{}: {}", where(), e.what()));
@@ -618,11 +620,8 @@ TrainResult resume_run(const std::string& run_dir, int epochs, const TrainSettin
   const int recorded_epochs = config.train.epochs;
   if (epochs > 0) config.train.epochs = epochs;
   TrainingRun run(config, read_run_record(run_dir), settings, /*new_run=*/false);
-  run.restore(run_dir);
-  // The run's config.yaml changes only once the run has resumed, and never to fewer epochs than it has done.
-  if (epochs > 0 && epochs < run.completed_epochs())
-    throw std::runtime_error(fmt::format("{}: --epochs {} is fewer than the {} epochs the run has done", run_dir,
-                                         epochs, run.completed_epochs()));
+  run.restore(run_dir, epochs);
+  // The run's config.yaml changes only once the run has resumed.
   if (epochs > 0 && epochs != recorded_epochs && writes_run_folder(settings))
     write_file_atomically(config_path, config_to_yaml(config, kConfigComment));
   return run.run();

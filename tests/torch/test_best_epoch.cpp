@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "error_message.h"
 #include "ragrasp/train/best_epoch.h"
 #include "ragrasp/train/run_folder.h"
 #include "test_support.h"
@@ -83,6 +84,20 @@ TEST(EpochsCsv, RoundTripsTheSweepsColumnAndReadsThePreviousLayout) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(mixed + ":2: not a row of the 11 numbers of epoch,"), std::string::npos)
         << e.what();
+  }
+}
+
+// An epoch number must be a whole number from 1 that fits an int: "inf" and 1e10 parse as numbers too.
+TEST(EpochsCsv, AnEpochNumberOutsideAnIntIsNamedWithItsLine) {
+  const std::string dir = test::fresh_temp_dir("EpochsCsv", "epoch-numbers");
+  for (const char* epoch : {"inf", "1e10", "0", "-3", "nan"}) {
+    const std::string path = dir + "/epochs.csv";
+    std::ofstream(path) << kEpochsCsvHeader << "\n"
+                        << "1,3.3,0.5,0.1,0.9,1,0.7,0.8,7.6,628.7,0.8\n"
+                        << epoch << ",1.4,0.2,0.04,0.4,1,0.7,0.8,7.6,628.7,0.8\n";
+    const std::string error = test::runtime_error_of([&] { read_epochs_csv(path); }, "none");
+    EXPECT_NE(error.find(path + ":3: not a row of the 11 numbers of epoch,"), std::string::npos)
+        << epoch << ": " << error;
   }
 }
 

@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 using test::CliRun;
 
 // The CLI's exit codes: 1 for a refused input, CLI11's for a flag it refuses itself.
-constexpr int kRefused = 1, kBadFlag = 105;
+constexpr int kRefused = 1, kBadFlag = 105, kNeedsAnotherFlag = 107;
 
 // What every row may use: a small model, its checkpoint, an image, labels and their predictions.
 struct Workspace {
@@ -486,6 +486,50 @@ std::vector<BadInput> catalogue() {
        {"tiny-ragt-3-1", "--epochs 1 is fewer than the 2 epochs the run has done"},
        "",
        nullptr});
+  // --split chooses how --folds splits: alone it would train an ordinary run without saying so.
+  row({"flags",
+       "SplitWithoutFolds",
+       [](W w, D d) {
+         return Invocation{"train " + w.config + " --data " + testing::TinyTrainingSet::get().prepared +
+                               " --split object --out " + d + "/runs",
+                           {}};
+       },
+       kNeedsAnotherFlag,
+       {"--split requires --folds"},
+       "",
+       [](D d, const CliRun&) { EXPECT_FALSE(fs::exists(d + "/runs")); }});
+  row({"flags",
+       "EmptyOutputFolder",
+       [](W w, D) {
+         return Invocation{"train " + w.config + " --data " + testing::TinyTrainingSet::get().prepared + " --out ''",
+                           {}};
+       },
+       kRefused,
+       {"--out: an empty path"},
+       "",
+       nullptr});
+  // A cross-validation plan edited to no folds: refused on resume, naming the plan, not reported as 0 folds.
+  row({"wrong-run",
+       "CrossValidationPlanWithoutFolds",
+       [](W w, D d) {
+         const std::string dir = d + "/cv";
+         fs::create_directories(dir);
+         fs::copy_file(w.config, dir + "/config.yaml");
+         const nlohmann::json plan = {{"folds", 0},
+                                      {"split", "image"},
+                                      {"seed", 42},
+                                      {"validation_share", 0.1},
+                                      {"data", testing::TinyTrainingSet::get().prepared},
+                                      {"train_limit", 2},
+                                      {"test_limit", 1},
+                                      {"augment", true}};
+         write(dir + "/folds.json", plan.dump());
+         return Invocation{"train --resume " + dir, {dir + "/folds.json", dir + "/config.yaml"}};
+       },
+       kRefused,
+       {"folds.json: not a cross-validation plan", "'folds' is 0, not at least 2"},
+       "",
+       [](D d, const CliRun&) { EXPECT_FALSE(fs::exists(d + "/cv/fold-1")); }});
   return rows;
 }
 

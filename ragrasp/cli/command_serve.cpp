@@ -21,12 +21,13 @@ namespace ragrasp::cli {
 
 namespace {
 
-constexpr double kBytesPerMb = 1 << 20;
+constexpr double kBytesPerMb = 1 << 20, kPixelsPerMpx = 1 << 20;
 
 struct ServeArgs {
   std::string config, weights, camera;
   ServerOptions server;
   double max_body_mb = static_cast<double>(server.max_body_bytes) / kBytesPerMb;
+  double max_image_mpx = static_cast<double>(server.max_image_pixels) / kPixelsPerMpx;
   GraspFlags grasps;
   InferenceFlags flags;
 };
@@ -37,6 +38,7 @@ void run(ServeArgs args) {
     if (const char* token = std::getenv("RAGRASP_SERVE_TOKEN")) args.server.token = token;
   if (!args.camera.empty()) args.server.camera = load_camera(args.camera);
   args.server.max_body_bytes = static_cast<std::size_t>(args.max_body_mb * kBytesPerMb);
+  args.server.max_image_pixels = static_cast<std::uint64_t>(args.max_image_mpx * kPixelsPerMpx);
   args.server.detect = args.grasps.options();
   // SIGTERM and SIGINT go to one thread that asks the server to drain. They are blocked before any thread
   // starts (torch's and OpenMP's pools start with the predictor), so that none of those takes the signal and
@@ -95,6 +97,10 @@ void add_serve_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--max-body-mb", args->max_body_mb, "Largest request body, MB (413 above)")
       ->check(in_range(0.01, 4096))
+      ->capture_default_str();
+  cmd->add_option("--max-image-mpx", args->max_image_mpx,
+                  "Largest PNG or JPEG image or depth part, megapixels of 2^20 (413 above, read from its header)")
+      ->check(in_range(0.01, 1024))
       ->capture_default_str();
   cmd->add_option("--http-threads", args->server.http_threads, "Connections handled at once")
       ->check(CLI::Range(1, 256))

@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
@@ -167,12 +168,12 @@ constexpr std::size_t kHeaderBytes = 64 * 1024;
 
 // OpenCV's decoders refuse more than 2^30 pixels (CV_IO_MAX_IMAGE_PIXELS) with a bare libpng/assertion
 // message; say what the image is and what it would need instead.
-void check_pixel_limit(std::string_view head, const std::string& name) {
-  constexpr std::uint64_t kMaxPixels = std::uint64_t{1} << 30;
-  if (const auto size = header_size(head); size && size->first * size->second > kMaxPixels)
-    throw std::runtime_error(fmt::format(
-        "{}: {} x {} pixels, over the decoder's limit of 2^30; decoded as 8-bit BGR it would need {:.1f} GiB", name,
-        size->first, size->second, 3.0 * size->first * size->second / (1 << 30)));
+void check_pixel_limit(std::string_view head, const std::string& name, std::uint64_t max_pixels) {
+  if (const auto size = header_size(head); size && size->first * size->second > max_pixels)
+    throw ImageTooLarge(fmt::format(
+        "{}: {} x {} pixels, over the limit of {}{}; decoded as 8-bit BGR it would need {:.1f} GiB", name, size->first,
+        size->second, max_pixels, max_pixels == kDecoderPixelLimit ? " (the decoder's, 2^30)" : "",
+        3.0 * size->first * size->second / (1 << 30)));
 }
 
 // Runs an OpenCV decoder, turning its exceptions and empty results into errors that name the image.
@@ -197,13 +198,13 @@ cv::Mat read_image(const std::string& path, int flags) {
   std::string head(kHeaderBytes, '\0');
   in.read(head.data(), static_cast<std::streamsize>(head.size()));
   head.resize(static_cast<std::size_t>(in.gcount()));
-  check_pixel_limit(head, path);
+  check_pixel_limit(head, path, kDecoderPixelLimit);
   return decoded_or_error(path, [&] { return cv::imread(path, flags); });
 }
 
-cv::Mat decode_image(const std::string& bytes, const std::string& name, int flags) {
+cv::Mat decode_image(const std::string& bytes, const std::string& name, int flags, std::uint64_t max_pixels) {
   if (bytes.empty()) throw std::runtime_error(fmt::format("{}: empty, not an image", name));
-  check_pixel_limit(std::string_view(bytes).substr(0, kHeaderBytes), name);
+  check_pixel_limit(std::string_view(bytes).substr(0, kHeaderBytes), name, std::min(max_pixels, kDecoderPixelLimit));
   return decoded_or_error(name, [&] {
     const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
     return cv::imdecode(buffer, flags);

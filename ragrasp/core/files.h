@@ -5,6 +5,8 @@
 // temporary file is removed on any failure, and temporary files of the same target that a dead process left
 // behind are removed on the next write. The files of a data set, thousands at a time, are flushed by their
 // writer at once instead (Flush::kByCaller).
+#include <cstdint>
+#include <stdexcept>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -35,12 +37,22 @@ void remove_stale_temporaries(const std::string& folder);
 // Throws std::runtime_error naming `path` and the OS's reason when it cannot.
 void flush_filesystem(const std::string& path);
 
+// OpenCV's decoders refuse images of more pixels than this.
+inline constexpr std::uint64_t kDecoderPixelLimit = std::uint64_t{1} << 30;
+
+// An image whose header announces more pixels than the reader allows; read from the header, before decoding.
+struct ImageTooLarge : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 // Decodes an image file (`flags` as cv::imread's: colour BGR by default, cv::IMREAD_UNCHANGED for depth).
-// Throws std::runtime_error naming the file when it is missing, does not decode, or (PNG, JPEG) is larger than
-// the decoder's 2^30 pixels, naming its size and the memory it would need.
+// Throws std::runtime_error naming the file when it is missing or does not decode, and ImageTooLarge when (PNG,
+// JPEG) it is larger than the decoder's kDecoderPixelLimit, naming its size and the memory it would need.
 cv::Mat read_image(const std::string& path, int flags = cv::IMREAD_COLOR);
-// The same for an image held in memory (an upload); `name` stands for the file in errors.
-cv::Mat decode_image(const std::string& bytes, const std::string& name, int flags = cv::IMREAD_COLOR);
+// The same for an image held in memory (an upload); `name` stands for the file in errors. A PNG or JPEG of more
+// than `max_pixels` is refused from its header with ImageTooLarge.
+cv::Mat decode_image(const std::string& bytes, const std::string& name, int flags = cv::IMREAD_COLOR,
+                     std::uint64_t max_pixels = kDecoderPixelLimit);
 
 // Copies a file over `to` (replacing it). Throws std::runtime_error naming both and the reason.
 void copy_file(const std::string& from, const std::string& to);

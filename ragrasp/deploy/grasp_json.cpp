@@ -59,9 +59,12 @@ void check_depth_matches(const cv::Mat& depth, const cv::Size& image_size, const
     throw std::runtime_error(
         fmt::format("{}: a depth image has one channel, this one has {}", depth_name, depth.channels()));
   if (depth.depth() != CV_16U && depth.depth() != CV_32F)
-    throw std::runtime_error(fmt::format("{}: a depth image holds 16-bit or 32-bit float values, this one {}-bit {}",
-                                         depth_name, 8 * depth.elemSize1(),
-                                         depth.depth() == CV_8U || depth.depth() == CV_16U ? "integers" : "values"));
+    throw std::runtime_error(
+        fmt::format("{}: a depth image holds 16-bit unsigned integers or 32-bit floats, this one {}-bit {}", depth_name,
+                    8 * depth.elemSize1(),
+                    depth.depth() == CV_8U    ? "unsigned integers"
+                    : depth.depth() <= CV_32S ? "signed integers"
+                                              : "floats"));
   if (depth.size() != image_size)
     throw std::runtime_error(fmt::format("{}: depth is {} x {}, the image {} x {}: they must be the same size",
                                          depth_name, depth.cols, depth.rows, image_size.width, image_size.height));

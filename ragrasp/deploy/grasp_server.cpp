@@ -147,6 +147,7 @@ std::string GraspServer::model_json() const {
                                     {"batch_size", options_.batch_size},
                                     {"batch_wait_ms", options_.batch_wait_ms},
                                     {"max_body_bytes", options_.max_body_bytes},
+                                    {"max_image_pixels", options_.max_image_pixels},
                                     {"selection", selection_json(options_.detect)},
                                     {"camera", options_.camera.has_value()}};
   return j.dump(1) + "\n";
@@ -171,12 +172,14 @@ void GraspServer::handle_grasps(const httplib::Request& request, httplib::Respon
   cv::Mat image, depth;
   std::optional<Camera> camera = options_.camera;
   try {
-    image = decode_image(upload.image, "image");
+    image = decode_image(upload.image, "image", cv::IMREAD_COLOR, options_.max_image_pixels);
     if (upload.has_depth) {
-      depth = decode_image(upload.depth, "depth", cv::IMREAD_UNCHANGED);
+      depth = decode_image(upload.depth, "depth", cv::IMREAD_UNCHANGED, options_.max_image_pixels);
       check_depth_matches(depth, image.size(), "depth");
     }
     if (upload.has_camera) camera = parse_camera(upload.camera, "camera");
+  } catch (const ImageTooLarge& e) {
+    return send_error(response, 413, fmt::format("{} (serve --max-image-mpx)", e.what()));
   } catch (const std::exception& e) {
     return send_error(response, 400, e.what());
   }

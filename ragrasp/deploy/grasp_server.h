@@ -8,8 +8,8 @@
 // Requests that arrive together run as one batch (up to batch_size, gathered for at most batch_wait_ms after
 // the first). Bad requests get a 4xx with {"error": "..."} and the service keeps serving: 400 (an image or
 // depth that does not decode, a depth of another size, a bad camera), 401 (a missing or wrong bearer token),
-// 404, 413 (a body over max_body_bytes), 415 (another content type). stop() drains: it stops accepting, answers
-// what was received, then serve() returns.
+// 404, 413 (a body over max_body_bytes, an image or depth over max_image_pixels), 415 (another content type). stop()
+// drains: it stops accepting, answers what was received, then serve() returns.
 #include <atomic>
 #include <condition_variable>
 #include <cstddef>
@@ -40,6 +40,9 @@ struct ServerOptions {
   int batch_size = 8;
   int batch_wait_ms = 5;
   std::size_t max_body_bytes = 32u << 20;
+  // A PNG or JPEG part of more pixels is refused from its header (413) before it is decoded: a small compressed
+  // file can decode to gigabytes, and every HTTP thread may hold one.
+  std::uint64_t max_image_pixels = std::uint64_t{64} << 20;
   int http_threads = 8;
   std::string token;  // non-empty: every request needs "Authorization: Bearer <token>"
   DetectOptions detect;

@@ -15,10 +15,12 @@
 
 #include "cli_runner.h"
 #include "datasets/synth_scenes.h"
+#include "error_message.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/core/rotated_iou.h"
 #include "ragrasp/deploy/batchnorm_folding.h"
+#include "ragrasp/deploy/grasp_json.h"
 #include "ragrasp/deploy/grasp_server.h"
 #include "ragrasp/deploy/predictor.h"
 #include "ragrasp/deploy/torchscript_export.h"
@@ -310,6 +312,22 @@ ServerStats settled_stats(const GraspServer& server, long requests) {
 
 std::string error_of(const httplib::Result& r) { return nlohmann::json::parse(r->body).at("error").get<std::string>(); }
 
+// A depth image of another type is named by what it holds.
+TEST(DepthImage, AnotherTypeIsNamedByWhatItHolds) {
+  const cv::Size size(4, 3);
+  EXPECT_NO_THROW(check_depth_matches(cv::Mat(size, CV_16U), size, "d.png"));
+  EXPECT_NO_THROW(check_depth_matches(cv::Mat(size, CV_32F), size, "d.tiff"));
+  for (const auto& [type, held] :
+       {std::pair{CV_8U, "8-bit unsigned integers"}, std::pair{CV_16S, "16-bit signed integers"},
+        std::pair{CV_32S, "32-bit signed integers"}, std::pair{CV_64F, "64-bit floats"}}) {
+    const std::string error = test::runtime_error_of([&] { check_depth_matches(cv::Mat(size, type), size, "d"); });
+    EXPECT_NE(
+        error.find("d: a depth image holds 16-bit unsigned integers or 32-bit floats, this one " + std::string(held)),
+        std::string::npos)
+        << error;
+  }
+}
+
 TEST(GraspServer, AnswersGoodRequestsAndRefusesBadOnesWithJsonErrors) {
   RunningServer s(test_server_options());
   httplib::Client client("127.0.0.1", s.port);
@@ -350,6 +368,16 @@ TEST(GraspServer, AnswersGoodRequestsAndRefusesBadOnesWithJsonErrors) {
   EXPECT_EQ(oversize->status, 413);
   EXPECT_NE(error_of(oversize).find("over the limit of 2097152 bytes"), std::string::npos) << oversize->body;
 
+  // A PNG whose header announces 10000 x 10000 pixels (a compressed file of a few KB could hold them): refused
+  // from its header, before it is decoded, under the default limit of 64 x 2^20 pixels.
+  std::string huge = png;
+  for (int i = 0; i < 4; ++i) huge[16 + i] = huge[20 + i] = static_cast<char>((10000u >> (24 - 8 * i)) & 0xFFu);
+  auto too_many = client.Post("/v1/grasps", huge, "image/png");
+  ASSERT_TRUE(too_many);
+  EXPECT_EQ(too_many->status, 413);
+  EXPECT_NE(error_of(too_many).find("image: 10000 x 10000 pixels, over the limit of 67108864"), std::string::npos)
+      << too_many->body;
+
   auto missing = client.Get("/v2/nothing");
   ASSERT_TRUE(missing);
   EXPECT_EQ(missing->status, 404);
@@ -382,9 +410,9 @@ TEST(GraspServer, AnswersGoodRequestsAndRefusesBadOnesWithJsonErrors) {
   auto again = client.Post("/v1/grasps", png, "image/png");
   ASSERT_TRUE(again);
   EXPECT_EQ(again->status, 200);
-  const ServerStats stats = settled_stats(s.server, 10);
-  EXPECT_EQ(stats.requests, 10);
-  EXPECT_EQ(stats.errors, 5);  // corrupt, text, oversize, 404 and the wrong depth
+  const ServerStats stats = settled_stats(s.server, 11);
+  EXPECT_EQ(stats.requests, 11);
+  EXPECT_EQ(stats.errors, 6);  // corrupt, text, oversize, too many pixels, 404 and the wrong depth
 }
 
 TEST(GraspServer, ConcurrentRequestsShareBatchesAndAllGetTheirOwnAnswer) {

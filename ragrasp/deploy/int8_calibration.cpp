@@ -96,7 +96,7 @@ torch::jit::Module calibrated_int8(const ModelConfig& config, models::GraspNet& 
   if (!calibration.cache.empty()) {
     ArchiveInfo info = archive_info_of(config.name, anchors);
     info.frozen = true;
-    info.precision = "int8";
+    info.precision = Precision::kInt8;
     info.calibration = calibration.source;
     info.int8_key = key;
     try {

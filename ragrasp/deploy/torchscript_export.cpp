@@ -166,7 +166,7 @@ std::string archive_info_json(const ArchiveInfo& info) {
       {"decoded", info.decoded},
       {"frozen", info.frozen},
       {"weights", info.weights},
-      {"precision", info.precision},
+      {"precision", name_of(info.precision)},
       {"calibration", info.calibration},
       {"int8_key", info.int8_key},
       {"flip_average", info.flip_average},
@@ -202,7 +202,7 @@ ArchiveInfo parse_archive_info(const std::string& json, const std::string& path)
     info.decoded = j.at("decoded").get<bool>();
     info.frozen = j.value("frozen", false);
     info.weights = j.value("weights", "");
-    info.precision = j.value("precision", "fp32");
+    info.precision = parse_choice<Precision>(j.value("precision", name_of(Precision::kFloat32)), "precision");
     info.calibration = j.value("calibration", "");
     info.int8_key = j.value("int8_key", "");
     info.flip_average = j.value("flip_average", false);
@@ -216,6 +216,8 @@ ArchiveInfo parse_archive_info(const std::string& json, const std::string& path)
       info.selection = nms;
     }
   } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(fmt::format("{}: unreadable {} ({})", path, kArchiveInfoFile, e.what()));
+  } catch (const std::invalid_argument& e) {  // a precision without a name
     throw std::runtime_error(fmt::format("{}: unreadable {} ({})", path, kArchiveInfoFile, e.what()));
   }
   return info;
@@ -279,7 +281,7 @@ ArchiveInfo export_archive(const Config& config, const std::string& weights, con
     traced = quantise_int8(config.model, net, anchors, calibration_tensors(options.calibration, anchors.input_size));
     info.int8_key = int8_key(net, options.calibration.images);
     info.calibration = options.calibration.source;
-    info.precision = "int8";
+    info.precision = Precision::kInt8;
   } else {
     traced = trace_grasp_net(net, anchors, decode && !decode_apart);
     if (options.freeze) traced = freeze_grasp_module(traced);

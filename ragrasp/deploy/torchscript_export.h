@@ -31,11 +31,11 @@ struct ArchiveInfo {
   double anchor_w = 0, anchor_h = 0;
   bool decoded =
       false;  // forward returns [N, Hg*Wg*k, 6] (confidence, cx, cy, w, h, theta_deg); else raw [N, 6k, Hg, Wg]
-  bool frozen = false;             // weights are constants (BatchNorm folded); else attributes under the eager names
-  std::string weights;             // the file the weights came from
-  std::string precision = "fp32";  // "int8": quantised (ragrasp/deploy/int8_quantization.h)
-  std::string calibration;         // int8: the images its activation ranges came from
-  std::string int8_key;            // int8: int8_key of the weights and images it was calibrated from
+  bool frozen = false;  // weights are constants (BatchNorm folded); else attributes under the eager names
+  std::string weights;  // the file the weights came from
+  Precision precision = Precision::kFloat32;  // fp32, or int8: quantised (ragrasp/deploy/int8_quantization.h)
+  std::string calibration;                    // int8: the images its activation ranges came from
+  std::string int8_key;                       // int8: int8_key of the weights and images it was calibrated from
   // Set when forward returns the selected grasps [N, max_grasps, 6] (ragrasp/deploy/torchscript_nms.h).
   std::optional<NmsOptions> selection;
   // forward runs each image with its three flips and averages the raw outputs before anything else
@@ -97,7 +97,8 @@ struct ExportOptions {
   std::optional<NmsOptions> selection;
   bool flip_average = false;  // forward averages each image's output over its flips (model.flip_average)
   // int8: the graph quantised (ragrasp/deploy/int8_quantization.h) after calibration on `calibration`'s images
-  // (always frozen). fp32 otherwise; fp16 / bf16 archives are not written (InferenceEngine casts at load).
+  // (always frozen). fp32 otherwise; fp16 / bf16 archives are not written (InferenceEngine traces the model in
+  // that type itself).
   Precision precision = Precision::kFloat32;
   Int8Calibration calibration;
 };

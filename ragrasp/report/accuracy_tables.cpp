@@ -94,6 +94,13 @@ SweepResult sweep_from_json(const nlohmann::json& json) {
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(fmt::format("not a sweep result ({})", e.what()));
   }
+  if (r.images < 0) throw std::runtime_error(fmt::format("not a sweep result ('images' is {})", r.images));
+  for (const auto& [sweep, accuracies] :
+       {std::pair{"angle_sweep", &r.angle_accuracy}, std::pair{"iou_sweep", &r.iou_accuracy}})
+    for (double a : *accuracies)
+      if (!(a >= 0 && a <= 1))
+        throw std::runtime_error(
+            fmt::format("not a sweep result ('{}' holds {}, not a fraction from 0 to 1)", sweep, a));
   for (size_t i = 0; i < r.angle_accuracy.size(); ++i) {
     r.angle_correct[i] = static_cast<int>(std::lround(r.angle_accuracy[i] * r.images));
     r.iou_correct[i] = static_cast<int>(std::lround(r.iou_accuracy[i] * r.images));
@@ -102,7 +109,7 @@ SweepResult sweep_from_json(const nlohmann::json& json) {
 }
 
 std::string accuracy_table_markdown(const std::vector<ModelResults>& models) {
-  std::string table = "| Model | SSS (%) | NSS (%) | Mean (%) |\n|---|---|---|---|\n";
+  std::string table = kAccuracyTableHead;
   for (const ModelResults& m : models)
     table += fmt::format("| {} | {} | {} | {} |\n", m.model, percent(m.sss.accuracy()), percent(m.nss.accuracy()),
                          percent(mean_of_subsets({m.sss, m.nss}).accuracy()));

@@ -27,6 +27,8 @@ struct ModelResults {
 // Table 3: | Model | SSS (%) | NSS (%) | Mean (%) | at the headline thresholds, one decimal; the mean is
 // that of the two subset accuracies.
 std::string accuracy_table_markdown(const std::vector<ModelResults>& models);
+// Table 3's header and rule, which accuracy_table_markdown and the sweep report's tables begin with.
+inline constexpr const char* kAccuracyTableHead = "| Model | SSS (%) | NSS (%) | Mean (%) |\n|---|---|---|---|\n";
 
 // The sensitivity tables: rows SSS, NSS and their mean, one column per threshold, in % with one decimal.
 std::string angle_sweep_markdown(const SweepResult& sss, const SweepResult& nss);

@@ -42,14 +42,16 @@ void write_results(const std::string& run_dir, const RunResults& r) {
         "Each image averaged with its three flips (model.flip_average: four passes an image, ragrasp's "
         "test-time augmentation, not the paper's); the row marked one pass is best.ckpt the paper's way.\n\n";
   for (const std::string& note : r.notes) md += "Note: " + note + "\n\n";
-  md += "## Accuracy (angle <= 30 deg, IoU >= 0.25)\n\n";
+  md += fmt::format("## Accuracy (angle <= {:g} deg, IoU >= {:g})\n\n", kAngleThresholdDeg, kIouThreshold);
   if (nbmod) {
     std::vector<ModelResults> rows = {{r.model, r.sss, r.nss}};  // best.ckpt: the run's result
     if (r.last) rows.push_back({fmt::format("{}, last.ckpt (epoch {})", r.model, r.epochs), r.last->sss, r.last->nss});
     if (r.single_pass) rows.push_back({r.model + ", best.ckpt in one pass", r.single_pass->sss, r.single_pass->nss});
     md += accuracy_table_markdown(rows) + "\n";
-    md += "## Angle sweep (IoU >= 0.25), best.ckpt\n\n" + angle_sweep_markdown(r.sss, r.nss) + "\n";
-    md += "## IoU sweep (angle <= 30 deg), best.ckpt\n\n" + iou_sweep_markdown(r.sss, r.nss);
+    md += fmt::format("## Angle sweep (IoU >= {:g}), best.ckpt\n\n", kIouThreshold) +
+          angle_sweep_markdown(r.sss, r.nss) + "\n";
+    md += fmt::format("## IoU sweep (angle <= {:g} deg), best.ckpt\n\n", kAngleThresholdDeg) +
+          iou_sweep_markdown(r.sss, r.nss);
   } else {
     md += "| Checkpoint | Images | Accuracy (%) |\n|---|---|---|\n";
     md += fmt::format("| best.ckpt (epoch {}) | {} | {} |\n", r.epoch, r.overall.images, percent(r.overall.accuracy()));

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -147,7 +148,7 @@ std::string accuracy_cell(const ModelRuns& g, double pooled_fraction,
 double mean_accuracy(const ModelResults& r) { return mean_of_subsets({r.sss, r.nss}).accuracy(); }
 
 std::string accuracy_rows(const std::vector<ModelRuns>& groups) {
-  std::string table = "| Model | SSS (%) | NSS (%) | Mean (%) |\n|---|---|---|---|\n";
+  std::string table = kAccuracyTableHead;
   for (const ModelRuns& g : groups) {
     const std::string name = cell(group_name(g));
     if (const auto r = pooled_results(g)) {
@@ -169,7 +170,7 @@ std::string paper_rows(const std::vector<ModelRuns>& groups) {
   for (const ModelRuns& g : groups)
     if (const PaperAccuracy* p = paper_entry(kPaperTable3, g.model))
       rows += fmt::format("| {} | {:.1f} | {:.1f} | {:.1f} |\n", p->model, p->sss, p->nss, p->mean);
-  return rows.empty() ? rows : "| Model | SSS (%) | NSS (%) | Mean (%) |\n|---|---|---|---|\n" + rows;
+  return rows.empty() ? rows : kAccuracyTableHead + rows;
 }
 
 std::string runs_table(const std::vector<SweepModel>& models) {
@@ -217,10 +218,11 @@ std::string sensitivity_sections(const std::vector<ModelRuns>& groups, const std
   if (several_runs)
     notes.push_back(
         "A model of several runs: the test images of its runs pooled (the mean of the runs' accuracies).\n");
-  std::string md = "## Sensitivity to the angle threshold (IoU >= 0.25; the paper's Tables 4 to 7)\n\n";
+  std::string md =
+      fmt::format("## Sensitivity to the angle threshold (IoU >= {:g}; the paper's Tables 4 to 7)\n\n", kIouThreshold);
   if (!tables.empty())
     md += angle_sweep_markdown(tables) + (paper_model ? paper_sweep_row(kPaperAngleSweepMean) : "") + "\n";
-  md += "## Sensitivity to the IoU threshold (angle <= 30 deg)\n\n";
+  md += fmt::format("## Sensitivity to the IoU threshold (angle <= {:g} deg)\n\n", kAngleThresholdDeg);
   if (!tables.empty())
     md += iou_sweep_markdown(tables) + (paper_model ? paper_sweep_row(kPaperIouSweepMean) : "") + "\n";
   for (const std::string& note : notes) md += note;
@@ -237,7 +239,9 @@ std::vector<SweepLine> read_sweep_tsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open (not a sweep folder?)", path));
   std::string line;
-  if (!std::getline(in, line) || line != kTsvHeader)
+  const bool has_header = static_cast<bool>(std::getline(in, line));
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (!has_header || line != kTsvHeader)
     throw std::runtime_error(
         fmt::format("{}:1: expected the header {}", path, "model<TAB>config<TAB>status<TAB>run<TAB>seconds"));
   std::vector<SweepLine> out;
@@ -261,7 +265,8 @@ std::vector<SweepLine> read_sweep_tsv(const std::string& path) {
     if (l.status == SweepStatus::kDone && l.run.empty()) throw bad("a done model without its run folder");
     if (!fields[4].empty() && fields[4] != "-") {
       double seconds = 0;
-      if (!parse_number(fields[4], seconds)) throw bad(fmt::format("seconds '{}' is not a number", fields[4]));
+      if (!parse_number(fields[4], seconds) || !std::isfinite(seconds) || seconds < 0)
+        throw bad(fmt::format("seconds '{}' is not a number >= 0", fields[4]));
       l.seconds = seconds;
     }
     out.push_back(l);
@@ -305,8 +310,8 @@ std::string sweep_report_markdown(const std::string& title, const std::vector<Sw
           : fmt::format("{} runs of {} model{}", models.size(), groups.size(), groups.size() == 1 ? "" : "s");
   md += fmt::format(
       "{}: {} done, {} failed, {} pending. Accuracy of the most confident grasp of each test image, "
-      "correct within 30 deg and at IoU >= 0.25 of some label (docs/method.md §5).{}\n\n",
-      counted, done, failed, pending,
+      "correct within {:g} deg and at IoU >= {:g} of some label (docs/method.md §5).{}\n\n",
+      counted, done, failed, pending, kAngleThresholdDeg, kIouThreshold,
       groups.size() == models.size()
           ? ""
           : " A model of several runs (seeds): the mean over its done runs, their lowest and highest in brackets.");

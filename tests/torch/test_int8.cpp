@@ -171,13 +171,13 @@ TEST(Int8, AnyBatchSizeGivesEachImageItsOwnResultAndTheArchiveLoadsWithPlainTorc
   for (int64_t i = 0; i < 3; ++i) EXPECT_TRUE(torch::equal(batch[i], forward(q, x.slice(0, i, i + 1))[0])) << i;
   const std::string path = temp("random.int8.pt");
   ArchiveInfo info = archive_info_of(config.model.name, anchors);
-  info.precision = "int8";
+  info.precision = Precision::kInt8;
   save_archive(q, info, path);
   torch::jit::Module loaded = torch::jit::load(path);
   EXPECT_TRUE(torch::equal(forward(loaded, x), batch));
   ArchiveInfo read;
   load_archive(path, &read);
-  EXPECT_EQ(read.precision, "int8");
+  EXPECT_EQ(read.precision, Precision::kInt8);
   // Decoding around the quantised net: the library's decode of its raw output.
   torch::jit::Module decoding = with_decoding(q, anchors);
   EXPECT_TRUE(torch::allclose(forward(decoding, x), decode(batch, anchors)));
@@ -329,7 +329,7 @@ TEST(CliInt8, EvaluateDetectAndExportATrainedRun) {
   torch::jit::ExtraFilesMap extra{{kArchiveInfoFile, ""}};
   torch::jit::Module archive = torch::jit::load(dir + "/tiny.int8.pt", c10::nullopt, extra);
   const ArchiveInfo info = parse_archive_info(extra[kArchiveInfoFile], "tiny.int8.pt");
-  EXPECT_EQ(info.precision, "int8");
+  EXPECT_EQ(info.precision, Precision::kInt8);
   EXPECT_TRUE(info.decoded);
   const torch::Tensor boxes = forward(archive, torch::rand({2, 3, testing::kTinyInput, testing::kTinyInput}));
   EXPECT_EQ(boxes.size(0), 2);

@@ -10,8 +10,10 @@
 #include <sstream>
 
 #include "cli_runner.h"
+#include "error_message.h"
 #include "ragrasp/core/config.h"
 #include "ragrasp/core/files.h"
+#include "ragrasp/report/accuracy_tables.h"
 #include "ragrasp/report/model_table.h"
 #include "ragrasp/report/run_results.h"
 #include "ragrasp/report/sweep_report.h"
@@ -254,9 +256,41 @@ TEST(SweepReport, BadTsvIsNamed) {
   std::ofstream(dir + "/models.tsv") << "model\tconfig\tstatus\trun\tseconds\n\nRAGT-3/3\tc.yaml\tdone\n";
   EXPECT_EQ(error_of(dir), dir + "/models.tsv:3: 3 tab-separated fields, expected 5");
   std::ofstream(dir + "/models.tsv") << "model\tconfig\tstatus\trun\tseconds\nRAGT-3/3\tc.yaml\tdone\tr\tsoon\n";
-  EXPECT_EQ(error_of(dir), dir + "/models.tsv:2: seconds 'soon' is not a number");
+  EXPECT_EQ(error_of(dir), dir + "/models.tsv:2: seconds 'soon' is not a number >= 0");
+  for (const char* seconds : {"nan", "inf", "-5"}) {
+    std::ofstream(dir + "/models.tsv") << "model\tconfig\tstatus\trun\tseconds\nRAGT-3/3\tc.yaml\tdone\tr\t" << seconds
+                                       << "\n";
+    EXPECT_EQ(error_of(dir), dir + "/models.tsv:2: seconds '" + seconds + "' is not a number >= 0");
+  }
   EXPECT_FALSE(fs::exists(dir + "/report.md"));
   fs::remove_all(dir);
+}
+
+// A models.tsv saved with Windows line endings reads as the same table, its header included.
+TEST(SweepReport, ATsvWithWindowsLineEndingsReads) {
+  const std::string dir = temp_dir("crlf");
+  write_run(fs::path(dir) / "a", "ragt-3-3.yaml", kRagt33Sss, kRagt33Nss, true);
+  std::ofstream(fs::path(dir) / "models.tsv") << "model\tconfig\tstatus\trun\tseconds\r\n"
+                                              << "RAGT-3/3\t\tdone\ta\t100\r\n";
+  EXPECT_EQ(error_of(dir), "no error");
+  EXPECT_NE(test::read_file(dir + "/report.md").find("1 models: 1 done, 0 failed, 0 pending."), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// results.json holds fractions: a percentage or a negative count is named, not printed as 9700 %.
+TEST(RunResults, ASweepOutsideItsRangesIsRefused) {
+  const SweepResult ok = test::sweep_counts(200, {190, 185, 180, 170, 150}, {190, 180, 170, 160, 150});
+  nlohmann::json json = sweep_json(ok);
+  EXPECT_EQ(sweep_from_json(json).angle_correct, ok.angle_correct);
+  const auto refusal = [](const nlohmann::json& j) {
+    return test::runtime_error_of([&] { sweep_from_json(j); }, "no error");
+  };
+  nlohmann::json percent = json;
+  percent["angle_sweep"]["30"] = 95.0;
+  EXPECT_EQ(refusal(percent), "not a sweep result ('angle_sweep' holds 95, not a fraction from 0 to 1)");
+  nlohmann::json negative = json;
+  negative["images"] = -1;
+  EXPECT_EQ(refusal(negative), "not a sweep result ('images' is -1)");
 }
 
 ModelTableRow row(const std::string& model, int64_t parameters, int64_t conv_macs, int64_t linear_macs,

@@ -102,8 +102,9 @@ struct OfflineAugmentResult {
 // Reads the prepared set at prepared_root and writes a complete prepared set at out_root: every training
 // image as it is plus one copy per step, named <stem>_<the transform's name> (labels and depth alongside), the
 // validation and test images and labels copied unchanged, split.json listing the augmented training stems and
-// the same validation and test stems, and dataset.json with the same anchors (rotations, flips and colour changes keep
-// every w and h, so the mean of the 8x set is the mean of the original). Each (image, step) draws from its own
+// the same validation and test stems, and dataset.json with the source's anchors, as online augmentation of the
+// source trains with (flips and colour changes keep every w and h; on a non-square input the quarter turns scale
+// theirs by quarter_turn_fit, and the 8x set's own mean would be smaller). Each (image, step) draws from its own
 // std::mt19937_64 seeded from config.seed, the subset and the stem, so the output does not depend on
 // the thread count. Throws std::runtime_error naming a file that cannot be read or written, and
 // std::invalid_argument when out_root is prepared_root.

@@ -274,11 +274,11 @@ DatasetInfo read_dataset_info(const std::string& path) {
   }
 }
 
-PreparedDataset load_prepared(const std::string& root, const std::string& split_path) {
+PreparedDataset load_prepared(const std::string& root) {
   PreparedDataset set;
   set.root = root;
   set.info = read_dataset_info((fs::path(root) / kInfoFile).string());
-  set.split = read_split(split_path.empty() ? (fs::path(root) / "split.json").string() : split_path);
+  set.split = read_split((fs::path(root) / "split.json").string());
   nlohmann::json objects = nlohmann::json::object();
   const fs::path objects_path = fs::path(root) / "objects.json";
   if (fs::is_regular_file(objects_path)) {
@@ -294,10 +294,21 @@ PreparedDataset load_prepared(const std::string& root, const std::string& split_
       for (const std::string& stem : *list) {
         PreparedSample sample{
             subset, stem, "", prepared_image_path(root, subset, stem), find_prepared_depth(root, subset, stem), {}, {}};
-        if (objects.contains(subset) && objects[subset].contains(stem)) sample.object = objects[subset][stem];
+        if (objects.contains(subset) && objects[subset].contains(stem)) {
+          const nlohmann::json& object = objects[subset][stem];
+          if (!object.is_string())
+            throw std::runtime_error(fmt::format("{}: the object of {}/{} is {}, not a name", objects_path.string(),
+                                                 subset, stem, object.dump()));
+          sample.object = object.get<std::string>();
+        }
         if (!fs::is_regular_file(sample.image_path))
           throw std::runtime_error(fmt::format("{}: image named by the split is missing", sample.image_path));
-        sample.grasps = read_txt_labels(prepared_label_path(root, subset, stem), &sample.centre_offsets);
+        const std::string label_path = prepared_label_path(root, subset, stem);
+        sample.grasps = read_txt_labels(label_path, &sample.centre_offsets);
+        // prepare writes only labels that pass these checks: a failure is a file edited or damaged since.
+        if (const std::vector<std::string> problems = grasp_problems(sample.grasps, set.info.input_size);
+            !problems.empty())
+          throw std::runtime_error(fmt::format("{}: {}", label_path, problems.front()));
         out->push_back(std::move(sample));
       }
     }

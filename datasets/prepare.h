@@ -131,9 +131,9 @@ struct PreparedDataset {
   std::vector<PreparedSample> all() const;              // train, validation and test, in that order
 };
 
-// Reads dataset.json, the split (split_path, or <root>/split.json when empty) and every label file it names.
+// Reads dataset.json, split.json and every label file the split names.
 // Throws std::runtime_error naming a missing or bad file.
-PreparedDataset load_prepared(const std::string& root, const std::string& split_path = "");
+PreparedDataset load_prepared(const std::string& root);
 
 // The samples of one subset, in order.
 std::vector<PreparedSample> of_subset(const std::vector<PreparedSample>& samples, const std::string& subset);

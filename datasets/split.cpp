@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <stdexcept>
 #include <utility>
 
@@ -109,11 +110,23 @@ Split read_split(const std::string& path) {
     split.test_share = j.value("test_share", 0.0);
     if (split.test_share <= 0) split.test_per_subset = j.at("test_per_subset").get<std::size_t>();
     split.validation_share = j.value("validation_share", 0.0);
+    for (const auto& [name, share] :
+         {std::pair{"test_share", split.test_share}, std::pair{"validation_share", split.validation_share}})
+      if (!(share >= 0 && share < 1))
+        throw std::runtime_error(fmt::format("{}: '{}' is {}, not a share from 0 to 1", path, name, share));
     for (const auto& [name, s] : j.at("subsets").items()) {
       SubsetSplit& out = split.subsets[name];
       out.train = s.at("train").get<std::vector<std::string>>();
       if (s.contains("validation")) out.validation = s.at("validation").get<std::vector<std::string>>();
       out.test = s.at("test").get<std::vector<std::string>>();
+      // An image in two lists would be trained on and scored, or chosen on and scored.
+      std::map<std::string, const char*> list_of;
+      for (const auto& [list, stems] :
+           {std::pair{"train", &out.train}, std::pair{"validation", &out.validation}, std::pair{"test", &out.test}})
+        for (const std::string& stem : *stems)
+          if (const auto [it, fresh] = list_of.emplace(stem, list); !fresh)
+            throw std::runtime_error(
+                fmt::format("{}: subset {}: '{}' is listed in {} and in {}", path, name, stem, it->second, list));
     }
     return split;
   } catch (const nlohmann::json::exception& e) {

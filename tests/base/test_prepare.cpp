@@ -15,6 +15,7 @@
 #include "datasets/label_io.h"
 #include "datasets/prepare.h"
 #include "datasets/split.h"
+#include "error_message.h"
 #include "tiny_nbmod_tree.h"
 
 namespace ragrasp {
@@ -290,6 +291,28 @@ TEST(Prepare, LoadPreparedReturnsSplitSamplesAndAnchors) {
   EXPECT_THROW(load_prepared(out / "nothing-here"), std::runtime_error);
 }
 
+// A prepared set edited or damaged after prepare wrote it is refused, naming the file: a label outside the input,
+// an object that is not a name.
+TEST(Prepare, LoadPreparedRefusesALabelOutsideTheInputAndAnObjectThatIsNotAName) {
+  TempDir raw("prep_edit_raw"), out("prep_edit_out");
+  write_tree(raw.str());
+  const PrepareResult result = prepare_dataset(raw.str(), out.str(), tiny_options());
+  const std::string stem = result.split.subsets.at(kSss).train[0];
+  const std::string label = out / ("labels/single-simple/" + stem + ".txt");
+  const std::string kept = test::file_bytes(label);
+  test::write_text(label, "9000 100 60 20 0\n");
+  const std::string outside = test::runtime_error_of([&] { load_prepared(out.str()); });
+  EXPECT_NE(outside.find(label + ": object 0: centre (9000, 100) outside the"), std::string::npos) << outside;
+  test::write_text(label, kept);
+  EXPECT_EQ(test::runtime_error_of([&] { load_prepared(out.str()); }, "none"), "none");
+
+  const std::string objects = out / "objects.json";
+  test::write_text(objects, "{\"single-simple\": {\"" + stem + "\": 7}}");
+  const std::string object = test::runtime_error_of([&] { load_prepared(out.str()); });
+  EXPECT_NE(object.find(objects + ": the object of single-simple/" + stem + " is 7, not a name"), std::string::npos)
+      << object;
+}
+
 TEST(Prepare, DatasetJsonWithAnInputSizeOfThreeSidesIsRefusedByName) {
   TempDir raw("prep_size_raw"), out("prep_size_out");
   write_tree(raw.str());
@@ -392,6 +415,21 @@ TEST(Split, FileRoundTrip) {
   test::write_text(dir / "bad.json", "{\"seed\": 1}");
   EXPECT_THROW(read_split(dir / "bad.json"), std::runtime_error);
   EXPECT_THROW(read_split(dir / "missing.json"), std::runtime_error);
+}
+
+// A split edited so that an image is in two lists (trained on and scored), or with a share outside [0, 1), is
+// refused with the file, the subset and the image.
+TEST(Split, AnImageInTwoListsOrAShareOutOfRangeIsRefused) {
+  TempDir dir("split_bad");
+  const std::string path = dir / "split.json";
+  test::write_text(path, R"({"seed": 42, "test_per_subset": 1, "subsets": {"single-simple": )"
+                         R"({"train": ["a", "b"], "validation": ["c"], "test": ["b"]}}})");
+  const std::string twice = test::runtime_error_of([&] { read_split(path); });
+  EXPECT_NE(twice.find(path + ": subset single-simple: 'b' is listed in train and in test"), std::string::npos)
+      << twice;
+  test::write_text(path, R"({"seed": 42, "test_per_subset": 1, "validation_share": 1.5, "subsets": {}})");
+  const std::string share = test::runtime_error_of([&] { read_split(path); });
+  EXPECT_NE(share.find(path + ": 'validation_share' is 1.5, not a share from 0 to 1"), std::string::npos) << share;
 }
 
 // split.json names the rule that chose the test images: a share of each subset, or so many per subset.

@@ -41,12 +41,15 @@ TEST(RunRecord, ABadFoldPlanNamesTheFileAndTheKey) {
                {R"("folds": 5, "fold": 0)", "'fold'"},
                {R"("folds": 5, "fold": 6)", "'fold'"},
                {R"("fold": 2)", "'fold'"},
-               {R"("folds": 5, "fold": 1, "fold_split": "random")", "'fold_split'"}};
+               {R"("folds": 5, "fold": 1, "fold_split": "random")", "'fold_split'"},
+               {R"("validation_share": 1.5)", "'validation_share'"},
+               {R"("validation_share": -0.5)", "'validation_share'"}};
   for (const auto& c : cases) {
     const std::string what = record_error(dir, head + c.fields + "}");
     EXPECT_NE(what.find(path + ": " + c.key), std::string::npos) << c.fields << ": " << what;
   }
   EXPECT_EQ(record_error(dir, head + R"("folds": 5, "fold": 5, "fold_split": "image"})"), "");
+  EXPECT_EQ(record_error(dir, head + R"("validation_share": -1})"), "");  // the prepared validation split
 }
 
 }  // namespace

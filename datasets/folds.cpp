@@ -47,7 +47,7 @@ std::vector<int> assign_folds(const std::vector<std::string>& images, const std:
 }
 
 std::vector<std::size_t> pick_share(const std::vector<std::string>& images, double share, std::uint64_t seed) {
-  if (!(share >= 0 && share < 1)) throw std::invalid_argument(fmt::format("a share of {} (allowed: [0, 1))", share));
+  if (!is_share(share)) throw std::invalid_argument(fmt::format("a share of {} (allowed: [0, 1))", share));
   const std::size_t n = images.size();
   const std::size_t count = share_count(share, n);
   std::map<std::string, std::size_t> position;

@@ -116,7 +116,7 @@ void check_prepare_options(const PrepareOptions& options) {
   if (options.input_size.width <= 0 || options.input_size.height <= 0)
     throw std::invalid_argument("prepare: input_size must be positive");
   if (options.subsets.empty()) throw std::invalid_argument("prepare: no subsets");
-  if (!(options.test_share >= 0 && options.test_share < 1))
+  if (!is_share(options.test_share))
     throw std::invalid_argument(fmt::format("prepare: a test share of {} (allowed: [0, 1))", options.test_share));
 }
 

@@ -112,7 +112,7 @@ Split read_split(const std::string& path) {
     split.validation_share = j.value("validation_share", 0.0);
     for (const auto& [name, share] :
          {std::pair{"test_share", split.test_share}, std::pair{"validation_share", split.validation_share}})
-      if (!(share >= 0 && share < 1))
+      if (!is_share(share))
         throw std::runtime_error(fmt::format("{}: '{}' is {}, not a share from 0 to 1", path, name, share));
     for (const auto& [name, s] : j.at("subsets").items()) {
       SubsetSplit& out = split.subsets[name];

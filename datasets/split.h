@@ -50,6 +50,8 @@ void seeded_shuffle(std::vector<std::string>& items, std::mt19937_64& rng);
 // `names` sorted, then seeded_shuffle'd with a fresh std::mt19937_64(seed): an order that depends only on the
 // set of names and the seed.
 std::vector<std::string> seeded_order(std::vector<std::string> names, std::uint64_t seed);
+// Whether `share` is a share of a set's images as splits take them: in [0, 1) (NaN is not).
+inline bool is_share(double share) { return share >= 0 && share < 1; }
 // How many of n items a share takes: round(share * n), at least one when share > 0 and n > 1, never all of
 // them (none when n <= 1).
 std::size_t share_count(double share, std::size_t n);

@@ -51,7 +51,7 @@ RunRecord read_run_record(const std::string& run_dir) {
       throw std::runtime_error(
           fmt::format("{}: 'fold_split' is '{}', not {}", path, r.fold_split, choice_list<FoldSplit>()));
     r.validation_share = json.value("validation_share", 0.0);
-    if (!(r.validation_share == kPreparedValidation || (r.validation_share >= 0 && r.validation_share < 1)))
+    if (r.validation_share != kPreparedValidation && !is_share(r.validation_share))
       throw std::runtime_error(
           fmt::format("{}: 'validation_share' is {}, not a share from 0 to 1 (or {}: the prepared "
                       "validation split)",

@@ -81,11 +81,12 @@ void run(const ExportArgs& args) {
   options.precision = parse_choice<Precision>(args.precision, "--precision");
   const bool int8 = options.precision == Precision::kInt8;
   if (int8 && args.no_freeze) throw std::invalid_argument("--no-freeze: an int8 archive is always frozen");
-  if (int8) {
-    options.calibration = calibration_for(args.weights, args.calibrate);
-    std::cout << "calibrating on " << options.calibration.source << "\n";
-  }
-  const ArchiveInfo info = export_archive(config, args.weights, args.out, options);
+  if (int8) options.calibration = calibration_for(args.weights, args.calibrate);
+  bool calibration_kept = false;
+  const ArchiveInfo info = export_archive(config, args.weights, args.out, options, &calibration_kept);
+  if (int8)
+    std::cout << fmt::format("int8: calibrated on {} ({})\n", options.calibration.source,
+                             calibration_kept ? "kept in " + options.calibration.cache : "calibrated now");
   std::cout << fmt::format("export: {} ({}{}{}) -> {} ({:.1f} MB): forward(images [N, 3, {}, {}]) returns {}\n",
                            info.model, info.frozen ? "frozen, BatchNorm folded" : "weights as attributes",
                            int8 ? ", int8" : "", info.flip_average ? ", each image averaged with its three flips" : "",

@@ -262,7 +262,7 @@ ArchiveInfo archive_info_of(const std::string& model, const AnchorConfig& anchor
 }
 
 ArchiveInfo export_archive(const Config& config, const std::string& weights, const std::string& out,
-                           const ExportOptions& options) {
+                           const ExportOptions& options, bool* calibration_kept) {
   if (!fs::is_regular_file(weights)) throw std::runtime_error(fmt::format("{}: no such weights file", weights));
   const bool int8 = options.precision == Precision::kInt8;
   if (options.precision != Precision::kFloat32 && !int8)
@@ -278,7 +278,7 @@ ArchiveInfo export_archive(const Config& config, const std::string& weights, con
   // not traced here (int8).
   const bool decode_apart = decode && (int8 || options.flip_average);
   if (int8) {
-    traced = quantise_int8(config.model, net, anchors, calibration_tensors(options.calibration, anchors.input_size));
+    traced = calibrated_int8(config.model, net, anchors, options.calibration, calibration_kept);
     info.int8_key = int8_key(net, options.calibration.images);
     info.calibration = options.calibration.source;
     info.precision = Precision::kInt8;

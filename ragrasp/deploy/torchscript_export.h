@@ -104,8 +104,9 @@ struct ExportOptions {
 };
 
 // `ragrasp export`: builds the config's model, loads `weights` (any kind load_weights takes), traces,
-// freezes and saves it to `out`. Returns what was written.
+// freezes and saves it to `out`. Returns what was written. An int8 archive takes the calibrated graph kept
+// beside the checkpoint when it matches (calibrated_int8), and `calibration_kept` says whether it did.
 ArchiveInfo export_archive(const Config& config, const std::string& weights, const std::string& out,
-                           const ExportOptions& options);
+                           const ExportOptions& options, bool* calibration_kept = nullptr);
 
 }  // namespace ragrasp

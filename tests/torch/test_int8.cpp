@@ -326,6 +326,8 @@ TEST(CliInt8, EvaluateDetectAndExportATrainedRun) {
   const auto exported = test::run_ragrasp("export " + config + " --weights " + run + "/best.ckpt --precision int8 " +
                                           "--decode --out " + dir + "/tiny.int8.pt");
   ASSERT_EQ(exported.code, 0) << exported.output;
+  // The calibration that evaluate kept is the one the archive holds, not made again.
+  EXPECT_NE(exported.output.find("kept in " + run + "/best.int8.pt"), std::string::npos) << exported.output;
   torch::jit::ExtraFilesMap extra{{kArchiveInfoFile, ""}};
   torch::jit::Module archive = torch::jit::load(dir + "/tiny.int8.pt", c10::nullopt, extra);
   const ArchiveInfo info = parse_archive_info(extra[kArchiveInfoFile], "tiny.int8.pt");

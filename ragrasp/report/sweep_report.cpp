@@ -306,7 +306,7 @@ std::string sweep_report_markdown(const std::string& title, const std::vector<Sw
   std::string md = fmt::format("# Sweep report: {}\n\n", title);
   const std::string counted =
       groups.size() == models.size()
-          ? fmt::format("{} models", models.size())
+          ? fmt::format("{} model{}", models.size(), models.size() == 1 ? "" : "s")
           : fmt::format("{} runs of {} model{}", models.size(), groups.size(), groups.size() == 1 ? "" : "s");
   md += fmt::format(
       "{}: {} done, {} failed, {} pending. Accuracy of the most confident grasp of each test image, "

@@ -273,7 +273,7 @@ TEST(SweepReport, ATsvWithWindowsLineEndingsReads) {
   std::ofstream(fs::path(dir) / "models.tsv") << "model\tconfig\tstatus\trun\tseconds\r\n"
                                               << "RAGT-3/3\t\tdone\ta\t100\r\n";
   EXPECT_EQ(error_of(dir), "no error");
-  EXPECT_NE(test::read_file(dir + "/report.md").find("1 models: 1 done, 0 failed, 0 pending."), std::string::npos);
+  EXPECT_NE(test::read_file(dir + "/report.md").find("1 model: 1 done, 0 failed, 0 pending."), std::string::npos);
   fs::remove_all(dir);
 }
 

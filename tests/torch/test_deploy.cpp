@@ -376,31 +376,45 @@ TEST(CliExport, UnfrozenArchiveKeepsTheEagerNames) {
 
 // --decode: the archive returns boxes, and the example program (LibTorch and OpenCV only) finds the same best
 // grasp as ragrasp's own eager model.
-TEST(CliExport, DecodedArchiveAndTheExampleProgram) {
-  const Config config = small_config("rast-9");
-  const std::string weights = random_checkpoint(config, "rast9", 3), out = temp("rast9.pt");
-  const auto run =
-      run_ragrasp("export " + small_config_file("rast-9") + " --weights " + weights + " --out " + out + " --decode");
+// The example program against the predictor: at a square input (the image padded at the bottom) and at the
+// camera's 4:3 shape (the main job's 256 x 192, no padding), whose ragrasp.json gives [width, height].
+class ExampleProgram : public ::testing::TestWithParam<ImageSize> {};
+
+INSTANTIATE_TEST_SUITE_P(CliExport, ExampleProgram, ::testing::Values(ImageSize{160, 160}, ImageSize{256, 192}),
+                         [](const auto& info) { return to_string(info.param); });
+
+TEST_P(ExampleProgram, ReadsTheDecodedArchiveAndFindsThePredictorsGrasp) {
+  const ImageSize input = GetParam();
+  Config config = small_config("rast-9");
+  config.model.input_size = input;
+  const std::string tag = "rast9_" + to_string(input);
+  const std::string config_file = temp(tag + ".yaml");
+  std::ofstream(config_file) << "base: " << fs::absolute(kConfigs + "/rast-9.yaml").string()
+                             << "\nmodel:\n  input_size: [" << input.width << ", " << input.height
+                             << "]\n  init: pytorch\n";
+  const std::string weights = random_checkpoint(config, tag, 3), out = temp(tag + ".pt");
+  const auto run = run_ragrasp("export " + config_file + " --weights " + weights + " --out " + out + " --decode");
   ASSERT_EQ(run.code, 0) << run.output;
   ArchiveInfo info;
   torch::jit::Module loaded = load_archive(out, &info);
   EXPECT_TRUE(info.decoded);
+  EXPECT_EQ(info.input_size, input);
   models::GraspNet net = build_model(config.model);
   load_checkpoint(weights, net, nullptr, "RAST-9");
   const AnchorConfig anchors = anchor_config_of(config.model);
-  const auto x = torch::rand({2, 3, 160, 160});
+  const auto x = torch::rand({2, 3, input.height, input.width});
   torch::Tensor boxes;
   {
     torch::NoGradGuard no_grad;
     boxes = loaded.forward({x}).toTensor();
   }
-  ASSERT_EQ(boxes.sizes(), (std::vector<int64_t>{2, 10 * 10 * 9, 6}));
+  ASSERT_EQ(boxes.sizes(), (std::vector<int64_t>{2, (input.width / 16) * (input.height / 16) * 9, 6}));
   EXPECT_LT(max_relative_difference(boxes, decode(eager_raw(net, x), anchors)), kTolerance);
 
   // A 640x480 image, letterboxed by the example as by ragrasp.
   cv::Mat example = cv::imread(kData + "/example_sss_000009r_416.png"), big;
   cv::resize(example, big, cv::Size(640, 640), 0, 0, cv::INTER_CUBIC);
-  const std::string image = temp("wide.png"), drawn = temp("best.png");
+  const std::string image = temp(tag + "_wide.png"), drawn = temp(tag + "_best.png");
   cv::imwrite(image, big(cv::Rect(0, 0, 640, 480)));
   const std::string command =
       std::string("'") + RAGRASP_BEST_GRASP_BINARY + "' " + out + " " + image + " " + drawn + " 2>&1";
@@ -436,7 +450,7 @@ TEST(CliExport, DecodedArchiveAndTheExampleProgram) {
   const cv::Mat picture = cv::imread(drawn);
   EXPECT_EQ(picture.cols, 640);
   EXPECT_EQ(picture.rows, 480);
-  for (const auto& f : {out, weights, image, drawn}) fs::remove(f);
+  for (const auto& f : {out, weights, image, drawn, config_file}) fs::remove(f);
 }
 
 TEST(CliExport, ErrorsNameTheFileAndTheProblem) {

@@ -1,9 +1,15 @@
 # The main job's recipe of 2026-12-12 to 2026-12-14 (configs/quick/ragt-3-3.yaml then), kept so that the
 # variations of those days still run as they did.
 base: ../../../configs/ragt-3-3.yaml
+# Set here as the paper configs' defaults were until 2026-12-19 (commit 6e0f016), so that these recipes run
+# as they ran: one view of each image an epoch, beta2 0.99, LibTorch's initialisation. Two changes of that
+# commit are not options (no dropout between the transformer FFN's linear layers; PCA lighting's one standard
+# deviation), so a rerun is a close draw of the recipe, not the recorded run to the digit.
 model:
   input_size: 128   # a 4x4 grid at stride 32
+  init: pytorch
 train:
+  epoch_views: one
   batch_size: 8
   epochs: 25
   lambda_pos: 2
@@ -11,6 +17,7 @@ train:
   lambda_reg: 0.2
   optimizer:
     lr: 3.0e-4
+    beta2: 0.99
     clip_grad_norm: 10
   schedule:
     decay: cosine

@@ -42,7 +42,7 @@ struct EncoderLayerOptions {
   EncoderLayerOptions(int64_t dim, int64_t ffn_dim) : dim_(dim), ffn_dim_(ffn_dim) {}
   TORCH_ARG(int64_t, dim);
   TORCH_ARG(int64_t, ffn_dim);
-  TORCH_ARG(int64_t, heads) = 4;
+  TORCH_ARG(int64_t, heads) = kAttentionHeads;
   TORCH_ARG(double, dropout) = kAuthorsDropout;
 };
 
@@ -77,7 +77,7 @@ struct GlobalTransformerOptions {
   TORCH_ARG(int64_t, dim);
   TORCH_ARG(int64_t, ffn_dim);
   TORCH_ARG(int64_t, tokens);  // H*W at the configured input size: the size of the stored position code
-  TORCH_ARG(int64_t, heads) = 4;
+  TORCH_ARG(int64_t, heads) = kAttentionHeads;
   TORCH_ARG(int64_t, layers) = 4;
   TORCH_ARG(double, dropout) = kAuthorsDropout;
 };

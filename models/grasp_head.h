@@ -12,8 +12,6 @@ class GraspHeadImpl : public torch::nn::Module {
  public:
   // `taps`, when given, records the head's named points (models/feature_taps.h).
   virtual torch::Tensor forward(const BackboneFeatures& features, FeatureTaps* taps) = 0;
-  // The grid stride in input pixels: 32 for RAGT, 16 for RARA and RAST.
-  virtual int64_t stride() const = 0;
 };
 
 }  // namespace ragrasp::models

@@ -13,7 +13,6 @@ class GraspNetImpl : public torch::nn::Module {
   GraspNetImpl(MobileViTBackbone backbone, std::shared_ptr<GraspHeadImpl> head);
   // `taps`, when given, records the named points of models/feature_taps.h; the output is the same.
   torch::Tensor forward(const torch::Tensor& images, FeatureTaps* taps = nullptr);
-  int64_t stride() const { return head_->stride(); }
 
   MobileViTBackbone backbone() const { return backbone_; }
   GraspHeadImpl& head() const { return *head_; }

@@ -15,7 +15,7 @@ struct MobileViTBlockOptions {
   TORCH_ARG(int64_t, dim);
   TORCH_ARG(int64_t, ffn_dim);
   TORCH_ARG(int64_t, layers);
-  TORCH_ARG(int64_t, heads) = 4;
+  TORCH_ARG(int64_t, heads) = kAttentionHeads;
   TORCH_ARG(int64_t, patch) = 2;
   TORCH_ARG(double, dropout) = kAuthorsDropout;
 };

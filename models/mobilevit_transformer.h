@@ -26,7 +26,7 @@ struct MobileViTTransformerOptions {
   MobileViTTransformerOptions(int64_t dim, int64_t ffn_dim) : dim_(dim), ffn_dim_(ffn_dim) {}
   TORCH_ARG(int64_t, dim);
   TORCH_ARG(int64_t, ffn_dim);
-  TORCH_ARG(int64_t, heads) = 4;
+  TORCH_ARG(int64_t, heads) = kAttentionHeads;
   TORCH_ARG(double, dropout) = kAuthorsDropout;  // after attention and after the feed-forward block
   TORCH_ARG(double, ffn_dropout) = 0.0;          // between the feed-forward block's two linear layers
 };

@@ -31,7 +31,6 @@ class RagtHeadImpl : public GraspHeadImpl {
  public:
   explicit RagtHeadImpl(const RagtHeadOptions& options);
   torch::Tensor forward(const BackboneFeatures& features, FeatureTaps* taps) override;
-  int64_t stride() const override { return 32; }
 
   RagtHeadOptions options;
 

@@ -24,7 +24,6 @@ class RastHeadImpl : public GraspHeadImpl {
  public:
   explicit RastHeadImpl(const RastHeadOptions& options);
   torch::Tensor forward(const BackboneFeatures& features, FeatureTaps* taps) override;
-  int64_t stride() const override { return 16; }
 
  private:
   ConvSet convset{nullptr};

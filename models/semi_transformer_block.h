@@ -15,7 +15,7 @@ struct SemiTransformerBlockOptions {
   TORCH_ARG(int64_t, channels);
   TORCH_ARG(int64_t, ffn_dim);
   TORCH_ARG(int64_t, tokens);  // at the half-resolution grid
-  TORCH_ARG(int64_t, heads) = 4;
+  TORCH_ARG(int64_t, heads) = kAttentionHeads;
   TORCH_ARG(int64_t, layers) = 4;
   TORCH_ARG(double, dropout) = kAuthorsDropout;
 };

@@ -252,8 +252,11 @@ Config config_of(const YAML::Node& root, const std::string& origin) {
     top.fail("train.progressive.input_size",
              fmt::format("is {} px: the first epochs' size must have the shape of model.input_size ({} px)",
                          input_size_name(small), input_size_name(full)));
-  if (m.head.count("width") && m.head.at("width") % 4 != 0)
-    top.fail("model.head.width", "must be a multiple of the 4 attention heads");
+  if (m.head.count("width") && m.head.at("width") % kAttentionHeads != 0)
+    top.fail("model.head.width", fmt::format("must be a multiple of the {} attention heads", kAttentionHeads));
+  // A 'same' convolution keeps the map's size only with an odd kernel; RARA's SPPF adds its input back.
+  if (m.head.count("sppf_fuse_kernel") && m.head.at("sppf_fuse_kernel") % 2 == 0)
+    top.fail("model.head.sppf_fuse_kernel", "must be odd, so that the fused map keeps its size");
   if (!m.pretrained.empty() && !fs::is_regular_file(m.pretrained))
     top.fail("model.pretrained", fmt::format("names a file that does not exist: {}", m.pretrained));
   return config;

@@ -202,6 +202,8 @@ std::vector<std::string> config_keys();
 const std::map<std::string, int>& head_defaults(Architecture a);
 // The output stride: 32 for RAGT, 16 for RARA and RAST.
 int stride_of(Architecture a);
+// The attention heads of every transformer of the models (MobileViT's, and the heads' token attention).
+inline constexpr int kAttentionHeads = 4;
 // Grid cells across and down at the model's input size: input / stride.
 ImageSize grid_size(const ModelConfig& model);
 

@@ -13,33 +13,43 @@ namespace ragrasp {
 
 namespace {
 
+// The width `key` of model.head; a config read from a file has every key of its architecture.
+int64_t head_width(const ModelConfig& m, const std::string& key) {
+  const auto it = m.head.find(key);
+  if (it == m.head.end())
+    throw std::invalid_argument(
+        fmt::format("model {}: no model.head.{} (a {} head needs it)", m.name, key, name_of(m.architecture)));
+  return it->second;
+}
+
 std::shared_ptr<models::GraspHeadImpl> build_head(const ModelConfig& m) {
-  const auto& w = m.head;
-  const int64_t tokens32 = static_cast<int64_t>(m.input_size.width / 32) * (m.input_size.height / 32);
+  const auto w = [&](const std::string& key) { return head_width(m, key); };
+  // The heads' transformers run on the stride-32 grid, also RAST's (whose output is at stride 16).
+  const int64_t tokens = static_cast<int64_t>(m.input_size.width / 32) * (m.input_size.height / 32);
   switch (m.architecture) {
     case Architecture::kRagt3:
     case Architecture::kRagt2: {
-      auto o = models::RagtHeadOptions(m.anchors, tokens32)
+      auto o = models::RagtHeadOptions(m.anchors, tokens)
                    .s8_path(m.architecture == Architecture::kRagt3)
-                   .downsample2_hidden(w.at("downsample2_hidden"))
-                   .downsample2_out(w.at("downsample2_out"))
-                   .width(w.at("width"))
-                   .ffn_dim(w.at("ffn_dim"))
+                   .downsample2_hidden(w("downsample2_hidden"))
+                   .downsample2_out(w("downsample2_out"))
+                   .width(w("width"))
+                   .ffn_dim(w("ffn_dim"))
                    .dropout(m.dropout);
       if (m.architecture == Architecture::kRagt3)
-        o.downsample1_hidden(w.at("downsample1_hidden"))
-            .downsample1_out(w.at("downsample1_out"))
-            .convset1_out(w.at("convset1_out"));
+        o.downsample1_hidden(w("downsample1_hidden"))
+            .downsample1_out(w("downsample1_out"))
+            .convset1_out(w("convset1_out"));
       return std::make_shared<models::RagtHeadImpl>(o);
     }
     case Architecture::kRast:
       return std::make_shared<models::RastHeadImpl>(
-          models::RastHeadOptions(m.anchors, tokens32).ffn_dim(w.at("ffn_dim")).dropout(m.dropout));
+          models::RastHeadOptions(m.anchors, tokens).ffn_dim(w("ffn_dim")).dropout(m.dropout));
     case Architecture::kRara:
       return std::make_shared<models::RaraHeadImpl>(models::RaraHeadOptions(m.anchors)
-                                                        .attention_hidden(w.at("attention_hidden"))
-                                                        .sppf_pooled(w.at("sppf_pooled"))
-                                                        .sppf_fuse_kernel(w.at("sppf_fuse_kernel")));
+                                                        .attention_hidden(w("attention_hidden"))
+                                                        .sppf_pooled(w("sppf_pooled"))
+                                                        .sppf_fuse_kernel(w("sppf_fuse_kernel")));
   }
   throw std::logic_error("unknown architecture");
 }
@@ -58,15 +68,20 @@ void copy_weights(models::GraspNet& from, models::GraspNet& to) {
   for (const auto& b : from->named_buffers()) source.insert(b.key(), b.value());
   auto target = to->named_parameters();
   for (const auto& b : to->named_buffers()) target.insert(b.key(), b.value());
-  if (source.size() != target.size())
-    throw std::runtime_error(fmt::format("copy_weights: {} tensors into a model of {}", source.size(), target.size()));
-  for (auto& t : target) {
-    const torch::Tensor* s = source.find(t.key());
-    if (s == nullptr || !s->sizes().equals(t.value().sizes()))
-      throw std::runtime_error(
-          fmt::format("copy_weights: no tensor '{}' of shape {} in the source", t.key(), c10::str(t.value().sizes())));
-    t.value().copy_(*s);
+  // Names first, then shapes: a model of another layout is named by a tensor it lacks.
+  for (const auto& t : target)
+    if (source.find(t.key()) == nullptr)
+      throw std::runtime_error(fmt::format("copy_weights: the source has no tensor '{}'", t.key()));
+  for (const auto& s : source)
+    if (target.find(s.key()) == nullptr)
+      throw std::runtime_error(fmt::format("copy_weights: the target has no tensor '{}'", s.key()));
+  for (const auto& t : target) {
+    const torch::Tensor& s = *source.find(t.key());
+    if (!s.sizes().equals(t.value().sizes()))
+      throw std::runtime_error(fmt::format("copy_weights: '{}' is {} in the source, {} in the target", t.key(),
+                                           c10::str(s.sizes()), c10::str(t.value().sizes())));
   }
+  for (auto& t : target) t.value().copy_(*source.find(t.key()));
 }
 
 models::GraspNet clone_model(const ModelConfig& model, models::GraspNet& net) {

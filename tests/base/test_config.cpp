@@ -95,6 +95,14 @@ TEST_F(ConfigFiles, WrongTypeAndImpossibleValues) {
                 .find("key 'model.head.ffn_dim' is not a known key"),
             std::string::npos);
   EXPECT_NE(error_of("n.yaml", "train:\n  epochs: 3\n").find("model.name"), std::string::npos);
+  // RARA's SPPF adds its input to the fused map, which an even kernel would make a pixel smaller.
+  EXPECT_NE(error_of("f.yaml", "model:\n  name: X\n  architecture: rara\n  head:\n    sppf_fuse_kernel: 4\n")
+                .find("f.yaml: key 'model.head.sppf_fuse_kernel' must be odd"),
+            std::string::npos)
+      << error_of("f.yaml", "model:\n  name: X\n  architecture: rara\n  head:\n    sppf_fuse_kernel: 4\n");
+  EXPECT_NE(error_of("w.yaml", "model:\n  name: X\n  head:\n    width: 250\n")
+                .find("w.yaml: key 'model.head.width' must be a multiple of the 4 attention heads"),
+            std::string::npos);
 }
 
 TEST_F(ConfigFiles, LabelWeightsAreOffByDefaultAndChecked) {

@@ -169,6 +169,37 @@ TEST(ModelZoo, EachArchitectureTakesANonSquareInput) {
   }
 }
 
+TEST(ModelZoo, CopyingWeightsNamesTheTensorThatDiffersAndAMissingHeadWidth) {
+  auto three = load_config(kConfigs + "/ragt-3-3.yaml").model, nine = load_config(kConfigs + "/ragt-3-9.yaml").model,
+       two = load_config(kConfigs + "/ragt-2-3.yaml").model;
+  three.input_size = nine.input_size = two.input_size = square_input(64);
+  models::GraspNet a = build_model(three), b = build_model(nine), c = build_model(two);
+  const auto error_of = [](models::GraspNet& from, models::GraspNet& to) -> std::string {
+    try {
+      copy_weights(from, to);
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  // The detector's last layer has 6 channels an anchor: 18 for three anchors, 54 for nine.
+  const std::string shapes = error_of(a, b);
+  EXPECT_NE(shapes.find("is [18, "), std::string::npos) << shapes;
+  EXPECT_NE(shapes.find("in the source, [54, "), std::string::npos) << shapes;
+  // RAGT-2 has no stride-8 path: a tensor of RAGT-3's head is missing from it.
+  const std::string missing = error_of(a, c);
+  EXPECT_NE(missing.find("copy_weights: the target has no tensor 'head."), std::string::npos) << missing;
+  EXPECT_EQ(error_of(a, a), "");
+  ModelConfig bare = three;
+  bare.head.erase("ffn_dim");
+  try {
+    build_model(bare);
+    ADD_FAILURE() << "a head without its ffn_dim was built";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no model.head.ffn_dim"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ModelZoo, BatchesAreIndependentInEvalMode) {
   torch::NoGradGuard no_grad;
   auto config = load_config(kConfigs + "/rast-3.yaml").model;

@@ -194,6 +194,18 @@ void run_multi_object_mode(const EvaluateArgs& args) {
     write_file_atomically(args.markdown, fmt::format("# Multi-object evaluation: {}\n\n{}{}", source, notes, table));
 }
 
+// Refuses the flags among `names` that were given: they belong to another of evaluate's modes, which `mode`
+// (e.g. "--checkpoint") is not, and would otherwise be dropped without a word.
+void refuse_other_modes_flags(const CLI::App& cmd, std::initializer_list<const char*> names, const std::string& mode,
+                              const std::string& why) {
+  std::vector<std::string> given;
+  for (const char* name : names)
+    if (cmd.count(name) > 0) given.push_back(name);
+  if (given.empty()) return;
+  throw CLI::ValidationError(
+      fmt::format("{} {} not for {}: {}", fmt::join(given, ", "), given.size() == 1 ? "is" : "are", mode, why));
+}
+
 }  // namespace
 
 void add_evaluate_command(CLI::App& app) {
@@ -227,7 +239,7 @@ void add_evaluate_command(CLI::App& app) {
   cmd->add_option("--json", args->json, "Write the sweeps as JSON")->required();
   cmd->add_option("--markdown", args->markdown, "Write the sweep tables as Markdown");
   args->flags.add_to(cmd);
-  cmd->callback([args] {
+  cmd->callback([args, cmd] {
     check_output_files({{"--json", args->json}, {"--markdown", args->markdown}},
                        {{"--predictions", args->predictions},
                         {"--labels", args->labels},
@@ -236,15 +248,18 @@ void add_evaluate_command(CLI::App& app) {
                         {"--multi-object", args->multi_object}});
     if (!args->multi_object.empty()) {
       if (args->checkpoint.empty()) throw CLI::ValidationError("--multi-object needs --checkpoint");
-      if (!args->predictions.empty() || !args->data.empty() || args->flags.flip_average || args->raw_weights)
-        throw CLI::ValidationError(
-            "--multi-object reads its own scenes and scores the top grasps after NMS: give none of --predictions, "
-            "--data, --flip-average, --no-flip-average, --raw-weights");
+      refuse_other_modes_flags(*cmd,
+                               {"--predictions", "--labels", "--input-size", "--duplicates", "--data", "--images",
+                                "--flip-average", "--no-flip-average", "--raw-weights"},
+                               "--multi-object", "it reads its own scenes and scores the top grasps after NMS");
       run_multi_object_mode(*args);
       return;
     }
     if (!args->checkpoint.empty()) {
       if (!args->predictions.empty()) throw CLI::ValidationError("give --predictions or --checkpoint, not both");
+      refuse_other_modes_flags(*cmd, {"--labels", "--input-size", "--duplicates", "--nms-iou", "--nms-angle"},
+                               "--checkpoint",
+                               "it scores the most confident box of each image against the image's own labels");
       EvalOptions options;
       options.inference = args->flags.options(args->checkpoint);
       options.flip_average = args->flags.flip_average;
@@ -276,9 +291,11 @@ void add_evaluate_command(CLI::App& app) {
     }
     if (args->predictions.empty() || args->labels.empty())
       throw CLI::ValidationError("give --predictions and --labels");
-    if (args->flags.flip_average || args->raw_weights)
-      throw CLI::ValidationError(
-          "--flip-average, --no-flip-average and --raw-weights run a model: they need --checkpoint");
+    refuse_other_modes_flags(
+        *cmd,
+        {"--data", "--images", "--nms-iou", "--nms-angle", "--flip-average", "--no-flip-average", "--raw-weights",
+         "--device", "--threads", "--path", "--precision", "--calibrate", "--channels-last"},
+        "--predictions", "it scores stored boxes and runs no model (these need --checkpoint)");
     report_predictions(run_predictions_mode(*args), *args);
   });
 }

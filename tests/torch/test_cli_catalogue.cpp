@@ -498,6 +498,27 @@ std::vector<BadInput> catalogue() {
        {"--split requires --folds"},
        "",
        [](D d, const CliRun&) { EXPECT_FALSE(fs::exists(d + "/runs")); }});
+  // A flag of another of evaluate's modes is refused by name, not dropped: --labels with --checkpoint scored the
+  // run's own test images, not those labels.
+  row({"flags",
+       "EvaluateACheckpointAgainstOtherLabels",
+       [](W w, D d) {
+         return Invocation{"evaluate --checkpoint " + w.weights + " --labels " + w.labels + " --json " + d + "/e.json",
+                           {}};
+       },
+       kBadFlag,
+       {"--labels is not for --checkpoint"},
+       "",
+       [](D d, const CliRun&) { EXPECT_FALSE(fs::exists(d + "/e.json")); }});
+  row({"flags",
+       "EvaluatePredictionsWithAModelsFlags",
+       [](W w, D d) {
+         return Invocation{evaluate(w.predictions, w.labels, d + "/e.json") + " --precision int8 --nms-iou 0.3", {}};
+       },
+       kBadFlag,
+       {"--nms-iou, --precision are not for --predictions"},
+       "",
+       [](D d, const CliRun&) { EXPECT_FALSE(fs::exists(d + "/e.json")); }});
   row({"flags",
        "EmptyOutputFolder",
        [](W w, D) {

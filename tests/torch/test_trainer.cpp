@@ -198,9 +198,8 @@ TEST(Trainer, ResumedRunEqualsUninterruptedOneAndTheRunFolderIsComplete) {
   const test::CliRun refused =
       test::run_ragrasp("evaluate --predictions x.txt --labels . --flip-average --json '" + json + "'");
   EXPECT_NE(refused.code, 0);
-  EXPECT_NE(
-      refused.output.find("--flip-average, --no-flip-average and --raw-weights run a model: they need --checkpoint"),
-      std::string::npos)
+  EXPECT_NE(refused.output.find("--flip-average is not for --predictions: it scores stored boxes and runs no model"),
+            std::string::npos)
       << refused.output;
 }
 

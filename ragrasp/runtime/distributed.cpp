@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <map>
 #include <string_view>
@@ -38,44 +39,70 @@ std::string env_text(const char* name, const std::string& fallback) {
   return text != nullptr && *text != '\0' ? std::string(text) : fallback;
 }
 
-// SLURM_NTASKS_PER_NODE may read "2(x3)" or "2(x3),1" on uneven allocations; its first count is this node's share.
-std::optional<int> slurm_tasks_per_node() {
-  const char* text = std::getenv("SLURM_NTASKS_PER_NODE");
-  if (text == nullptr || *text == '\0') return std::nullopt;
-  const std::string_view all(text);
-  int value = 0;
-  if (!parse_integer(all.substr(0, all.find_first_of("(,")), value) || value < 1)
+// The tasks on node `node` (SLURM_NODEID) of a SLURM count list, as in "2", "2(x3)" or "2(x3),1": counts in the
+// order of the nodes, "(xM)" repeating one over M nodes. SLURM sets SLURM_TASKS_PER_NODE in every job step;
+// SLURM_NTASKS_PER_NODE only with --ntasks-per-node.
+std::optional<int> slurm_tasks_on_node(int node) {
+  for (const char* name : {"SLURM_NTASKS_PER_NODE", "SLURM_TASKS_PER_NODE"}) {
+    const char* text = std::getenv(name);
+    if (text == nullptr || *text == '\0') continue;
+    const auto bad = [&] {
+      return std::invalid_argument(
+          fmt::format("{}={}: expected positive counts of tasks a node, as in 2, 2(x3) or 2(x3),1", name, text));
+    };
+    int first = 0;  // the node the entry begins at
+    for (std::string_view rest(text); !rest.empty();) {
+      const std::string_view entry = rest.substr(0, rest.find(','));
+      rest.remove_prefix(std::min(rest.size(), entry.size() + 1));
+      const std::size_t open = entry.find('(');
+      int count = 0, nodes = 1;
+      if (!parse_integer(entry.substr(0, open), count) || count < 1) throw bad();
+      if (open != std::string_view::npos) {
+        const std::string_view repeat = entry.substr(open);
+        if (repeat.size() < 4 || repeat.substr(0, 2) != "(x" || repeat.back() != ')' ||
+            !parse_integer(repeat.substr(2, repeat.size() - 3), nodes) || nodes < 1)
+          throw bad();
+      }
+      if (node < first + nodes) return count;
+      first += nodes;
+    }
     throw std::invalid_argument(
-        fmt::format("SLURM_NTASKS_PER_NODE={}: expected a positive count of tasks, as in 2 or 2(x3)", text));
-  return value;
+        fmt::format("{}={} lists {} nodes, and this is node {} (SLURM_NODEID)", name, text, first, node));
+  }
+  return std::nullopt;
 }
 
 }  // namespace
 
 std::optional<RankPlace> rank_place_from_environment() {
   RankPlace p;
+  bool slurm = false;
   constexpr int kMaxWorld = 1 << 16;
   if (const auto world = env_int("WORLD_SIZE", 1, kMaxWorld)) {
     p.world_size = *world;
     const auto rank = env_int("RANK", 0, p.world_size - 1);
     if (!rank) throw std::invalid_argument("WORLD_SIZE is set but RANK is not (a launcher sets both)");
     p.rank = *rank;
-    p.local_rank = env_int("LOCAL_RANK", 0, p.world_size - 1).value_or(p.rank);
-    p.local_world_size = env_int("LOCAL_WORLD_SIZE", 1, p.world_size).value_or(p.world_size);
+    // Without them the rank is the only one on its machine, as launchers that start one process a machine (or
+    // a pod) leave them unset; torchrun and ragrasp's own launcher set both.
+    p.local_rank = env_int("LOCAL_RANK", 0, p.world_size - 1).value_or(0);
+    p.local_world_size = env_int("LOCAL_WORLD_SIZE", 1, p.world_size).value_or(1);
   } else if (const auto tasks = env_int("SLURM_NTASKS", 1, kMaxWorld)) {
     p.world_size = *tasks;
     const auto rank = env_int("SLURM_PROCID", 0, p.world_size - 1);
     if (!rank) throw std::invalid_argument("SLURM_NTASKS is set but SLURM_PROCID is not (run under srun)");
     p.rank = *rank;
     p.local_rank = env_int("SLURM_LOCALID", 0, p.world_size - 1).value_or(0);
-    p.local_world_size = slurm_tasks_per_node().value_or(1);
+    p.local_world_size = slurm_tasks_on_node(env_int("SLURM_NODEID", 0, kMaxWorld - 1).value_or(0)).value_or(1);
+    slurm = true;
   } else {
     return std::nullopt;
   }
   if (p.world_size == 1) return std::nullopt;
   if (p.local_rank >= p.local_world_size)
     throw std::invalid_argument(
-        fmt::format("LOCAL_RANK {} is not below LOCAL_WORLD_SIZE {}", p.local_rank, p.local_world_size));
+        fmt::format("{} {} is not below {} {}", slurm ? "SLURM_LOCALID" : "LOCAL_RANK", p.local_rank,
+                    slurm ? "this node's tasks in SLURM_(N)TASKS_PER_NODE" : "LOCAL_WORLD_SIZE", p.local_world_size));
   p.master_addr = env_text("MASTER_ADDR", p.master_addr);
   p.master_port = env_int("MASTER_PORT", 1, 65535).value_or(kDefaultMasterPort);
   return p;

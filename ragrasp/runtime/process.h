@@ -9,7 +9,8 @@ namespace ragrasp {
 // (docs/speed.md). A service is the exception: it idles between requests and runs torch from its batching
 // thread, and the spinning workers of the thread that built the model would hold a core while it waits.
 // When the variable is unset this sets it to `policy` (ACTIVE or PASSIVE) and re-executes the program; it
-// returns only when a policy is in place (or the user chose one).
+// returns when a policy is in place (or the user chose one), or when re-executing failed, and then the program
+// carries on with libgomp's default policy.
 void ensure_openmp_policy(char** argv, const char* policy);
 
 // glibc's malloc hands large freed blocks back to the kernel (munmap, heap trimming), so every forward pass

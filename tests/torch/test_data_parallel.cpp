@@ -34,8 +34,9 @@ namespace fs = std::filesystem;
 class ScopedEnv {
  public:
   explicit ScopedEnv(std::map<std::string, std::string> values) {
-    for (const char* name : {"WORLD_SIZE", "RANK", "LOCAL_RANK", "LOCAL_WORLD_SIZE", "MASTER_ADDR", "MASTER_PORT",
-                             "SLURM_NTASKS", "SLURM_PROCID", "SLURM_LOCALID", "SLURM_NTASKS_PER_NODE"}) {
+    for (const char* name :
+         {"WORLD_SIZE", "RANK", "LOCAL_RANK", "LOCAL_WORLD_SIZE", "MASTER_ADDR", "MASTER_PORT", "SLURM_NTASKS",
+          "SLURM_PROCID", "SLURM_LOCALID", "SLURM_NTASKS_PER_NODE", "SLURM_TASKS_PER_NODE", "SLURM_NODEID"}) {
       if (const char* v = std::getenv(name)) saved_[name] = v;
       unsetenv(name);
     }
@@ -85,6 +86,31 @@ TEST(DistributedPlace, ReadsTorchrunsAndSlurmsVariables) {
     EXPECT_EQ(p.master_port, kDefaultMasterPort);
   }
   {
+    // srun -n 2 on one node sets no SLURM_NTASKS_PER_NODE; SLURM_TASKS_PER_NODE gives each node's share.
+    ScopedEnv env(
+        {{"SLURM_NTASKS", "2"}, {"SLURM_PROCID", "1"}, {"SLURM_LOCALID", "1"}, {"SLURM_TASKS_PER_NODE", "2"}});
+    const RankPlace p = *rank_place_from_environment();
+    EXPECT_EQ(p.local_rank, 1);
+    EXPECT_EQ(p.local_world_size, 2);
+  }
+  {
+    // An uneven allocation: the third node of "2(x2),1" holds one task.
+    ScopedEnv env({{"SLURM_NTASKS", "5"},
+                   {"SLURM_PROCID", "4"},
+                   {"SLURM_LOCALID", "0"},
+                   {"SLURM_NODEID", "2"},
+                   {"SLURM_TASKS_PER_NODE", "2(x2),1"}});
+    EXPECT_EQ(rank_place_from_environment()->local_world_size, 1);
+  }
+  {
+    // A launcher of one process a machine (or pod) sets no LOCAL_RANK or LOCAL_WORLD_SIZE: the rank is its
+    // machine's only one, so that the ranks do not take each other for neighbours.
+    ScopedEnv env({{"WORLD_SIZE", "2"}, {"RANK", "1"}, {"MASTER_ADDR", "node0"}});
+    const RankPlace p = *rank_place_from_environment();
+    EXPECT_EQ(p.local_rank, 0);
+    EXPECT_EQ(p.local_world_size, 1);
+  }
+  {
     ScopedEnv env({{"WORLD_SIZE", "1"}, {"RANK", "0"}});
     EXPECT_FALSE(rank_place_from_environment().has_value());  // a world of one is no job
   }
@@ -94,7 +120,13 @@ TEST(DistributedPlace, ReadsTorchrunsAndSlurmsVariables) {
       {{{"WORLD_SIZE", "2"}}, "RANK is not"},
       {{{"SLURM_NTASKS", "2"}, {"SLURM_PROCID", "0"}, {"SLURM_NTASKS_PER_NODE", "two"}}, "SLURM_NTASKS_PER_NODE=two"},
       {{{"SLURM_NTASKS", "2"}, {"SLURM_PROCID", "0"}, {"SLURM_NTASKS_PER_NODE", "0(x2)"}},
-       "SLURM_NTASKS_PER_NODE=0(x2)"}};
+       "SLURM_NTASKS_PER_NODE=0(x2)"},
+      {{{"SLURM_NTASKS", "2"}, {"SLURM_PROCID", "0"}, {"SLURM_TASKS_PER_NODE", "2(x2"}}, "SLURM_TASKS_PER_NODE=2(x2"},
+      {{{"SLURM_NTASKS", "4"}, {"SLURM_PROCID", "3"}, {"SLURM_NODEID", "2"}, {"SLURM_TASKS_PER_NODE", "2(x2)"}},
+       "lists 2 nodes, and this is node 2"},
+      {{{"SLURM_NTASKS", "2"}, {"SLURM_PROCID", "1"}, {"SLURM_LOCALID", "1"}, {"SLURM_TASKS_PER_NODE", "1(x2)"}},
+       "SLURM_LOCALID 1 is not below"},
+      {{{"WORLD_SIZE", "2"}, {"RANK", "1"}, {"LOCAL_RANK", "1"}}, "LOCAL_RANK 1 is not below LOCAL_WORLD_SIZE 1"}};
   for (const auto& [values, named] : bad) {
     ScopedEnv env(values);
     try {

@@ -248,20 +248,21 @@ BenchReport run_benchmark(const Config& config, const std::string& weights, cons
     const BenchPath parsed = parse_bench_path(name);
     const bool plain = parsed.path == "eager-default";
     options.path = plain ? InferencePath::kEager : parse_choice<InferencePath>(parsed.path, "inference path");
-    if (parsed.precision) {
-      options.precision = *parsed.precision;
-      std::string why;
-      try {
-        const PrecisionChoice choice = precision_for(options.precision, device);
-        if (choice.precision != options.precision) why = choice.fallback;
-      } catch (const std::invalid_argument& e) {
-        why = e.what();
-      }
-      if (options.precision == Precision::kInt8 && why.empty()) select_int8_engine(&why);
-      if (!why.empty()) {
-        log << fmt::format("  {}: not measured: {}\n", name, why);
-        continue;
-      }
+    if (parsed.precision) options.precision = *parsed.precision;
+    // Whether this path runs here in its precision (its own, or --precision's): else a line says why not.
+    std::string why;
+    try {
+      const PrecisionChoice choice = precision_for(options.precision, device);
+      if (choice.precision != options.precision) why = choice.fallback;
+    } catch (const std::invalid_argument& e) {
+      why = e.what();
+    }
+    if (options.precision == Precision::kInt8 && why.empty() && options.path != InferencePath::kTorchScript)
+      why = fmt::format("int8 runs on the {} path only", name_of(InferencePath::kTorchScript));
+    if (options.precision == Precision::kInt8 && why.empty()) select_int8_engine(&why);
+    if (!why.empty()) {
+      log << fmt::format("  {}: not measured: {}\n", name, why);
+      continue;
     }
     if (options.precision == Precision::kInt8 && options.calibration.images.empty()) {
       if (!calibration_data) calibration_data = std::make_unique<BenchData>(config, o, log);

@@ -24,7 +24,8 @@ struct BenchOptions {
   // "eager", "eager-optimized", "torchscript", and "eager-default": the eager model at LibTorch's own thread
   // count (what a program that sets none gets; 1 with Debian's LibTorch on a 2-core machine). "PATH:PRECISION"
   // runs that path in another precision than `inference.precision` ("torchscript:int8"); a precision the device
-  // cannot run (bf16 on a CPU without bf16 instructions, int8 on a GPU) is left out with a line saying why.
+  // cannot run (bf16 on a CPU without bf16 instructions, int8 on a GPU or off the torchscript path), its own or
+  // `inference.precision`, is left out with a line saying why.
   std::vector<std::string> paths = {"eager-default",    "eager",           "eager-optimized", "torchscript",
                                     "torchscript:bf16", "torchscript:int8"};
   // Device, precision, channels-last (the path is each of `paths`). int8 calibrates on `inference.calibration`,

@@ -489,6 +489,22 @@ TEST(CliExport, ErrorsNameTheFileAndTheProblem) {
   for (const auto& f : {other, weights}) fs::remove(f);
 }
 
+// --precision int8 applies to every path: those that cannot run it say so and the others are measured.
+TEST(CliBench, APrecisionAPathCannotRunLeavesThatPathOut) {
+  const std::string json = temp("bench_int8.json");
+  const auto run = run_ragrasp("bench " + small_config_file("ragt-2-3") +
+                               " --precision int8 --paths eager,torchscript --batches 1 --seconds 0 --min-runs 1 "
+                               "--train-batch 0 --data-images 0 --peak-size 0 --json " +
+                               json);
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("eager: not measured: int8 runs on the torchscript path only"), std::string::npos)
+      << run.output;
+  const auto report = read_json_file(json);
+  ASSERT_EQ(report["rows"].size(), 1u) << run.output;
+  EXPECT_EQ(report["rows"][0]["path"], "torchscript");
+  fs::remove(json);
+}
+
 TEST(CliBench, PrintsEveryPathAndWritesTheJson) {
   const std::string json = temp("bench.json");
   const auto run = run_ragrasp("bench " + small_config_file("ragt-2-3") +

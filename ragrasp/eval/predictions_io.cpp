@@ -69,8 +69,14 @@ std::vector<Prediction> read_predictions_csv(const std::string& path) {
     }
     if (v[2] < 0 || v[3] < 0)
       throw std::runtime_error(fmt::format("{}: line {}: a negative side (w {}, h {})", path, number, v[2], v[3]));
+    // One name for one image: "./SSS/a" and "SSS//a" are "SSS/a", as labelled_images names it.
+    const fs::path name = fs::path(std::string(fields[0])).lexically_normal();
+    if (name.is_absolute() || name.empty() || *name.begin() == ".." || name == ".")
+      throw std::runtime_error(
+          fmt::format("{}: line {}: image '{}' is not a name inside the labels folder (e.g. SSS/000035r)", path, number,
+                      fields[0]));
     rows.push_back(
-        Prediction{std::string(fields[0]), Grasp{v[0], v[1], v[2], v[3], wrap_pi(v[4] * kPi / 180.0)}, v[5], number});
+        Prediction{name.generic_string(), Grasp{v[0], v[1], v[2], v[3], wrap_pi(v[4] * kPi / 180.0)}, v[5], number});
   }
   return rows;
 }

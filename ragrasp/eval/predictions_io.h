@@ -4,7 +4,8 @@
 // The CSV: header `image,cx,cy,w,h,theta_deg` (or with a last column `confidence`), then one row per box, in
 // model-input pixels (416 space), theta in degrees (any value: it is wrapped into [0, 180)); w and h must not
 // be negative. No quoting: image names hold no commas. `image` names the label file without its extension,
-// e.g. `000035r` or `single-simple/000035r`.
+// relative to the labels folder, e.g. `000035r` or `single-simple/000035r` (`./single-simple/000035r` is the
+// same image; a name outside the folder is refused).
 //
 // The metric scores one box per image: an image with several rows is refused (a file of junk rows ahead of
 // the real ones would score the junk) unless DuplicateRows::kMostConfident asks to keep the most confident

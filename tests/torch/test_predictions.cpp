@@ -118,6 +118,23 @@ TEST_F(Predictions, CsvErrorsNameTheFileAndLine) {
   expect_error_containing(read(nan), {nan, "line 2: theta_deg is not finite"});
   const std::string unnamed = write("unnamed.csv", std::string(kHeader) + ",1,2,3,4,5\n");
   expect_error_containing(read(unnamed), {unnamed, "line 2: empty image name"});
+  const std::string outside = write("outside.csv", std::string(kHeader) + "SSS/../../a,1,2,3,4,5\n");
+  expect_error_containing(read(outside),
+                          {outside, "line 2: image 'SSS/../../a' is not a name inside the labels folder"});
+}
+
+// "./SSS/a" and "SSS//a" name the image "SSS/a": scored once, in subset SSS, not also counted as missing, and a
+// second row under another spelling is a second row for the same image.
+TEST_F(Predictions, OneImageHasOneNameHoweverThePathIsSpelled) {
+  write("labels/SSS/a.txt", "100 100 60 20 0\n");
+  const PredictionScore score =
+      score_predictions(write("p.csv", std::string(kHeader) + "./SSS/a,100,100,60,20,0\n"), labels());
+  EXPECT_TRUE(score.missing.empty());
+  EXPECT_EQ(score.metric.overall().images, 1);
+  EXPECT_DOUBLE_EQ(score.metric.subset("SSS").accuracy(), 1.0);
+  const std::string twice = write("twice.csv", std::string(kHeader) + "SSS/a,100,100,60,20,0\nSSS//a,1,1,60,20,0\n");
+  expect_error_containing([&] { score_predictions(twice, labels()); },
+                          {twice, "line 3", "a second row for image 'SSS/a'"});
 }
 
 // One box per image: a second row is refused unless asked for the most confident, which is the first row

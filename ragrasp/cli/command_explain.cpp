@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 
 #include "datasets/grasp_drawing.h"
@@ -51,6 +52,10 @@ void run(const ExplainArgs& args) {
                            args.weights);
   const std::vector<std::string> images = args.image.empty() ? image_files(args.folder) : std::vector{args.image};
   fs::create_directories(args.out);
+  // <stem>_eigencam.png, or <stem>_<extension>_eigencam.png where two images of the folder share a stem
+  // (a.png and a.jpg), so that neither picture replaces the other.
+  std::map<std::string, int> stems;
+  for (const std::string& path : images) ++stems[fs::path(path).stem().string()];
   for (const std::string& path : images) {
     const cv::Mat image = read_image(path);
     const LayerActivation probed = probe.run(image, args.layer);
@@ -63,7 +68,9 @@ void run(const ExplainArgs& args) {
       grasp =
           fmt::format("grasp {:.3f} at ({:.1f}, {:.1f}), {:.1f} deg", best.confidence, g.cx, g.cy, g.theta * 180 / kPi);
     }
-    const std::string png = (fs::path(args.out) / (fs::path(path).stem().string() + "_eigencam.png")).string();
+    const std::string stem = fs::path(path).stem().string();
+    const std::string name = stems[stem] > 1 ? stem + "_" + fs::path(path).extension().string().substr(1) : stem;
+    const std::string png = (fs::path(args.out) / (name + "_eigencam.png")).string();
     write_image(png, picture);
     std::cout << fmt::format(
         "{}: {} [{}], {} -> {}\n", path, args.layer,
@@ -82,7 +89,9 @@ void add_explain_command(CLI::App& app) {
   auto* image = cmd->add_option("--image", args->image, "One image");
   auto* folder = cmd->add_option("--folder", args->folder, "Every image of a folder");
   image->excludes(folder);
-  cmd->add_option("--out", args->out, "Folder for the <image>_eigencam.png files");
+  cmd->add_option("--out", args->out,
+                  "Folder for the <image>_eigencam.png files (<image>_<extension>_eigencam.png where two share a "
+                  "name)");
   cmd->add_option("--layer", args->layer, "The layer (see --list-layers)")->capture_default_str();
   cmd->add_flag("--list-layers", args->list_layers, "Print the layers and their shapes, then stop");
   args->runtime.add_to(cmd);

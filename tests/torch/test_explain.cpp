@@ -193,6 +193,14 @@ TEST(CliExplain, OneImageAndAFolderGivePngsOfTheirSize) {
   EXPECT_EQ(png.rows, 90);
   EXPECT_TRUE(fs::exists(dir + "/all/wide_eigencam.png"));
   EXPECT_EQ(std::distance(fs::directory_iterator(dir + "/all"), fs::directory_iterator()), 2);
+  // Two images of one name keep their pictures apart.
+  cv::imwrite(dir + "/images/wide.jpg", noise_image(60, 40, 3));
+  const auto same_stem = run_ragrasp("explain " + m.config + " --weights " + m.weights + " --folder " + dir +
+                                     "/images --out " + dir + "/same");
+  ASSERT_EQ(same_stem.code, 0) << same_stem.output;
+  EXPECT_EQ(cv::imread(dir + "/same/wide_png_eigencam.png").cols, 120);
+  EXPECT_EQ(cv::imread(dir + "/same/wide_jpg_eigencam.png").cols, 60);
+  EXPECT_TRUE(fs::exists(dir + "/same/tall_eigencam.png"));
 
   const auto list = run_ragrasp("explain " + m.config + " --list-layers");
   ASSERT_EQ(list.code, 0) << list.output;

@@ -113,12 +113,17 @@ nlohmann::ordered_json precision_cost_json(const PrecisionCost& c, const std::st
           {"images", c.images},     {"same_top1_box", c.same_box},   {"max_confidence_diff", c.max_confidence_diff}};
 }
 
-// The tables on screen and in --markdown; in --json the overall sweeps and `extra`.
+// The tables on screen and in --markdown; in --json the sweeps over all images at the top level, each subset's
+// under `subsets`, the headline figure (the subsets' mean, docs/method.md §5.1) under `mean`, and `extra`.
 void report(const MetricAccumulator& metric, const EvaluateArgs& args, const std::string& source,
             const std::string& notes = "", const nlohmann::ordered_json& extra = nlohmann::ordered_json::object()) {
   const std::string tables = sweeps_markdown(metric);
   std::cout << fmt::format("evaluate: {} images, {}\n{}\n{}", metric.overall().images, source, notes, tables);
   nlohmann::ordered_json json = sweep_json(metric.overall());
+  nlohmann::ordered_json subsets = nlohmann::ordered_json::object();
+  for (const std::string& s : metric.subsets()) subsets[s] = sweep_json(metric.subset(s));
+  json["subsets"] = subsets;
+  json["mean"] = sweep_json(metric.mean_row());
   json.update(extra);
   write_file_atomically(args.json, json.dump(1) + "\n");
   if (!args.markdown.empty())

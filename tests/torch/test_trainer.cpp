@@ -186,6 +186,10 @@ TEST(Trainer, ResumedRunEqualsUninterruptedOneAndTheRunFolderIsComplete) {
   const auto evaluated = test::read_json_file(json);
   EXPECT_EQ(evaluated.at("images"), 2);
   EXPECT_EQ(evaluated.at("angle_sweep"), results.at("overall").at("angle_sweep"));
+  // The headline figure and each subset's, as results.json gives them.
+  EXPECT_EQ(evaluated.at("mean").at("angle_sweep"), results.at("mean").at("angle_sweep"));
+  EXPECT_EQ(evaluated.at("subsets").at("SSS").at("iou_sweep"), results.at("sss").at("iou_sweep"));
+  EXPECT_EQ(evaluated.at("subsets").at("NSS").at("iou_sweep"), results.at("nss").at("iou_sweep"));
   EXPECT_EQ(evaluated.at("flip_average"), false);
   // --flip-average scores the same images with each one's output averaged over its flips, and says so.
   const test::CliRun flipped =

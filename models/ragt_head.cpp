@@ -20,8 +20,8 @@ RagtHeadImpl::RagtHeadImpl(const RagtHeadOptions& o) : options(o) {
                                         GlobalTransformer(GlobalTransformerOptions(o.width(), o.ffn_dim(), o.tokens())
                                                               .layers(o.transformer_layers())
                                                               .dropout(o.dropout())));
-  detector =
-      register_module("detector", Detector(DetectorOptions(o.width(), 6 * o.anchors()).blocks(o.detector_blocks())));
+  detector = register_module(
+      "detector", Detector(DetectorOptions(o.width(), kFieldsPerAnchor * o.anchors()).blocks(o.detector_blocks())));
 }
 
 torch::Tensor RagtHeadImpl::forward(const BackboneFeatures& f, FeatureTaps* taps) {

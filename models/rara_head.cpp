@@ -11,8 +11,9 @@ RaraHeadImpl::RaraHeadImpl(const RaraHeadOptions& o) {
                                                                             o.attention_hidden(), kTrunkChannels)));
   res_sppf = register_module(
       "res_sppf", ResSPPF(ResSPPFOptions(kTrunkChannels, o.sppf_pooled()).fuse_kernel(o.sppf_fuse_kernel())));
-  detector = register_module("detector",
-                             Detector(DetectorOptions(kTrunkChannels, 6 * o.anchors()).blocks(o.detector_blocks())));
+  detector = register_module(
+      "detector",
+      Detector(DetectorOptions(kTrunkChannels, kFieldsPerAnchor * o.anchors()).blocks(o.detector_blocks())));
 }
 
 torch::Tensor RaraHeadImpl::forward(const BackboneFeatures& f, FeatureTaps* taps) {

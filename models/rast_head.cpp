@@ -15,8 +15,9 @@ RastHeadImpl::RastHeadImpl(const RastHeadOptions& o) {
                                  .layers(o.transformer_layers())
                                  .dropout(o.dropout())));
   register_module("semi_transformer", semi_transformer);
-  detector = register_module("detector",
-                             Detector(DetectorOptions(kTrunkChannels, 6 * o.anchors()).blocks(o.detector_blocks())));
+  detector = register_module(
+      "detector",
+      Detector(DetectorOptions(kTrunkChannels, kFieldsPerAnchor * o.anchors()).blocks(o.detector_blocks())));
 }
 
 torch::Tensor RastHeadImpl::forward(const BackboneFeatures& f, FeatureTaps* taps) {

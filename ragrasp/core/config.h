@@ -204,6 +204,8 @@ const std::map<std::string, int>& head_defaults(Architecture a);
 int stride_of(Architecture a);
 // The attention heads of every transformer of the models (MobileViT's, and the heads' token attention).
 inline constexpr int kAttentionHeads = 4;
+// The head's output channels an anchor: confidence, tx, ty, tw, th, tθ, in this order (docs/method.md §3).
+inline constexpr int kFieldsPerAnchor = 6;
 // Grid cells across and down at the model's input size: input / stride.
 ImageSize grid_size(const ModelConfig& model);
 

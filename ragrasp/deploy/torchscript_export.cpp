@@ -99,9 +99,9 @@ torch::jit::Module with_flip_averaging(const torch::jit::Module& raw_net, const 
   // Traced at a batch of 2 (8 views), so that no size the tracer reads is the batch's.
   torch::jit::Module views = traced_function(
       "FlipViews", "images", torch::zeros({2, 3, anchors.input_size.height, anchors.input_size.width}), flip_views);
-  torch::jit::Module average =
-      traced_function("FlipAverage", "raw", torch::zeros({8, 6 * k, anchors.grid_height(), anchors.grid_width()}),
-                      [k](const torch::Tensor& raw) { return average_flip_views(raw, k); });
+  torch::jit::Module average = traced_function(
+      "FlipAverage", "raw", torch::zeros({8, kFieldsPerAnchor * k, anchors.grid_height(), anchors.grid_width()}),
+      [k](const torch::Tensor& raw) { return average_flip_views(raw, k); });
   torch::jit::Module m("__torch__.ragrasp.FlipAveragingGraspNet");
   m.register_module("net", raw_net);
   m.register_module("views", views);
@@ -117,7 +117,8 @@ def forward(self, images):
 
 torch::jit::Module with_decoding(const torch::jit::Module& raw_net, const AnchorConfig& anchors) {
   torch::jit::Module decoder = traced_function(
-      "GraspDecoder", "raw", torch::zeros({1, 6 * anchors.anchors, anchors.grid_height(), anchors.grid_width()}),
+      "GraspDecoder", "raw",
+      torch::zeros({1, kFieldsPerAnchor * anchors.anchors, anchors.grid_height(), anchors.grid_width()}),
       [&anchors](const torch::Tensor& raw) { return decode(raw, anchors); });
   torch::jit::Module m("__torch__.ragrasp.DecodingGraspNet");
   m.register_module("net", raw_net);

@@ -149,9 +149,10 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
 
 torch::Tensor decode(const torch::Tensor& raw, const AnchorConfig& config) {
   const int64_t k = config.anchors;
-  TORCH_CHECK(raw.dim() == 4 && raw.size(1) == 6 * k, "decode: expected [N, ", 6 * k, ", Hg, Wg], got ", raw.sizes());
+  TORCH_CHECK(raw.dim() == 4 && raw.size(1) == kFieldsPerAnchor * k, "decode: expected [N, ", kFieldsPerAnchor * k,
+              ", Hg, Wg], got ", raw.sizes());
   const double s = config.stride;
-  const auto fields = raw.unflatten(1, {k, 6}).permute({0, 3, 4, 1, 2});  // [N, Hg, Wg, k, 6]
+  const auto fields = raw.unflatten(1, {k, kFieldsPerAnchor}).permute({0, 3, 4, 1, 2});  // [N, Hg, Wg, k, 6]
   // Row, column and anchor indices as running sums of ones shaped like the input, so that a traced graph
   // follows the batch and grid sizes of later inputs instead of freezing the ones seen while tracing.
   const auto ones = torch::ones_like(fields.select(4, 0).select(0, 0));  // [Hg, Wg, k]

@@ -2,12 +2,13 @@
 
 #include <vector>
 
+#include "ragrasp/core/config.h"
+
 namespace ragrasp {
 
 namespace {
 
-constexpr int64_t kFields = 6;  // confidence, tx, ty, tw, th, ttheta
-constexpr int64_t kTx = 1, kTy = 2, kTheta = 5;
+constexpr int64_t kTx = 1, kTy = 2, kTheta = 5;  // of the kFieldsPerAnchor fields
 
 std::vector<int64_t> flip_dims(bool horizontal, bool vertical) {
   std::vector<int64_t> dims;
@@ -19,19 +20,19 @@ std::vector<int64_t> flip_dims(bool horizontal, bool vertical) {
 }  // namespace
 
 torch::Tensor unflip_raw(const torch::Tensor& raw, int anchors, bool horizontal, bool vertical) {
-  TORCH_CHECK(raw.dim() == 4 && raw.size(1) == kFields * anchors, "unflip_raw: expected [N, ", kFields * anchors,
-              ", Hg, Wg], got ", raw.sizes());
+  TORCH_CHECK(raw.dim() == 4 && raw.size(1) == kFieldsPerAnchor * anchors, "unflip_raw: expected [N, ",
+              kFieldsPerAnchor * anchors, ", Hg, Wg], got ", raw.sizes());
   if (!horizontal && !vertical) return raw;
   // -1 for N: a traced graph must not hold the batch size it was traced with.
   const int64_t hg = raw.size(2), wg = raw.size(3);
-  auto fields = raw.flip(flip_dims(horizontal, vertical)).reshape({-1, anchors, kFields, hg, wg});
+  auto fields = raw.flip(flip_dims(horizontal, vertical)).reshape({-1, anchors, kFieldsPerAnchor, hg, wg});
   const bool mirrored = horizontal != vertical;  // one flip: θ -> 180° - θ
   if (mirrored) fields = fields.flip({1});
-  torch::Tensor sign = torch::ones({kFields}, raw.options());
+  torch::Tensor sign = torch::ones({kFieldsPerAnchor}, raw.options());
   if (horizontal) sign[kTx] = -1;
   if (vertical) sign[kTy] = -1;
   if (mirrored) sign[kTheta] = -1;
-  return (fields * sign.view({1, 1, kFields, 1, 1})).reshape({-1, kFields * anchors, hg, wg});
+  return (fields * sign.view({1, 1, kFieldsPerAnchor, 1, 1})).reshape({-1, kFieldsPerAnchor * anchors, hg, wg});
 }
 
 torch::Tensor flip_views(const torch::Tensor& images) {

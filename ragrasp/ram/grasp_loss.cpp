@@ -16,11 +16,12 @@ LossTerms grasp_loss(const torch::Tensor& raw, const AnchorTargets& targets, con
   TORCH_CHECK(targets.positive.dim() == 4, "grasp_loss: targets.positive must be [N, k, Hg, Wg]");
   const auto n = targets.positive.size(0), k = targets.positive.size(1);
   const auto hg = targets.positive.size(2), wg = targets.positive.size(3);
-  TORCH_CHECK(raw.dim() == 4 && raw.size(0) == n && raw.size(1) == 6 * k && raw.size(2) == hg && raw.size(3) == wg,
+  TORCH_CHECK(raw.dim() == 4 && raw.size(0) == n && raw.size(1) == kFieldsPerAnchor * k && raw.size(2) == hg &&
+                  raw.size(3) == wg,
               "grasp_loss: raw ", raw.sizes(), " does not match targets ", targets.positive.sizes());
   // At least float32: a half-precision sum over the ~10^6 negatives of a batch would overflow.
   const auto type = torch::promote_types(raw.scalar_type(), torch::kFloat);
-  const auto fields = raw.to(type).unflatten(1, {k, 6});  // [N, k, 6, Hg, Wg]
+  const auto fields = raw.to(type).unflatten(1, {k, kFieldsPerAnchor});  // [N, k, 6, Hg, Wg]
   const auto confidence = fields.select(2, 0);
   const auto offsets = fields.narrow(2, 1, 5);
 

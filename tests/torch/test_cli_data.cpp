@@ -102,7 +102,10 @@ TEST(CliData, PrepareRefusesOrSkipsACorruptImage) {
 
 // The sweeps of `expected`, and every labelled image scored from one row each.
 void expect_same_sweeps(const nlohmann::json& got, const nlohmann::json& expected) {
-  ASSERT_EQ(got.size(), 7u) << got.dump();
+  ASSERT_EQ(got.size(), 9u) << got.dump();
+  // One subset (the case's images lie in no subset folder): the headline figure is all images.
+  EXPECT_EQ(got.at("subsets"), nlohmann::json::object());
+  EXPECT_EQ(got.at("mean").at("angle_sweep"), got.at("angle_sweep"));
   EXPECT_EQ(got.at("images"), expected.at("images"));
   EXPECT_EQ(got.at("rows"), expected.at("images"));
   EXPECT_EQ(got.at("dropped_rows"), 0);

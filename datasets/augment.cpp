@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -273,6 +274,16 @@ OfflineAugmentResult augment_offline(const std::string& prepared_root, const std
   for (const std::string& e : errors)
     if (!e.empty()) throw std::runtime_error(fmt::format("augment {} -> {}: {}", prepared_root, out_root, e));
 
+  // Each copy shows its source's object, so that object-wise folds keep an object's copies together.
+  nlohmann::json objects = nlohmann::json::object();
+  for (long i = 0; i < n_all; ++i) {
+    const PreparedSample& s = all[i];
+    if (s.object.empty()) continue;
+    objects[s.subset][s.stem] = s.object;
+    if (i < n_train)
+      for (const AugmentStep& step : config.steps)
+        objects[s.subset][fmt::format("{}_{}", s.stem, name_of(step.transform))] = s.object;
+  }
   Split split = source.split;
   for (auto& [subset, s] : split.subsets) {
     std::vector<std::string> train;
@@ -299,6 +310,7 @@ OfflineAugmentResult augment_offline(const std::string& prepared_root, const std
   info.augmentation = fmt::format("offline: training images as they are plus {} (seed {}, pca_std {}, noise_sigma {})",
                                   steps.empty() ? "nothing" : steps, config.seed, config.pca_std, config.noise_sigma);
   info.source = prepared_root;
+  if (!objects.empty()) write_file_atomically((fs::path(out_root) / "objects.json").string(), objects.dump(1) + "\n");
   flush_filesystem(out_root);  // the samples' files, before the split and dataset.json that mark the set written
   write_split((fs::path(out_root) / "split.json").string(), split);
   write_dataset_info((fs::path(out_root) / "dataset.json").string(), info);

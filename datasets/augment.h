@@ -104,7 +104,9 @@ struct OfflineAugmentResult {
 // validation and test images and labels copied unchanged, split.json listing the augmented training stems and
 // the same validation and test stems, and dataset.json with the source's anchors, as online augmentation of the
 // source trains with (flips and colour changes keep every w and h; on a non-square input the quarter turns scale
-// theirs by quarter_turn_fit, and the 8x set's own mean would be smaller). Each (image, step) draws from its own
+// theirs by quarter_turn_fit, and the 8x set's own mean would be smaller), and objects.json where the source
+// has one, each copy under its source's object (so that object-wise folds keep them together). Each (image,
+// step) draws from its own
 // std::mt19937_64 seeded from config.seed, the subset and the stem, so the output does not depend on
 // the thread count. Throws std::runtime_error naming a file that cannot be read or written, and
 // std::invalid_argument when out_root is prepared_root.

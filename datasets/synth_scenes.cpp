@@ -1,12 +1,14 @@
 #include "datasets/synth_scenes.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <set>
 #include <stdexcept>
 
+#include <fmt/format.h>
 #include <omp.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -590,9 +592,50 @@ XmlLabels synth_labels(const SynthScene& scene, const std::string& stem) {
   return labels;
 }
 
+namespace {
+
+// The files generate_synthetic_nbmod writes for `job`, under `root`: image, depth, labels.
+std::array<std::filesystem::path, 3> synth_files(const std::string& root, const SynthImage& job,
+                                                 const SynthOptions& options) {
+  const std::filesystem::path sub = synth_subset_folder(job.subset);
+  const std::string depth_stem = job.stem.substr(0, job.stem.size() - 1) + options.depth_suffix;
+  return {std::filesystem::path(root) / "img" / sub / (job.stem + ".png"),
+          std::filesystem::path(root) / options.depth_dir / sub / (depth_stem + ".png"),
+          std::filesystem::path(root) / "label" / sub / (job.stem + ".xml")};
+}
+
+// A file under root's img/, label/ or depth folder that this run does not write would be read beside its
+// scenes (a larger earlier run's, or another data set's): refused before anything is written. The run's own
+// files (a killed run of the same command) and temporary files are not in the way.
+void refuse_foreign_files(const std::string& root, const std::vector<SynthImage>& jobs, const SynthOptions& options) {
+  namespace fs = std::filesystem;
+  std::set<fs::path> own;
+  for (const SynthImage& job : jobs)
+    for (const fs::path& f : synth_files(root, job, options)) own.insert(f.lexically_normal());
+  for (const std::string& dir : {std::string("img"), std::string("label"), options.depth_dir}) {
+    const fs::path folder = fs::path(root) / dir;
+    if (!fs::is_directory(folder)) continue;
+    std::size_t foreign = 0;
+    fs::path first;
+    for (const auto& entry : fs::recursive_directory_iterator(folder)) {
+      if (!entry.is_regular_file() || entry.path().filename().string().find(".tmp.") != std::string::npos) continue;
+      if (own.count(entry.path().lexically_normal())) continue;
+      if (foreign++ == 0) first = entry.path();
+    }
+    if (foreign > 0)
+      throw std::runtime_error(fmt::format(
+          "synth: {} holds {} file{} that this run does not write (the first: {}); they would be read beside the new "
+          "scenes: choose an empty folder, or remove them",
+          root, foreign, foreign == 1 ? "" : "s", first.string()));
+  }
+}
+
+}  // namespace
+
 SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOptions& options) {
   namespace fs = std::filesystem;
   const std::vector<SynthImage> jobs = synth_images(options);
+  refuse_foreign_files(root, jobs, options);
   std::set<SynthSubset> subsets;
   for (const SynthImage& job : jobs) subsets.insert(job.subset);
   for (const SynthSubset subset : subsets)
@@ -615,15 +658,13 @@ SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOption
     try {
       const SynthImage& job = jobs[j];
       const SynthScene scene = render_scene(job.subset, job.index, options.seed);
-      const fs::path sub = synth_subset_folder(job.subset);
+      const auto [image, depth, label] = synth_files(root, job, options);
       cv::Mat bgr;
       cv::cvtColor(scene.rgb, bgr, cv::COLOR_RGB2BGR);
-      write_image((fs::path(root) / "img" / sub / (job.stem + ".png")).string(), bgr, Flush::kByCaller);
-      const std::string depth_stem = job.stem.substr(0, job.stem.size() - 1) + options.depth_suffix;
-      write_image((fs::path(root) / options.depth_dir / sub / (depth_stem + ".png")).string(), scene.depth,
-                  Flush::kByCaller);
+      write_image(image.string(), bgr, Flush::kByCaller);
+      write_image(depth.string(), scene.depth, Flush::kByCaller);
       const XmlLabels labels = synth_labels(scene, job.stem);
-      write_xml_labels((fs::path(root) / "label" / sub / (job.stem + ".xml")).string(), labels, Flush::kByCaller);
+      write_xml_labels(label.string(), labels, Flush::kByCaller);
       Stats& s = stats[j];
       s.fruits = static_cast<int>(scene.fruits.size());
       for (const Grasp& g : labels.grasps) s.grasps += 1, s.w += g.w, s.h += g.h;

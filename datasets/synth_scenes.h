@@ -90,7 +90,10 @@ XmlLabels synth_labels(const SynthScene& scene, const std::string& stem);
 // Writes the NBMOD layout under root: img/<subset>/<stem>.png (8-bit RGB), the depth images (16-bit
 // millimetres) and label/<subset>/<stem>.xml (roLabelImg, radians: synth_labels), stems as synth_images
 // gives them. The files do not depend on the number of threads. Throws std::runtime_error when a file cannot be
-// written. <root>/camera.yaml, written once with save_camera, is the camera of every depth image (SynthScene::camera).
+// written, and, before writing anything, when root's img/, label/ or depth folder holds a file that this run
+// does not write (an earlier, larger run's: it would be prepared with the new scenes); the files of a killed run
+// of the same options are written over. <root>/camera.yaml, written once with save_camera, is the camera of every
+// depth image (SynthScene::camera).
 SynthSummary generate_synthetic_nbmod(const std::string& root, const SynthOptions& options);
 
 }  // namespace ragrasp

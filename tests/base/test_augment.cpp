@@ -410,6 +410,10 @@ TEST(Augment, OfflineWritesTheEightfoldTrainingSetAndKeepsValidationAndTest) {
   options.test_per_subset = 1;
   options.threads = 2;
   prepare_dataset(raw.str(), prepared.str(), options);
+  // Images 1 and 2 show one object, the others one each.
+  test::write_text(prepared / "objects.json",
+                   R"({"single-simple": {"000001r": "pear", "000002r": "pear", "000003r": "apple", )"
+                   R"("000004r": "plum", "000005r": "fig"}})");
   const OfflineAugmentResult result = augment_offline(prepared.str(), augmented.str(), AugmentConfig{}, 2);
   EXPECT_EQ(result.train_images, 3u * 8u);
 
@@ -430,6 +434,13 @@ TEST(Augment, OfflineWritesTheEightfoldTrainingSetAndKeepsValidationAndTest) {
   EXPECT_EQ(after.info.counts.at("single-simple").at("test").images, 1u);
   EXPECT_EQ(after.info.counts.at("single-simple").at("validation").images, 1u);
   EXPECT_NE(after.info.augmentation.find("rot90, rot180, rot270, hflip, vflip, pca, noise"), std::string::npos);
+  // Every copy shows its source's object (so that object-wise folds keep them together); validation and test keep
+  // theirs.
+  std::map<std::string, std::string> object_of;
+  for (const PreparedSample& s : before.all()) object_of[s.stem] = s.object;
+  for (const PreparedSample& s : after.all())
+    EXPECT_EQ(s.object, object_of.at(s.stem.substr(0, s.stem.find('_')))) << s.stem;
+  EXPECT_FALSE(object_of.at(before.test[0].stem).empty());
 
   // Each augmented copy is the transform of its original, image and labels.
   const PreparedSample& original = before.train[0];

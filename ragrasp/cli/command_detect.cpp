@@ -15,6 +15,7 @@
 #include "ragrasp/core/grasp_pose.h"
 #include "ragrasp/deploy/grasp_json.h"
 #include "ragrasp/deploy/predictor.h"
+#include "ragrasp/io/image_folder.h"
 
 namespace ragrasp::cli {
 
@@ -56,6 +57,8 @@ void run(const DetectArgs& args) {
                                                                {"--config", args.config},
                                                                {"--depth", args.depth},
                                                                {"--camera", args.camera}});
+  if (!has_image_extension(png))
+    throw std::invalid_argument(fmt::format("--out {}: not an image file name (.png, .jpg, .jpeg or .bmp)", png));
   if (args.depth.empty() != args.camera.empty())
     throw std::invalid_argument("--depth and --camera go together: a pose needs both");
   const Camera camera = args.camera.empty() ? Camera{} : load_camera(args.camera);
@@ -98,7 +101,8 @@ void add_detect_command(CLI::App& app) {
   cmd->add_option("--image", args->image, "Image of any size")->required();
   cmd->add_option("--depth", args->depth, "Depth image of the same size (16-bit PNG; units in --camera)");
   cmd->add_option("--camera", args->camera, "camera.yaml: fx, fy, cx, cy, depth_scale[, camera_to_robot, max_opening]");
-  cmd->add_option("--out", args->out, "PNG with the grasps drawn (default: <image>_grasps.png)");
+  cmd->add_option("--out", args->out,
+                  "Image with the grasps drawn (default: <image's name>_grasps.png in the current folder)");
   cmd->add_option("--json", args->json, "Write the grasps (and poses) as JSON, in the image's pixels");
   args->grasps.add_to(cmd);
   args->flags.add_to(cmd);

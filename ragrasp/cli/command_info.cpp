@@ -56,7 +56,6 @@ void print_table(const std::vector<ModelInfo>& infos) {
 }
 
 void run(const InfoArgs& args) {
-  check_output_files({{"--json", args.json}}, {{"config", args.config}});
   std::vector<std::string> paths;
   if (args.all) {
     if (!fs::is_directory(args.config_dir))
@@ -67,6 +66,9 @@ void run(const InfoArgs& args) {
   } else {
     paths.push_back(args.config);
   }
+  std::vector<NamedPath> inputs;
+  for (const std::string& p : paths) inputs.push_back({args.all ? "of --all (" + p + ")" : "config", p});
+  check_output_files({{"--json", args.json}}, inputs);
   std::vector<ModelInfo> infos;
   for (const auto& p : paths) infos.push_back(info_for(p));
   // Architecture by architecture, anchor counts in numeric order (RAGT-3/3 before RAGT-3/15).

@@ -48,11 +48,19 @@ void run_sweep(const ReportArgs& args) {
 }
 
 void run_models(const ReportArgs& args) {
-  check_output_files({{"--out", args.out}}, {{"--bench", args.bench}, {"--config-dir", args.config_dir}});
   if (!fs::is_directory(args.config_dir))
     throw std::runtime_error(fmt::format("{}: no such config folder (use --config-dir)", args.config_dir));
   if (!args.bench.empty() && !fs::is_directory(args.bench))
     throw std::runtime_error(fmt::format("{}: no such bench folder", args.bench));
+  // Every file the table reads: --out may not be one of them.
+  std::vector<NamedPath> inputs{{"--bench", args.bench}, {"--config-dir", args.config_dir}};
+  for (const std::string& dir : {args.config_dir, args.bench})
+    if (!dir.empty())
+      for (const auto& entry : fs::directory_iterator(dir))
+        if (entry.is_regular_file())
+          inputs.push_back(
+              {fmt::format("in {} {}", dir == args.bench ? "--bench" : "--config-dir", dir), entry.path().string()});
+  check_output_files({{"--out", args.out}}, inputs);
   std::vector<Config> configs;
   for (const auto& entry : fs::directory_iterator(args.config_dir))
     if (entry.path().extension() == ".yaml") configs.push_back(load_config(entry.path().string()));

@@ -211,6 +211,41 @@ std::vector<BadInput> catalogue() {
        "",
        nullptr});
   row({"lost-file",
+       "InfoOfAFolderOverOneOfItsConfigs",
+       [](W w, D d) {
+         fs::create_directories(d + "/configs");
+         const std::string config = d + "/configs/a.yaml";
+         fs::copy_file(w.config, config);
+         return Invocation{"info --all --config-dir " + d + "/configs --json " + config, {config}};
+       },
+       kRefused,
+       {"--json", "of --all", "would be overwritten"},
+       "",
+       nullptr});
+  // A smaller synth over a larger one's folder would leave the larger one's scenes beside the new ones, to be
+  // prepared (and split) with them: refused before a file is written.
+  row({"wrong-score",
+       "SynthOverALargerSet",
+       [](W, D d) {
+         const CliRun first = test::run_ragrasp("synth " + d + "/scenes --sss 2 --nss 2 --mos 0 --threads 1");
+         EXPECT_EQ(first.code, 0) << first.output;
+         const std::string kept = d + "/scenes/img/single-simple/000000r.png";
+         return Invocation{"synth " + d + "/scenes --sss 1 --nss 1 --mos 0 --seed 9", {kept}};
+       },
+       kRefused,
+       {"/scenes holds", "files that this run does not write", "choose an empty folder"},
+       "",
+       nullptr});
+  row({"flags",
+       "DetectIntoAFileThatIsNotAnImage",
+       [](W w, D d) {
+         return Invocation{detect(w, "--image " + w.image + " --out " + d + "/result --json " + d + "/g.json"), {}};
+       },
+       kRefused,
+       {"--out", "not an image file name"},
+       "",
+       [](D d, const CliRun&) { EXPECT_FALSE(fs::exists(d + "/g.json")); }});
+  row({"lost-file",
        "EvaluateOverItsPredictions",
        [](W w, D d) {
          const std::string csv = d + "/P.csv";

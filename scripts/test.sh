@@ -6,4 +6,6 @@ cd "$(dirname "$0")/.."
 [ -x build/ragrasp ] || bash scripts/setup.sh
 cmake --build build -j"$(nproc)"
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
-ctest --test-dir build --output-on-failure -j2 "$@"
+# A test that hangs (a rank waiting for a dead peer, a server that never answers) fails after 15 minutes instead
+# of holding the run: the slowest test takes well under a minute.
+ctest --test-dir build --output-on-failure --timeout 900 -j2 "$@"

@@ -181,8 +181,8 @@ void SharedMemoryProcessGroup::arrive_and_wait(const char* what) {
       if (pid > 0 && process_exited(pid))
         throw std::runtime_error(fmt::format("shared memory: {}: rank {} (pid {}) has exited", what, r, pid));
       if (now - start > timeout_)
-        throw std::runtime_error(fmt::format("shared memory: {}: rank {} did not arrive within {} s", what, r,
-                                             std::chrono::duration_cast<std::chrono::seconds>(timeout_).count()));
+        throw std::runtime_error(fmt::format("shared memory: {}: rank {} did not arrive within {:g} s", what, r,
+                                             std::chrono::duration<double>(timeout_).count()));
     }
   }
 }

@@ -355,9 +355,12 @@ TEST_F(CameraFile, ErrorsNameTheFileAndTheKey) {
   EXPECT_TRUE(has(e, "key 'camera_to_robot' has a rotation part that is a reflection")) << e;
   e = error_of(transform + "[1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 1, 1]\n");
   EXPECT_TRUE(has(e, "key 'camera_to_robot' has the last row 0 0 1 1")) << e;
-  // Within the tolerance: accepted.
-  EXPECT_NO_THROW(
-      load_camera(write("ok.yaml", transform + "[1, 0, 0, 0, 0, 1, 0.0000001, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n")));
+  // Within the tolerance: accepted as written, not made orthonormal.
+  const Camera near =
+      load_camera(write("ok.yaml", transform + "[1, 0, 0, 0, 0, 1, 0.0000001, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n"));
+  ASSERT_TRUE(near.camera_to_robot.has_value());
+  EXPECT_EQ((*near.camera_to_robot)[6], 1e-7);
+  EXPECT_EQ((*near.camera_to_robot)[5], 1.0);
 
   const std::string missing = (dir_ / "none.yaml").string();
   try {

@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
 
+#include "ragrasp/core/rotated_iou.h"
 #include "ragrasp/report/accuracy_tables.h"
 
 namespace ragrasp {
@@ -54,10 +56,30 @@ TEST(Metric, AngleDistanceIsModulo180) {
   EXPECT_FALSE(is_correct(turned(179), {label}, 2.0 - 1e-9, 0.25));
 }
 
+// A prediction exactly at 30° and one at IoU exactly 0.25 are correct, in is_correct and in the sweeps, and the
+// next doubles beyond are not.
 TEST(Metric, ThresholdsAreInclusive) {
-  EXPECT_TRUE(is_correct(kSquare, {shifted_for_iou(0.5)}, 30.0, 0.5 - 1e-12));
-  EXPECT_FALSE(is_correct(kSquare, {shifted_for_iou(0.5)}, 30.0, 0.5 + 1e-9));
-  EXPECT_TRUE(is_correct(turned(30), {kSquare}, 30.0, 0.25));
+  // 10° and 40° are whole in degrees(rad(.)), so these two are 30.0° apart to the bit.
+  const Grasp label = turned(10), at30 = turned(40);
+  ASSERT_EQ(angle_distance_deg(degrees(at30.theta), degrees(label.theta)), 30.0);
+  Grasp beyond30 = at30;
+  beyond30.theta = std::nextafter(beyond30.theta, 1.0);
+  ASSERT_GT(angle_distance_deg(degrees(beyond30.theta), degrees(label.theta)), 30.0);
+  EXPECT_TRUE(is_correct(at30, {label}, 30.0, 0.25));
+  EXPECT_FALSE(is_correct(beyond30, {label}, 30.0, 0.25));
+
+  const Grasp quarter{260, 200, 100, 100, 0};  // overlap 40 x 100 of a union of 16,000
+  ASSERT_EQ(rotated_iou(quarter, kSquare), 0.25);
+  EXPECT_TRUE(is_correct(quarter, {kSquare}, 30.0, 0.25));
+  EXPECT_FALSE(is_correct(quarter, {kSquare}, 30.0, std::nextafter(0.25, 1.0)));
+
+  MetricAccumulator metric;
+  metric.add(at30, {label});
+  metric.add(beyond30, {label});
+  metric.add(quarter, {kSquare});
+  const SweepResult r = metric.overall();
+  EXPECT_EQ(r.angle_correct, (std::array<int, 5>{2, 1, 1, 1, 1}));  // at30 at 30° only; quarter at every angle
+  EXPECT_EQ(r.iou_correct, (std::array<int, 5>{2, 1, 1, 1, 1}));    // quarter at 0.25 only; at30 at every IoU
 }
 
 TEST(Metric, AngleSweep) {

@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cli_runner.h"
+#include "datasets/letterbox.h"
 #include "datasets/synth_scenes.h"
 #include "error_message.h"
 #include "ragrasp/core/config.h"
@@ -211,9 +212,29 @@ TEST(Detect, GraspsAreDistinctInsideTheImageAndInItsPixels) {
       }
     }
   EXPECT_GT(copies, 0) << "without NMS the top 10 of neighbouring anchors overlap";
-  // The best grasp is the same with and without NMS, and in image pixels: 640 / 160 = 4x the model's.
+  // The best grasp is the same with and without NMS, and in image pixels: 640 / 160 = 4x the model's box of its
+  // row, decoded here from the eager model on the letterboxed image.
   EXPECT_DOUBLE_EQ(with.detections[0].confidence, without.detections[0].confidence);
   EXPECT_DOUBLE_EQ(with.letterbox.scale, 0.25);
+  const Config config = small_config();
+  models::GraspNet net = build_model(config.model);
+  load_checkpoint(random_checkpoint(), net, nullptr, config.model.name);
+  net->eval();
+  torch::Tensor boxes;
+  {
+    torch::NoGradGuard no_grad;
+    const auto x = image_to_tensor(letterbox_image(image, config.model.input_size)).unsqueeze(0);
+    boxes = decode(net->forward(x), anchor_config_of(config.model))[0];
+  }
+  // The most confident box centred inside the image's 160 x 120 of the letterboxed input.
+  const auto inside = boxes.select(1, 1).le(image.cols * 0.25).logical_and(boxes.select(1, 2).le(image.rows * 0.25));
+  const auto box = boxes[boxes.select(1, 0).masked_fill(inside.logical_not(), -1).argmax()];
+  const Detection& best = with.detections[0];
+  EXPECT_NEAR(best.confidence, box[0].item<double>(), 1e-4);
+  EXPECT_NEAR(best.grasp.cx, 4 * box[1].item<double>(), 4e-3);
+  EXPECT_NEAR(best.grasp.cy, 4 * box[2].item<double>(), 4e-3);
+  EXPECT_NEAR(best.grasp.w, 4 * box[3].item<double>(), 4e-3);
+  EXPECT_NEAR(best.grasp.h, 4 * box[4].item<double>(), 4e-3);
 }
 
 TEST(Detect, PosesFromDepthAndCameraThroughTheCli) {

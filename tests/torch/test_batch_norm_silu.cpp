@@ -145,6 +145,7 @@ TEST(BatchNormSiLU, AppliesToChannelsLastFloatTrainingActivationsOnly) {
 }
 
 TEST(BatchNormSiLU, ConvBNSiLULayerTrainsAsItsSequentialDoes) {
+  if (!batch_norm_silu_available()) GTEST_SKIP() << "the fused kernel needs AVX2 and FMA";
   torch::manual_seed(5);
   ConvLayer layer(ConvLayerOptions(6, 16, 3).stride(2));
   ConvLayer reference(ConvLayerOptions(6, 16, 3).stride(2));
@@ -160,6 +161,9 @@ TEST(BatchNormSiLU, ConvBNSiLULayerTrainsAsItsSequentialDoes) {
   auto conv = children["block.conv"]->as<torch::nn::Conv2d>();
   auto norm = children["block.norm"]->as<SyncableBatchNorm2d>();
   const auto want = torch::silu(norm->forward(conv->forward(x)));
+  // The layer ran the fused kernel, which rounds otherwise than LibTorch's two operators, and agrees with them.
+  EXPECT_TRUE(batch_norm_silu_applies(conv->forward(x)));
+  EXPECT_FALSE(torch::equal(y, want));
   EXPECT_LT(max_relative_difference(y, want), 2e-5);
   y.square().sum().backward();
   want.square().sum().backward();

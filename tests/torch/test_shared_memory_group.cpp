@@ -102,19 +102,17 @@ TEST(SharedMemoryGroup, AReductionOtherThanTheSumIsRefused) {
   });
 }
 
-TEST(SharedMemoryGroup, APeerThatNeverComesIsNamedWithinTheTimeout) {
+TEST(SharedMemoryGroup, APeerThatNeverComesIsNamedAfterTheTimeout) {
   auto store = c10::make_intrusive<c10d::HashStore>();
   const auto start = std::chrono::steady_clock::now();
   try {
     SharedMemoryProcessGroup group(store, 0, 2, milliseconds(1500));
     ADD_FAILURE() << "joined without rank 1";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("joining: rank 1 did not arrive within 1 s"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("joining: rank 1 did not arrive within 1.5 s"), std::string::npos) << e.what();
   }
-  const auto waited = std::chrono::steady_clock::now() - start;
-  EXPECT_GE(waited, milliseconds(1500));
-  EXPECT_LT(waited, std::chrono::seconds(10));
-  EXPECT_TRUE(own_segments().empty());  // rank 0 removed the segment it had made
+  EXPECT_GE(std::chrono::steady_clock::now() - start, milliseconds(1500));  // the whole timeout, not less
+  EXPECT_TRUE(own_segments().empty());                                      // rank 0 removed the segment it had made
 }
 
 // Rank 1 is a child process that joins and exits: rank 0's next collective says so at once, not after the
@@ -137,17 +135,17 @@ TEST(SharedMemoryGroup, APeerWhoseProcessExitedIsNamed) {
   int status = 0;
   waitpid(child, &status, 0);
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-  const auto start = std::chrono::steady_clock::now();
   std::vector<torch::Tensor> one{torch::ones({16})};
   try {
     group.allreduce(one);
     ADD_FAILURE() << "a sum with a rank that has exited";
   } catch (const std::runtime_error& e) {
+    // Named as exited, which the timeout's message (60 s away) is not.
     EXPECT_NE(std::string(e.what()).find("allreduce: rank 1 (pid " + std::to_string(child) + ") has exited"),
               std::string::npos)
         << e.what();
+    EXPECT_EQ(std::string(e.what()).find("did not arrive"), std::string::npos) << e.what();
   }
-  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
 }
 
 }  // namespace

@@ -785,6 +785,17 @@ TEST(Trainer, WeightedLabelsNeedCentreOffsets) {
   const TrainResult result = train_new_run(load_config(path), tiny_record(), quiet_settings(root.string(), log));
   EXPECT_EQ(result.epochs, 1);
   EXPECT_TRUE(load_config(result.run_dir + "/config.yaml").train.label_weights.enabled);
+  // The weights reach the loss: the same run without them (same seed, data and batches) has other losses.
+  const std::string unweighted_path = testing::tiny_config((root / "unweighted").string(), 1);
+  std::ostringstream unweighted_log;
+  const TrainResult unweighted = train_new_run(load_config(unweighted_path), tiny_record(),
+                                               quiet_settings((root / "unweighted-runs").string(), unweighted_log));
+  const auto weighted_epochs = read_epochs_csv(result.run_dir + "/epochs.csv");
+  const auto unweighted_epochs = read_epochs_csv(unweighted.run_dir + "/epochs.csv");
+  ASSERT_EQ(weighted_epochs.size(), 1u);
+  ASSERT_EQ(unweighted_epochs.size(), 1u);
+  EXPECT_NE(std::make_pair(weighted_epochs[0].loss_pos, weighted_epochs[0].loss_reg),
+            std::make_pair(unweighted_epochs[0].loss_pos, unweighted_epochs[0].loss_reg));
 
   // The same set with plain five-column labels.
   const fs::path plain = root / "plain-set";

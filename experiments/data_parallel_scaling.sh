@@ -36,9 +36,15 @@ for setting in "1 2 -" "2 1 shared-memory" "2 1 gloo" "4 1 shared-memory"; do
   log="$work/train-$ranks-$threads-$backend.log"
   flags=()
   [ "$backend" = "-" ] || flags=(--dist-backend "$backend")
-  $bin train "$config" --data "$data" --epochs 1 --train-limit "$limit" --test-limit 20 \
+  if ! $bin train "$config" --data "$data" --epochs 1 --train-limit "$limit" --test-limit 20 \
     --detections 0 --threads "$threads" --nproc-per-node "$ranks" "${flags[@]}" \
-    --out "$work/runs-$ranks-$backend" > "$log" 2>&1
+    --out "$work/runs-$ranks-$backend" > "$log" 2>&1; then
+    # The setting's row says so and its log is kept; the other settings still run.
+    cp "$log" "$out/train-$ranks-$threads-$backend.log"
+    echo "data_parallel_scaling: $ranks x $threads ($backend) failed: $(tail -n 1 "$log")" >&2
+    echo "| $ranks x $threads | $backend | failed: see train-$ranks-$threads-$backend.log | | |" >> "$table"
+    continue
+  fi
   speed=$(grep -o '[0-9.]* images/s' "$log" | head -1 | cut -d' ' -f1 || true)
   comm=$( (grep -o 'all-reduce [0-9]* ms per step ([0-9]* ms' "$log" || true) | head -1 | sed 's/all-reduce \([0-9]*\) ms per step (\([0-9]*\) ms/\1 (\2)/' || true)
   [ -n "$base" ] || base=$speed

@@ -42,16 +42,29 @@ command -v curl > /dev/null || { echo "serve_load: needs curl (apt-get install c
 bin="${RAGRASP_BIN:-build/ragrasp}"
 work=$(mktemp -d)
 [ -z "${SERVE_LOAD_KEEP:-}" ] || echo "serve_load: keeping $work" >&2
-trap 'kill "$server" 2> /dev/null || true; [ -n "${SERVE_LOAD_KEEP:-}" ] || rm -rf "$work"' EXIT
+# On a failure the server's log is printed before the folder goes: it is the only record of a crash.
+finish() {
+  local code=$?
+  kill "$server" 2> /dev/null || true
+  if [ "$code" != 0 ] && [ -f "$work/serve.log" ]; then
+    echo "serve_load: failed (exit $code); the server's log:" >&2
+    cat "$work/serve.log" >&2
+  fi
+  [ -n "${SERVE_LOAD_KEEP:-}" ] || rm -rf "$work"
+}
+server=""
+trap finish EXIT
 
 "$bin" serve --config "$config" --weights "$weights" --port "$port" "${serve_flags[@]}" > "$work/serve.log" 2>&1 &
 server=$!
 url="http://127.0.0.1:$port"
+up=0
 for _ in $(seq 600); do
-  curl -sf "$url/healthz" > /dev/null 2>&1 && break
-  kill -0 "$server" 2> /dev/null || { cat "$work/serve.log" >&2; exit 1; }
+  curl -sf "$url/healthz" > /dev/null 2>&1 && { up=1; break; }
+  kill -0 "$server" 2> /dev/null || { echo "serve_load: the server stopped before it answered" >&2; exit 1; }
   sleep 0.1
 done
+[ "$up" = 1 ] || { echo "serve_load: the server did not answer /healthz within 60 s" >&2; exit 1; }
 rss() { awk '/^VmRSS/ {print $2}' "/proc/$server/status"; }  # KiB
 
 if [ -n "$depth" ]; then
@@ -63,7 +76,9 @@ fi
 curl -s -o /dev/null "${post[@]}" "$url/v1/grasps"  # warm-up: the first request pays for lazy set-up
 rss_before=$(rss)
 
-one() { curl -s -o /dev/null -w '%{http_code} %{time_total}\n' "${post[@]}" "$url/v1/grasps"; }
+# A request that gets no answer at all (a reset, a server that died) is an error row (code 000), not the end of
+# the run.
+one() { curl -s -o /dev/null -w '%{http_code} %{time_total}\n' "${post[@]}" "$url/v1/grasps" || true; }
 export -f one
 export url
 start=$(date +%s.%N)

@@ -29,7 +29,10 @@
 # --recipe or --seeds: the config each run trained, the recipe and seed laid over the model's), run-info.md
 # (command, data, machine, wall time) and report.md with accuracy_vs_anchors.png (ragrasp report sweep).
 # A failed model is recorded and the sweep goes on; a rerun skips finished models and resumes a model
-# whose run was stopped, and a rerun that names only some configs keeps the other lines of models.tsv.
+# whose run was stopped, and a rerun that names only some configs keeps the other lines of models.tsv. The
+# folder's settings (epochs, input size, batch, limits, data, recipe) are kept in settings.txt; a rerun that
+# asks for others is refused. Configs of one file name (configs/ragt-3-3.yaml, configs/quick/ragt-3-3.yaml) are
+# refused together, since runs and logs are named by it.
 # RAGRASP_BIN names the executable (default build/ragrasp).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -57,8 +60,8 @@ while [ $# -gt 0 ]; do
   esac
 done
 if [ ${#configs[@]} -eq 0 ]; then
-  # Numeric order of the anchor counts: ragt-3-1, -3, -4, -9, -15.
-  mapfile -t configs < <(ls configs/"$arch"-*.yaml 2>/dev/null | sort -t- -k3,3n -k4,4n)
+  # Numeric order of the anchor counts: ragt-3-1, -3, -4, -9, -15 (and rast-1, -3, ..., -15).
+  mapfile -t configs < <(ls configs/"$arch"-*.yaml 2>/dev/null | sort -V)
   [ ${#configs[@]} -gt 0 ] || { echo "sweep.sh: no configs/$arch-*.yaml" >&2; exit 2; }
 fi
 if [ -n "$recipe" ]; then
@@ -76,10 +79,32 @@ out=${out:-experiments/sweeps/$arch-$size}
 bin=${RAGRASP_BIN:-build/ragrasp}
 [ -x "$bin" ] || { echo "sweep.sh: $bin is not built (bash scripts/setup.sh)" >&2; exit 1; }
 for c in "${configs[@]}"; do [ -f "$c" ] || { echo "sweep.sh: $c: no such config" >&2; exit 2; }; done
+# Runs, logs and the recipe's configs are named by the config's file name: two configs of one name would share
+# them.
+declare -A config_named
+for c in "${configs[@]}"; do
+  name=$(basename "$c" .yaml)
+  if [ -n "${config_named[$name]+known}" ] && [ "$(realpath "${config_named[$name]}")" != "$(realpath "$c")" ]; then
+    echo "sweep.sh: $c and ${config_named[$name]} have one file name, $name.yaml, and would share runs/$name;" \
+         "copy one under another name" >&2
+    exit 2
+  fi
+  config_named[$name]=$c
+done
 for seed in $seeds; do
   [[ $seed =~ ^[0-9]+$ ]] || { echo "sweep.sh: --seeds: '$seed' is not a seed (a number >= 0)" >&2; exit 2; }
 done
+# What a run of this folder trains with, beyond its config: a later invocation that asks for other settings
+# would skip the runs made with these and report its own settings over them, so it is refused.
+settings="epochs=${epochs:-recipe} input=${size:-recipe} batch=$batch train_limit=$train_limit test_limit=$test_limit"
+settings+=" data=${data:-built-in} recipe=${recipe:-none}"
+if [ -f "$out/settings.txt" ] && [ "$(cat "$out/settings.txt")" != "$settings" ]; then
+  echo "sweep.sh: $out was swept with $(cat "$out/settings.txt");" \
+       "this invocation asks for $settings: give another --out, or remove $out" >&2
+  exit 2
+fi
 mkdir -p "$out/runs" "$out/logs"
+printf '%s\n' "$settings" > "$out/settings.txt.tmp" && mv "$out/settings.txt.tmp" "$out/settings.txt"
 
 # With a recipe or seeds, each run trains a config of its own in $out/configs: <model>.yaml, whose bases are the
 # model's config and the recipe after it, and <model>-seed<S>.yaml, that one as base with train.seed S.

@@ -33,6 +33,14 @@ tag=$size
 [ -z "$recipe" ] || tag=$(basename "$recipe" .yaml)
 out=${out:-experiments/sweeps/weighted-$slug-$tag}
 mkdir -p "$out/arms"
+# The weighted arm's runs were trained with the folder's first weights: other weights need another folder.
+weights="centre_zone=$zone outer_weight=$outer"
+if [ -f "$out/arms/weights.txt" ] && [ "$(cat "$out/arms/weights.txt")" != "$weights" ]; then
+  echo "weighted_labels.sh: $out was trained with $(cat "$out/arms/weights.txt"); this invocation asks for" \
+       "$weights: give another --out, or remove $out" >&2
+  exit 2
+fi
+printf '%s\n' "$weights" > "$out/arms/weights.txt.tmp" && mv "$out/arms/weights.txt.tmp" "$out/arms/weights.txt"
 
 # Two configs on the given one: the plain labels under their own name, and the weighted ones.
 plain="$out/arms/$slug-plain.yaml" weighted="$out/arms/$slug-weighted.yaml"

@@ -221,8 +221,12 @@ CheckpointMeta load_checkpoint(const std::string& path, models::GraspNet& net, t
     load_into(net, "weights");
     if (training) load_into(*training, kTrainingWeightsKey);
     if (optimizer) {
+      // A run resumes with its AdamW moments; a checkpoint without them (a best.ckpt) would restart them silently.
       torch::serialize::InputArchive state;
-      if (archive.try_read("optimizer", state)) optimizer->load(state);
+      if (!archive.try_read("optimizer", state))
+        throw std::runtime_error(fmt::format(
+            "{}: holds no optimiser state (best.ckpt keeps the weights only): a run resumes from its last.ckpt", path));
+      optimizer->load(state);
     }
   } catch (const c10::Error& e) {
     throw std::runtime_error(

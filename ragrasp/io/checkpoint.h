@@ -46,7 +46,8 @@ Config checkpoint_config(const std::string& path);
 // detect, evaluate, export, explain and similarity all take their anchors from here.
 AnchorConfig anchors_of_weights(const ModelConfig& model, const std::string& weights);
 
-// Loads weights (and the optimiser state when `optimizer` is given). `expected_model`, when not empty, must
+// Loads weights (and the optimiser state when `optimizer` is given: a checkpoint without one, a best.ckpt, is
+// refused, since a resume would restart AdamW's moments without a word). `expected_model`, when not empty, must
 // equal the checkpoint's model name: a checkpoint of another model is refused with both names. `training`,
 // when given, receives the raw weights saved beside an average; a checkpoint without them is refused.
 CheckpointMeta load_checkpoint(const std::string& path, models::GraspNet& net, torch::optim::Optimizer* optimizer,

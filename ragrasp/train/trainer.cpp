@@ -180,12 +180,16 @@ class TrainingRun {
     make_step();
     const std::string last = path("last.ckpt");
     if (!fs::is_regular_file(last)) {
-      const bool has_rows = fs::is_regular_file(path("epochs.csv")) && !read_epochs_csv(path("epochs.csv")).empty();
+      // epochs.csv is written just before last.ckpt, and best.ckpt after it: a row of epoch 1 alone, without a
+      // best.ckpt, is an epoch that did not complete.
+      int recorded = 0;
+      if (fs::is_regular_file(path("epochs.csv")))
+        for (const EpochRow& r : read_epochs_csv(path("epochs.csv"))) recorded = std::max(recorded, r.epoch);
       throw std::runtime_error(
-          has_rows
+          recorded > 1 || (recorded == 1 && fs::is_regular_file(path("best.ckpt")))
               ? fmt::format("{}: no such checkpoint, though {} records completed epochs (was it moved or deleted?)",
                             last, path("epochs.csv"))
-              : fmt::format("{}: no such checkpoint: the run has not completed an epoch", last));
+              : fmt::format("{}: no such checkpoint: the run has not completed an epoch; start it again", last));
     }
     // With an average, last.ckpt's weights are the average and the raw weights lie beside them.
     torch::optim::Optimizer* optimizer = &step_->optimizer();
@@ -197,7 +201,15 @@ class TrainingRun {
       throw std::runtime_error(
           fmt::format("{}: --epochs {} is fewer than the {} epochs the run has done", dir_, requested_epochs, done_));
     best_accuracy_ = meta.best_accuracy;
-    best_epoch_ = read_checkpoint_meta(path("best.ckpt")).epoch;
+    // Epoch 1 always takes best.ckpt, after last.ckpt: a kill between the two leaves no best.ckpt at all, and
+    // catch_up_best_checkpoint writes it. Later, a missing best.ckpt was moved or deleted: its weights are gone.
+    if (fs::is_regular_file(path("best.ckpt")))
+      best_epoch_ = read_checkpoint_meta(path("best.ckpt")).epoch;
+    else if (done_ == 1)
+      best_epoch_ = 0;
+    else
+      throw std::runtime_error(fmt::format(
+          "{}: no such checkpoint, though {} epochs are done (was it moved or deleted?)", path("best.ckpt"), done_));
     // A run killed between writing the table and the checkpoint has a row too many.
     rows_ = read_epochs_csv(path("epochs.csv"));
     rows_.erase(std::remove_if(rows_.begin(), rows_.end(), [&](const EpochRow& r) { return r.epoch > done_; }),
@@ -205,6 +217,7 @@ class TrainingRun {
     if (static_cast<int>(rows_.size()) != done_)
       throw std::runtime_error(
           fmt::format("{}: {} rows for the {} epochs of {}", path("epochs.csv"), rows_.size(), done_, last));
+    refuse_another_preparation();
     catch_up_best_checkpoint();
     log_ << fmt::format("resumed {} after epoch {} (best mean accuracy {:.1f}% at epoch {})\n", dir_, done_,
                         100 * best_accuracy_, best_epoch_);
@@ -291,15 +304,43 @@ class TrainingRun {
     return it == rows_.end() ? nullptr : &*it;
   }
 
+  // The set the run resumes on must be the one it started on (start() keeps its dataset.json in the run folder): a
+  // set prepared again into the same folder has other anchors and lists, and its test images may be ones the run
+  // has trained on.
+  void refuse_another_preparation() const {
+    const std::string kept = path("dataset.json");
+    if (!fs::is_regular_file(kept)) return;  // a run folder from before the copy was kept
+    const DatasetInfo then = read_dataset_info(kept), &now = data_.info;
+    const auto images = [](const DatasetInfo& info) {
+      std::map<std::string, std::size_t> out;
+      for (const auto& [subset, splits] : info.counts)
+        for (const auto& [split, c] : splits) out[subset + "/" + split] = c.images;
+      return out;
+    };
+    if (then.anchor_w == now.anchor_w && then.anchor_h == now.anchor_h && then.grasps == now.grasps &&
+        images(then) == images(now))
+      return;
+    throw std::runtime_error(fmt::format(
+        "{}: the run started on another preparation of {} (anchors w {:.3f} h {:.3f} and {} grasps then, w {:.3f} h "
+        "{:.3f} and {} now): resume it on the set it started on, or start a new run",
+        kept, record_.data, then.anchor_w, then.anchor_h, then.grasps, now.anchor_w, now.anchor_h, now.grasps));
+  }
+
   // A run killed after last.ckpt and before best.ckpt (run_epoch writes them in that order) holds a best.ckpt of an
-  // earlier epoch where the last one took it: the last epoch's weights, which last.ckpt holds, become best.ckpt.
+  // earlier epoch where the last one took it, or none after epoch 1: the last epoch's weights, which last.ckpt
+  // holds, become best.ckpt.
   void catch_up_best_checkpoint() {
     const EpochRow *latest = row_of(done_), *held = row_of(best_epoch_);
-    if (best_epoch_ >= done_ || latest == nullptr || held == nullptr ||
-        weigh_against_best(*latest, *held) == BestEpochChoice::kStays)
-      return;
-    log_ << fmt::format("{}: epoch {} took best.ckpt from epoch {} before the run stopped; it now holds epoch {}\n",
-                        path("best.ckpt"), done_, best_epoch_, done_);
+    if (best_epoch_ == 0 && done_ == 1) {
+      log_ << fmt::format("{}: epoch 1 had not written it when the run stopped; it now holds epoch 1\n",
+                          path("best.ckpt"));
+    } else {
+      if (best_epoch_ >= done_ || latest == nullptr || held == nullptr ||
+          weigh_against_best(*latest, *held) == BestEpochChoice::kStays)
+        return;
+      log_ << fmt::format("{}: epoch {} took best.ckpt from epoch {} before the run stopped; it now holds epoch {}\n",
+                          path("best.ckpt"), done_, best_epoch_, done_);
+    }
     best_epoch_ = done_;
     if (writes()) save_checkpoint(path("best.ckpt"), scored(), nullptr, meta(done_));
   }
@@ -594,6 +635,10 @@ class TrainingRun {
 }  // namespace
 
 TrainResult train_new_run(Config config, const RunRecord& record, const TrainSettings& settings) {
+  // Before the data is read: the backbone is loaded only when the run starts, and a resume never reads it.
+  if (!config.model.pretrained.empty() && !fs::is_regular_file(config.model.pretrained))
+    throw std::runtime_error(
+        fmt::format("model.pretrained names a file that does not exist: {}", config.model.pretrained));
   const DatasetInfo info = read_dataset_info((fs::path(record.data) / "dataset.json").string());
   // The anchors are the mean label size of the data set's training split (docs/method.md §3), not the config's.
   config.model.anchor_w = info.anchor_w;

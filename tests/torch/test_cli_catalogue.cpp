@@ -509,6 +509,20 @@ std::vector<BadInput> catalogue() {
        {"last.ckpt: no such checkpoint, though", "epochs.csv records completed epochs"},
        "",
        nullptr});
+  // Killed in epoch 1 after its row of epochs.csv and before last.ckpt: no epoch completed, and the run says so
+  // instead of asking whether a checkpoint was moved.
+  row({"unclear",
+       "ResumeOfARunKilledInItsFirstEpoch",
+       [](W w, D d) {
+         const std::string run = tiny_run(w, d, 1);
+         fs::remove(run + "/last.ckpt");
+         fs::remove(run + "/best.ckpt");
+         return Invocation{"train --resume " + run, {run + "/epochs.csv", run + "/config.yaml"}};
+       },
+       kRefused,
+       {"last.ckpt: no such checkpoint: the run has not completed an epoch; start it again"},
+       "",
+       nullptr});
   // A resumed run cannot be cut below the epochs it has done, and its config keeps its length.
   row({"flags",
        "ResumeToFewerEpochsThanDone",

@@ -257,8 +257,6 @@ Config config_of(const YAML::Node& root, const std::string& origin) {
   // A 'same' convolution keeps the map's size only with an odd kernel; RARA's SPPF adds its input back.
   if (m.head.count("sppf_fuse_kernel") && m.head.at("sppf_fuse_kernel") % 2 == 0)
     top.fail("model.head.sppf_fuse_kernel", "must be odd, so that the fused map keeps its size");
-  if (!m.pretrained.empty() && !fs::is_regular_file(m.pretrained))
-    top.fail("model.pretrained", fmt::format("names a file that does not exist: {}", m.pretrained));
   return config;
 }
 

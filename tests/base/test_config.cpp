@@ -309,8 +309,10 @@ TEST_F(ConfigFiles, MissingFilesAreNamed) {
   }
   const auto e = error_of("b.yaml", "base: nowhere.yaml\nmodel:\n  name: X\n");
   EXPECT_NE(e.find("nowhere.yaml: no such config file (named as base: by"), std::string::npos) << e;
-  EXPECT_NE(error_of("p.yaml", "model:\n  name: X\n  pretrained: /no/such.pt\n").find("does not exist"),
-            std::string::npos);
+  // model.pretrained is read when a new run starts (which refuses a missing file), not when a config is: a run's
+  // config.yaml names it long after the file may have gone.
+  EXPECT_EQ(load_config(write("p.yaml", "model:\n  name: X\n  pretrained: /no/such.pt\n")).model.pretrained,
+            "/no/such.pt");
 }
 
 // The writer walks the same schema as the reader: every key of every paper config, written and read back,

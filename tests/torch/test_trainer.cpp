@@ -297,6 +297,56 @@ TEST(Trainer, AResumeCatchesUpTheBestCheckpointThatAKillLeftBehind) {
     ASSERT_EQ(best.size(), expected.size());
     for (std::size_t i = 0; i < best.size(); ++i) EXPECT_TRUE(torch::equal(best[i], expected[i])) << i;
   }
+  // Killed between epoch 1's last.ckpt and its best.ckpt: no best.ckpt yet, and the resume writes it from
+  // last.ckpt. Later, a best.ckpt that is missing was moved or deleted, and the resume says so.
+  const std::string unwritten = root + "/no-best-yet";
+  fs::copy(first, unwritten, fs::copy_options::recursive);
+  fs::remove(unwritten + "/best.ckpt");
+  std::ostringstream resumed;
+  resume_run(unwritten, 0, quiet_settings(root, resumed));
+  EXPECT_NE(resumed.str().find("epoch 1 had not written it when the run stopped"), std::string::npos) << resumed.str();
+  EXPECT_EQ(read_checkpoint_meta(unwritten + "/best.ckpt").epoch, 1);
+  const std::vector<torch::Tensor> best = weights(unwritten + "/best.ckpt"), last = weights(unwritten + "/last.ckpt");
+  ASSERT_EQ(best.size(), last.size());
+  for (std::size_t i = 0; i < best.size(); ++i) EXPECT_TRUE(torch::equal(best[i], last[i])) << i;
+  // best.ckpt keeps no optimiser state: loaded for a resume, it is refused rather than restarting AdamW.
+  {
+    auto net = build_model(config.model);
+    torch::optim::AdamW adamw(net->parameters());
+    try {
+      load_checkpoint(unwritten + "/best.ckpt", net, &adamw, config.model.name);
+      ADD_FAILURE() << "a checkpoint without optimiser state was loaded for a resume";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("holds no optimiser state"), std::string::npos) << e.what();
+    }
+  }
+  // A set prepared again (other anchors) under the run's data folder is not the set the run started on.
+  const std::string reprepared = root + "/reprepared";
+  fs::copy(first, reprepared, fs::copy_options::recursive);
+  nlohmann::json info = test::read_json_file(reprepared + "/dataset.json");
+  info["anchor_w"] = info["anchor_w"].get<double>() + 1;
+  write_file_atomically(reprepared + "/dataset.json", info.dump(1));
+  std::ostringstream other_set;
+  try {
+    resume_run(reprepared, 2, quiet_settings(root, other_set));
+    ADD_FAILURE() << "resumed on another preparation of the set";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(reprepared + "/dataset.json: the run started on another preparation of"),
+              std::string::npos)
+        << e.what();
+  }
+  const std::string lost = root + "/best-lost";
+  fs::copy(straight, lost, fs::copy_options::recursive);
+  fs::remove(lost + "/best.ckpt");
+  std::ostringstream refused;
+  try {
+    resume_run(lost, 0, quiet_settings(root, refused));
+    ADD_FAILURE() << "resumed without the best checkpoint of two epochs";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(lost + "/best.ckpt: no such checkpoint, though 2 epochs are done"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // A model that predicts with flip averaging (model.flip_average) is scored so at the end of its run, with
@@ -742,6 +792,13 @@ TEST(Trainer, PretrainedBackboneIsLoadedAndSaidSo) {
   EXPECT_EQ(read_run_record(run).weights_start, start);
   EXPECT_NE(test::read_file(run + "/results.md").find("Weights: " + start), std::string::npos);
   EXPECT_EQ(load_config(run + "/config.yaml").model.pretrained, weights);
+  // Once the run has started the backbone's file is not needed: evaluating and resuming the run do without it.
+  fs::rename(weights, weights + ".gone");
+  const test::CliRun evaluated = test::run_ragrasp("evaluate --checkpoint '" + run + "' --json '" + root + "/e.json'");
+  EXPECT_EQ(evaluated.code, 0) << evaluated.output;
+  std::ostringstream resumed;
+  EXPECT_EQ(resume_run(run, 0, quiet_settings(root, resumed)).epochs, 1) << resumed.str();
+  fs::rename(weights + ".gone", weights);
   const test::CliRun missing =
       test::run_ragrasp("train '" + config + "' --pretrained '" + root + "/nothing.pt' --out '" + root + "/runs'");
   EXPECT_NE(missing.code, 0);

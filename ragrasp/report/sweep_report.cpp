@@ -76,6 +76,10 @@ void read_anchors(SweepModel& m, const std::vector<fs::path>& configs) {
 void read_run_results(SweepModel& m, const fs::path& run_dir) {
   try {
     const RunResults r = read_results(run_dir.string());
+    // A line that points at another model's run would file that model's figures under this one's name.
+    if (!same_model(r.model, m.line.model))
+      throw std::runtime_error(fmt::format("{}: the results of {}, not of {} (its models.tsv line)",
+                                           (run_dir / "results.json").string(), r.model, m.line.model));
     m.results = ModelResults{m.line.model, r.sss, r.nss};
     m.epoch = r.epoch;
     m.epochs = r.epochs;

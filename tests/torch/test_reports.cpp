@@ -83,6 +83,22 @@ std::string mixed_sweep() {
   return dir;
 }
 
+// A line whose run folder holds another model's results is a failed line naming both, not that model's
+// figures under this name.
+TEST(SweepReport, ALineWithAnotherModelsRunIsFailedByName) {
+  const std::string dir = temp_dir("crossed");
+  write_run(fs::path(dir) / "runs/rast-9-1", "rast-9.yaml", kRast9Sss, kRast9Nss, true);
+  std::ofstream(fs::path(dir) / "models.tsv")
+      << "model\tconfig\tstatus\trun\tseconds\n"
+      << "RAGT-3/3\t" << kConfigs << "/ragt-3-3.yaml\tdone\truns/rast-9-1\t100\n";
+  const auto models = write_sweep_report(dir, {});
+  ASSERT_EQ(models.size(), 1u);
+  EXPECT_EQ(models[0].status, SweepStatus::kFailed);
+  EXPECT_FALSE(models[0].results.has_value());
+  EXPECT_NE(models[0].failure.find("results.json: the results of RAST-9, not of RAGT-3/3"), std::string::npos)
+      << models[0].failure;
+}
+
 TEST(SweepReport, Table3RunsAndChartOfAMixedSweep) {
   const std::string dir = mixed_sweep();
   const auto models = write_sweep_report(dir, {});

@@ -8,8 +8,8 @@
 
 #include "ragrasp/core/files.h"
 #include "ragrasp/core/metric.h"
-#include "ragrasp/core/text.h"
 #include "ragrasp/report/run_results.h"
+#include "ragrasp/train/run_folder.h"
 
 namespace ragrasp {
 
@@ -111,13 +111,8 @@ bool is_cross_validation(const std::string& dir) { return fs::is_regular_file(fs
 CrossValidationResult cross_validate(const Config& config, RunRecord record, const FoldPlan& plan,
                                      const TrainSettings& settings) {
   if (plan.folds < 2) throw std::invalid_argument(fmt::format("{} folds: at least 2", plan.folds));
-  fs::create_directories(settings.out_root);
-  std::string dir;
-  for (int n = 1;; ++n) {
-    dir =
-        (fs::path(settings.out_root) / fmt::format("{}-folds-{}", sanitise_model_name(config.model.name), n)).string();
-    if (fs::create_directory(dir)) break;
-  }
+  // <model>-folds-<n>: "RAGT-3/3 folds" sanitises to ragt-3-3-folds.
+  const std::string dir = create_run_folder(settings.out_root, config.model.name + " folds");
   write_file_atomically((fs::path(dir) / "config.yaml").string(),
                         config_to_yaml(config, "The config every fold of this cross-validation trains."));
   write_plan(dir, record, plan, config.model.name);

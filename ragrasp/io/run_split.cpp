@@ -42,7 +42,12 @@ RunSplit split_for_run(const PreparedDataset& set, const RunRecord& record) {
     const std::vector<int> fold = assign_folds(
         names, objects, record.folds, parse_choice<FoldSplit>(record.fold_split, "fold split"), record.split_seed);
     for (std::size_t i = 0; i < all.size(); ++i) (fold[i] == record.fold - 1 ? test : train).push_back(all[i]);
-    if (carve < 0) carve = kDefaultValidationShare;
+    // A fold holds out its validation share from its own training part (cross_validate records the plan's): the
+    // set's prepared lists mean nothing there.
+    if (carve <= 0)
+      throw std::runtime_error(fmt::format(
+          "{}: fold {} of {} records no validation share (run.json's validation_share is {}): a fold needs one",
+          record.data, record.fold, record.folds, record.validation_share));
   } else {
     train = set.train;
     test = set.test;

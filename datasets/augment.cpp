@@ -68,6 +68,9 @@ cv::Mat move_pixels(const cv::Mat& m, Transform t) {
   return out;
 }
 
+// The stem of `stem`'s copy under `t` in an offline-augmented set: <stem>_<the transform's name>.
+std::string augmented_stem(const std::string& stem, Transform t) { return fmt::format("{}_{}", stem, name_of(t)); }
+
 void copy_sample(const PreparedSample& s, const std::string& out_root) {
   copy_file(s.image_path, prepared_image_path(out_root, s.subset, s.stem));
   write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), s.grasps, &s.centre_offsets, Flush::kByCaller);
@@ -84,7 +87,7 @@ void augment_sample(const PreparedSample& s, const std::string& out_root, const 
   sample.grasps = s.grasps;
   sample.centre_offsets = s.centre_offsets;
   for (const AugmentStep& step : config.steps) {
-    const std::string stem = fmt::format("{}_{}", s.stem, name_of(step.transform));
+    const std::string stem = augmented_stem(s.stem, step.transform);
     std::mt19937_64 rng(stream_seed(config.seed, s.subset + "/" + stem));
     const AugmentSample out = apply_transform(sample, step.transform, rng, config);
     write_image(prepared_image_path(out_root, s.subset, stem), out.image, Flush::kByCaller);
@@ -281,15 +284,14 @@ OfflineAugmentResult augment_offline(const std::string& prepared_root, const std
     if (s.object.empty()) continue;
     objects[s.subset][s.stem] = s.object;
     if (i < n_train)
-      for (const AugmentStep& step : config.steps)
-        objects[s.subset][fmt::format("{}_{}", s.stem, name_of(step.transform))] = s.object;
+      for (const AugmentStep& step : config.steps) objects[s.subset][augmented_stem(s.stem, step.transform)] = s.object;
   }
   Split split = source.split;
   for (auto& [subset, s] : split.subsets) {
     std::vector<std::string> train;
     for (const std::string& stem : s.train) {
       train.push_back(stem);
-      for (const AugmentStep& step : config.steps) train.push_back(fmt::format("{}_{}", stem, name_of(step.transform)));
+      for (const AugmentStep& step : config.steps) train.push_back(augmented_stem(stem, step.transform));
     }
     std::sort(train.begin(), train.end());
     s.train = std::move(train);

@@ -618,7 +618,7 @@ void refuse_foreign_files(const std::string& root, const std::vector<SynthImage>
     std::size_t foreign = 0;
     fs::path first;
     for (const auto& entry : fs::recursive_directory_iterator(folder)) {
-      if (!entry.is_regular_file() || entry.path().filename().string().find(".tmp.") != std::string::npos) continue;
+      if (!entry.is_regular_file() || is_temporary_file_name(entry.path().filename().string())) continue;
       if (own.count(entry.path().lexically_normal())) continue;
       if (foreign++ == 0) first = entry.path();
     }

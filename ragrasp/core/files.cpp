@@ -71,6 +71,8 @@ void remove_stale_temps(const fs::path& folder, const std::string& target) {
 
 }  // namespace
 
+bool is_temporary_file_name(const std::string& file_name) { return file_name.rfind(kTemporary) != std::string::npos; }
+
 void remove_stale_temporaries(const std::string& folder) { remove_stale_temps(folder, ""); }
 
 void flush_filesystem(const std::string& path) {

@@ -33,6 +33,8 @@ void write_image(const std::string& path, const cv::Mat& image, Flush flush = Fl
 
 // Removes the temporary files `<name>.tmp.<pid>` in `folder` that a process no longer running left behind.
 void remove_stale_temporaries(const std::string& folder);
+// Whether `file_name` is such a temporary file's name (of a live process or a dead one).
+bool is_temporary_file_name(const std::string& file_name);
 // Flushes every file written so far on the filesystem that holds `path` to the disk (Linux's syncfs).
 // Throws std::runtime_error naming `path` and the OS's reason when it cannot.
 void flush_filesystem(const std::string& path);

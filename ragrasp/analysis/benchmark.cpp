@@ -257,7 +257,7 @@ BenchReport run_benchmark(const Config& config, const std::string& weights, cons
     } catch (const std::invalid_argument& e) {
       why = e.what();
     }
-    if (options.precision == Precision::kInt8 && why.empty() && options.path != InferencePath::kTorchScript)
+    if (options.precision == Precision::kInt8 && why.empty() && !runs_int8(options.path))
       why = fmt::format("int8 runs on the {} path only", name_of(InferencePath::kTorchScript));
     if (options.precision == Precision::kInt8 && why.empty()) select_int8_engine(&why);
     if (!why.empty()) {

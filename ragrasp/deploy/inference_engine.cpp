@@ -107,7 +107,7 @@ InferenceEngine::InferenceEngine(const ModelConfig& config, models::GraspNet net
   options_.precision = precision.precision;
   precision_fallback_ = precision.fallback;
   const bool int8 = options_.precision == Precision::kInt8;
-  if (int8 && options_.path != InferencePath::kTorchScript)
+  if (int8 && !runs_int8(options_.path))
     throw std::invalid_argument(
         fmt::format("int8 runs on the torchscript path, not {} (--path torchscript)", name_of(options_.path)));
   // Where it pays: on a GPU (cuDNN's NHWC kernels), and on the CPU for the optimised eager copy (ATen's oneDNN

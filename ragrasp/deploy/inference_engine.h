@@ -50,6 +50,9 @@ struct InferenceOptions {
   bool flip_average = false;
 };
 
+// Whether `path` runs int8: only the torchscript path holds the quantised graph.
+inline bool runs_int8(InferencePath path) { return path == InferencePath::kTorchScript; }
+
 class InferenceEngine {
  public:
   // `net` holds the weights (any device). The eager path runs it as it is (put in eval mode, moved to the

@@ -201,10 +201,10 @@ void run_multi_object_mode(const EvaluateArgs& args) {
 
 // Refuses the flags among `names` that were given: they belong to another of evaluate's modes, which `mode`
 // (e.g. "--checkpoint") is not, and would otherwise be dropped without a word.
-void refuse_other_modes_flags(const CLI::App& cmd, std::initializer_list<const char*> names, const std::string& mode,
+void refuse_other_modes_flags(const CLI::App& cmd, const std::vector<std::string>& names, const std::string& mode,
                               const std::string& why) {
   std::vector<std::string> given;
-  for (const char* name : names)
+  for (const std::string& name : names)
     if (cmd.count(name) > 0) given.push_back(name);
   if (given.empty()) return;
   throw CLI::ValidationError(
@@ -296,11 +296,11 @@ void add_evaluate_command(CLI::App& app) {
     }
     if (args->predictions.empty() || args->labels.empty())
       throw CLI::ValidationError("give --predictions and --labels");
-    refuse_other_modes_flags(
-        *cmd,
-        {"--data", "--images", "--nms-iou", "--nms-angle", "--flip-average", "--no-flip-average", "--raw-weights",
-         "--device", "--threads", "--path", "--precision", "--calibrate", "--channels-last"},
-        "--predictions", "it scores stored boxes and runs no model (these need --checkpoint)");
+    // Every flag that runs a model: these, and all of the inference flags.
+    std::vector<std::string> model_flags{"--data", "--images", "--nms-iou", "--nms-angle", "--raw-weights"};
+    model_flags.insert(model_flags.end(), args->flags.names.begin(), args->flags.names.end());
+    refuse_other_modes_flags(*cmd, model_flags, "--predictions",
+                             "it scores stored boxes and runs no model (these need --checkpoint)");
     report_predictions(run_predictions_mode(*args), *args);
   });
 }

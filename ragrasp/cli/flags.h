@@ -109,10 +109,12 @@ struct InferenceFlags {
   std::string calibrate;  // int8: a folder of images or a prepared set; empty: the run's training images
   std::optional<bool> flip_average;
   DeviceFlags runtime;
+  std::vector<std::string> names;  // the flags add_to registered, as a command line spells them
 
   // Registers the flags on `cmd`; with_path false leaves out --path and the flip flags (bench measures every
   // path, one pass an image).
   void add_to(CLI::App* cmd, bool with_path = true) {
+    const std::size_t before = cmd->get_options().size();
     if (with_path) add_flip_average_flags(cmd, flip_average);
     if (with_path)
       cmd->add_option("--path", path, "Inference path: " + choice_list<InferencePath>())->capture_default_str();
@@ -124,6 +126,8 @@ struct InferenceFlags {
     cmd->add_option("--channels-last", channels_last, "auto (GPU, and eager-optimized on the CPU), on, off")
         ->check(CLI::IsMember({"auto", "on", "off"}))
         ->capture_default_str();
+    const auto options = cmd->get_options();
+    for (std::size_t i = before; i < options.size(); ++i) names.push_back(options[i]->get_name());
   }
 
   // Parses the flags (std::invalid_argument names a bad value) and sets torch's thread count. `weights` (a

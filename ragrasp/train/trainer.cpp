@@ -331,16 +331,15 @@ class TrainingRun {
   // holds, become best.ckpt.
   void catch_up_best_checkpoint() {
     const EpochRow *latest = row_of(done_), *held = row_of(best_epoch_);
-    if (best_epoch_ == 0 && done_ == 1) {
-      log_ << fmt::format("{}: epoch 1 had not written it when the run stopped; it now holds epoch 1\n",
-                          path("best.ckpt"));
-    } else {
-      if (best_epoch_ >= done_ || latest == nullptr || held == nullptr ||
-          weigh_against_best(*latest, *held) == BestEpochChoice::kStays)
-        return;
-      log_ << fmt::format("{}: epoch {} took best.ckpt from epoch {} before the run stopped; it now holds epoch {}\n",
-                          path("best.ckpt"), done_, best_epoch_, done_);
-    }
+    if (best_epoch_ >= done_ || latest == nullptr) return;
+    // As run_epoch chooses: with no best epoch yet (best_epoch_ 0, restore's mark of epoch 1's) the latest takes it.
+    if (held == nullptr ? best_epoch_ != 0 : weigh_against_best(*latest, *held) == BestEpochChoice::kStays) return;
+    log_ << (held == nullptr
+                 ? fmt::format("{}: epoch 1 had not written it when the run stopped; it now holds epoch 1\n",
+                               path("best.ckpt"))
+                 : fmt::format(
+                       "{}: epoch {} took best.ckpt from epoch {} before the run stopped; it now holds epoch {}\n",
+                       path("best.ckpt"), done_, best_epoch_, done_));
     best_epoch_ = done_;
     if (writes()) save_checkpoint(path("best.ckpt"), scored(), nullptr, meta(done_));
   }

@@ -14,6 +14,7 @@
 
 #include "cli_runner.h"
 #include "datasets/label_io.h"
+#include "error_message.h"
 #include "imagenet_checkpoint.h"
 #include "ragrasp/core/files.h"
 #include "ragrasp/deploy/predictor.h"
@@ -313,12 +314,9 @@ TEST(Trainer, AResumeCatchesUpTheBestCheckpointThatAKillLeftBehind) {
   {
     auto net = build_model(config.model);
     torch::optim::AdamW adamw(net->parameters());
-    try {
-      load_checkpoint(unwritten + "/best.ckpt", net, &adamw, config.model.name);
-      ADD_FAILURE() << "a checkpoint without optimiser state was loaded for a resume";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find("holds no optimiser state"), std::string::npos) << e.what();
-    }
+    const std::string e = test::runtime_error_of(
+        [&] { load_checkpoint(unwritten + "/best.ckpt", net, &adamw, config.model.name); }, "loaded, no error");
+    EXPECT_NE(e.find("holds no optimiser state"), std::string::npos) << e;
   }
   // A set prepared again (other anchors) under the run's data folder is not the set the run started on.
   const std::string reprepared = root + "/reprepared";
@@ -327,26 +325,17 @@ TEST(Trainer, AResumeCatchesUpTheBestCheckpointThatAKillLeftBehind) {
   info["anchor_w"] = info["anchor_w"].get<double>() + 1;
   write_file_atomically(reprepared + "/dataset.json", info.dump(1));
   std::ostringstream other_set;
-  try {
-    resume_run(reprepared, 2, quiet_settings(root, other_set));
-    ADD_FAILURE() << "resumed on another preparation of the set";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find(reprepared + "/dataset.json: the run started on another preparation of"),
-              std::string::npos)
-        << e.what();
-  }
+  const std::string other =
+      test::runtime_error_of([&] { resume_run(reprepared, 2, quiet_settings(root, other_set)); }, "resumed");
+  EXPECT_NE(other.find(reprepared + "/dataset.json: the run started on another preparation of"), std::string::npos)
+      << other;
   const std::string lost = root + "/best-lost";
   fs::copy(straight, lost, fs::copy_options::recursive);
   fs::remove(lost + "/best.ckpt");
   std::ostringstream refused;
-  try {
-    resume_run(lost, 0, quiet_settings(root, refused));
-    ADD_FAILURE() << "resumed without the best checkpoint of two epochs";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find(lost + "/best.ckpt: no such checkpoint, though 2 epochs are done"),
-              std::string::npos)
-        << e.what();
-  }
+  const std::string gone =
+      test::runtime_error_of([&] { resume_run(lost, 0, quiet_settings(root, refused)); }, "resumed");
+  EXPECT_NE(gone.find(lost + "/best.ckpt: no such checkpoint, though 2 epochs are done"), std::string::npos) << gone;
 }
 
 // A model that predicts with flip averaging (model.flip_average) is scored so at the end of its run, with

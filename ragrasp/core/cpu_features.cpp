@@ -15,22 +15,39 @@ bool cpu_has_avx2_fma() {
 #endif
 }
 
+bool cpu_has_bf16() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  return __builtin_cpu_supports("avx512bf16") || __builtin_cpu_supports("amx-bf16");
+#else
+  return false;
+#endif
+}
+
+OneDnnCap onednn_cap() {
+  for (const char* variable : {"ONEDNN_MAX_CPU_ISA", "DNNL_MAX_CPU_ISA"}) {
+    const char* value = std::getenv(variable);
+    if (value == nullptr) continue;
+    std::string isa(value);
+    for (char& c : isa) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    return {variable, isa};
+  }
+  return {};
+}
+
+bool cap_is_below_avx512(const std::string& value) {
+  return value.rfind("SSE", 0) == 0 || (value.rfind("AVX", 0) == 0 && value.rfind("AVX512", 0) != 0) ||
+         value.rfind("AVX512_MIC", 0) == 0;
+}
+
+bool cap_is_below_bf16(const std::string& value) {
+  return cap_is_below_avx512(value) || value == "AVX512_CORE" || value == "AVX512_CORE_VNNI";
+}
+
 bool onednn_runs_avx512() {
 #if defined(__x86_64__) && defined(__GNUC__)
-  static const bool runs = [] {
-    if (!__builtin_cpu_supports("avx512f") || !__builtin_cpu_supports("avx512bw") ||
-        !__builtin_cpu_supports("avx512vl") || !__builtin_cpu_supports("avx512dq"))
-      return false;
-    // oneDNN reads ONEDNN_MAX_CPU_ISA first, then its older name; its values are names such as AVX2, AVX2_VNNI,
-    // AVX512_CORE, AVX512_CORE_BF16 and ALL.
-    const char* cap = std::getenv("ONEDNN_MAX_CPU_ISA");
-    if (!cap) cap = std::getenv("DNNL_MAX_CPU_ISA");
-    if (!cap) return true;
-    std::string isa(cap);
-    for (char& c : isa) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-    const bool below = isa.rfind("SSE", 0) == 0 || (isa.rfind("AVX", 0) == 0 && isa.rfind("AVX512", 0) != 0);
-    return !below;
-  }();
+  static const bool runs = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
+                           !cap_is_below_avx512(onednn_cap().value);
   return runs;
 #else
   return false;

@@ -7,6 +7,8 @@
 
 #include <stdexcept>
 
+#include "ragrasp/core/cpu_features.h"
+
 namespace ragrasp {
 
 namespace {
@@ -48,15 +50,17 @@ c10::ScalarType scalar_type_of(Precision precision) {
   throw std::logic_error("scalar_type_of: unknown precision");
 }
 
-bool cpu_has_fast_bf16() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  return __builtin_cpu_supports("avx512bf16") || __builtin_cpu_supports("amx-bf16");
-#else
-  return false;
-#endif
+std::string why_bf16_is_slow() {
+  if (!cpu_has_bf16()) return "this CPU has no bf16 instructions (AVX512-BF16 or AMX)";
+  const OneDnnCap cap = onednn_cap();
+  if (cap_is_below_bf16(cap.value))
+    return fmt::format("{}={} keeps oneDNN from this CPU's bf16 instructions", cap.variable, cap.value);
+  return "";
 }
 
-PrecisionChoice precision_for(Precision requested, const c10::Device& device, bool cpu_bf16) {
+bool cpu_has_fast_bf16() { return why_bf16_is_slow().empty(); }
+
+PrecisionChoice precision_for(Precision requested, const c10::Device& device, const std::string& bf16_slow) {
   if (device.is_cuda()) {
     if (requested == Precision::kInt8)
       throw std::invalid_argument("int8 runs on the CPU (LibTorch's quantised kernels); on a GPU, fp16 or bf16");
@@ -64,10 +68,9 @@ PrecisionChoice precision_for(Precision requested, const c10::Device& device, bo
   }
   if (requested == Precision::kFloat16)
     throw std::invalid_argument("fp16 needs a GPU; on the CPU, bf16 is the mixed precision");
-  if (requested == Precision::kBFloat16 && !cpu_bf16)
+  if (requested == Precision::kBFloat16 && !bf16_slow.empty())
     return {Precision::kFloat32,
-            "bf16 was asked for, but this CPU has no bf16 instructions (AVX512-BF16 or AMX), where it would run "
-            "slower than fp32: fp32 instead"};
+            fmt::format("bf16 was asked for, but {}, where it would run slower than fp32: fp32 instead", bf16_slow)};
   return {requested, ""};
 }
 

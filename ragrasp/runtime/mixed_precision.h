@@ -16,19 +16,22 @@ namespace ragrasp {
 // quantised per layer): std::invalid_argument.
 c10::ScalarType scalar_type_of(Precision precision);
 
-// Whether this CPU computes bf16 products in hardware (AVX512-BF16 or AMX-BF16). Without them oneDNN's bf16
-// kernels emulate the type and run slower than fp32.
-bool cpu_has_fast_bf16();
+// Why bf16 products would run emulated here, slower than fp32: empty when this CPU computes them in hardware
+// (AVX512-BF16 or AMX-BF16) and oneDNN is not capped below them (ragrasp/core/cpu_features.h); else the reason, as a
+// clause for a message.
+std::string why_bf16_is_slow();
+bool cpu_has_fast_bf16();  // why_bf16_is_slow() is empty
 
 // The precision a forward pass on `device` runs in when `requested` is asked for, and why it differs.
 struct PrecisionChoice {
   Precision precision;
   std::string fallback;  // empty when it is `requested`; else one sentence saying why it is not
 };
-// bf16 on a CPU without bf16 instructions (`cpu_bf16` false) falls back to fp32 (emulated bf16 runs slower
-// than fp32); fp16 on a CPU is refused (std::invalid_argument: LibTorch has few fp16 CPU kernels), and so is
-// int8 on a GPU (LibTorch's quantised kernels are the CPU's). Every other choice stands.
-PrecisionChoice precision_for(Precision requested, const c10::Device& device, bool cpu_bf16 = cpu_has_fast_bf16());
+// bf16 on a CPU where it would be emulated (`bf16_slow`, the reason, not empty) falls back to fp32 (emulated bf16
+// runs slower than fp32); fp16 on a CPU is refused (std::invalid_argument: LibTorch has few fp16 CPU kernels), and
+// so is int8 on a GPU (LibTorch's quantised kernels are the CPU's). Every other choice stands.
+PrecisionChoice precision_for(Precision requested, const c10::Device& device,
+                              const std::string& bf16_slow = why_bf16_is_slow());
 
 // Autocast to `precision` on `device` for the scope's lifetime (nothing for fp32 and int8); restores the previous
 // state. CPU autocast in LibTorch 1.13 passes bf16 input with fp32 weights to layer_norm, whose kernel

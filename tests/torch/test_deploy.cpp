@@ -286,7 +286,7 @@ TEST(InferenceEngine, OptionsAreCheckedAndNamed) {
       EXPECT_LT((got - want).abs().max().item<double>(), 0.1 * want.abs().max().item<double>() + 0.05);
     } else {
       EXPECT_EQ(engine.options().precision, Precision::kFloat32);
-      EXPECT_NE(engine.description().find("no bf16 instructions"), std::string::npos) << engine.description();
+      EXPECT_NE(engine.description().find(why_bf16_is_slow()), std::string::npos) << engine.description();
     }
   }
   EXPECT_EQ(parse_choice<InferencePath>("eager-optimized", "inference path"), InferencePath::kEagerOptimized);

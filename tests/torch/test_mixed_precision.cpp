@@ -4,7 +4,13 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cstdlib>
+#include <map>
+#include <optional>
+#include <string>
+
 #include "ragrasp/core/config.h"
+#include "ragrasp/core/cpu_features.h"
 #include "ragrasp/ram/registry.h"
 #include "ragrasp/runtime/mixed_precision.h"
 
@@ -24,22 +30,62 @@ TEST(MixedPrecision, NamesRoundTripAndUnknownOnesAreRefused) {
   }
 }
 
-// One rule for every CPU: bf16 where it has bf16 instructions, else fp32 and the reason; fp16 never.
+// One rule for every CPU: bf16 where it runs in hardware, else fp32 and the reason; fp16 never.
 TEST(MixedPrecision, PrecisionForTheDevice) {
   const torch::Device cpu(torch::kCPU);
-  for (const bool bf16 : {true, false}) {
-    EXPECT_EQ(precision_for(Precision::kFloat32, cpu, bf16).precision, Precision::kFloat32);
-    EXPECT_EQ(precision_for(Precision::kFloat32, cpu, bf16).fallback, "");
-    EXPECT_THROW(precision_for(Precision::kFloat16, cpu, bf16), std::invalid_argument);
+  const std::string slow = "this CPU has no bf16 instructions (AVX512-BF16 or AMX)";
+  for (const std::string& bf16_slow : {std::string(), slow}) {
+    EXPECT_EQ(precision_for(Precision::kFloat32, cpu, bf16_slow).precision, Precision::kFloat32);
+    EXPECT_EQ(precision_for(Precision::kFloat32, cpu, bf16_slow).fallback, "");
+    EXPECT_THROW(precision_for(Precision::kFloat16, cpu, bf16_slow), std::invalid_argument);
   }
-  EXPECT_EQ(precision_for(Precision::kBFloat16, cpu, true).precision, Precision::kBFloat16);
-  EXPECT_EQ(precision_for(Precision::kBFloat16, cpu, true).fallback, "");
-  const PrecisionChoice fallback = precision_for(Precision::kBFloat16, cpu, false);
+  EXPECT_EQ(precision_for(Precision::kBFloat16, cpu, "").precision, Precision::kBFloat16);
+  EXPECT_EQ(precision_for(Precision::kBFloat16, cpu, "").fallback, "");
+  const PrecisionChoice fallback = precision_for(Precision::kBFloat16, cpu, slow);
   EXPECT_EQ(fallback.precision, Precision::kFloat32);
-  EXPECT_NE(fallback.fallback.find("no bf16 instructions"), std::string::npos) << fallback.fallback;
+  EXPECT_EQ(fallback.fallback,
+            "bf16 was asked for, but " + slow + ", where it would run slower than fp32: fp32 instead");
   // The default asks this CPU.
   EXPECT_EQ(precision_for(Precision::kBFloat16, cpu).precision,
             cpu_has_fast_bf16() ? Precision::kBFloat16 : Precision::kFloat32);
+}
+
+// oneDNN's instruction-set cap decides as much as the CPU: capped below AVX512_CORE_BF16, bf16 is emulated.
+TEST(MixedPrecision, OneDnnCapBelowBf16MakesItSlow) {
+  for (const char* below : {"SSE41", "AVX", "AVX2", "AVX2_VNNI", "AVX512_MIC", "AVX512_CORE", "AVX512_CORE_VNNI"})
+    EXPECT_TRUE(cap_is_below_bf16(below)) << below;
+  for (const char* from : {"AVX512_CORE_BF16", "AVX512_CORE_FP16", "AVX512_CORE_AMX", "ALL", ""})
+    EXPECT_FALSE(cap_is_below_bf16(from)) << from;
+  EXPECT_TRUE(cap_is_below_avx512("AVX2_VNNI"));
+  EXPECT_FALSE(cap_is_below_avx512("AVX512_CORE"));
+
+  // The variables as this test found them, put back at the end.
+  std::map<std::string, std::optional<std::string>> kept;
+  for (const char* name : {"ONEDNN_MAX_CPU_ISA", "DNNL_MAX_CPU_ISA"}) {
+    const char* value = std::getenv(name);
+    kept[name] = value ? std::optional<std::string>(value) : std::nullopt;
+    unsetenv(name);
+  }
+  const bool hardware = cpu_has_fast_bf16();
+  EXPECT_EQ(hardware, cpu_has_bf16());
+  setenv("ONEDNN_MAX_CPU_ISA", "avx2", 1);
+  EXPECT_EQ(onednn_cap().variable, "ONEDNN_MAX_CPU_ISA");
+  EXPECT_EQ(onednn_cap().value, "AVX2");
+  EXPECT_FALSE(cpu_has_fast_bf16());
+  if (hardware) {
+    EXPECT_EQ(why_bf16_is_slow(), "ONEDNN_MAX_CPU_ISA=AVX2 keeps oneDNN from this CPU's bf16 instructions");
+    setenv("DNNL_MAX_CPU_ISA", "AVX2", 1);
+    setenv("ONEDNN_MAX_CPU_ISA", "ALL", 1);  // oneDNN reads ONEDNN_ before DNNL_
+    EXPECT_TRUE(cpu_has_fast_bf16());
+  } else {
+    EXPECT_EQ(why_bf16_is_slow(), "this CPU has no bf16 instructions (AVX512-BF16 or AMX)");
+  }
+  for (const auto& [name, value] : kept) {
+    if (value)
+      setenv(name.c_str(), value->c_str(), 1);
+    else
+      unsetenv(name.c_str());
+  }
 }
 
 TEST(MixedPrecision, Bf16TrainingStepOnTheCpu) {

@@ -449,7 +449,7 @@ TEST(Trainer, AveragedBf16RunResumesExactly) {
     EXPECT_EQ(fallback, "");
   } else {
     EXPECT_EQ(used.train.precision, Precision::kFloat32);
-    EXPECT_NE(fallback.find("no bf16 instructions"), std::string::npos) << fallback;
+    EXPECT_NE(fallback.find(why_bf16_is_slow()), std::string::npos) << fallback;
     EXPECT_NE(log1.str().find("train.precision: " + fallback), std::string::npos) << log1.str();
     EXPECT_NE(test::read_file(straight + "/results.md").find("Note: train.precision: " + fallback), std::string::npos);
   }

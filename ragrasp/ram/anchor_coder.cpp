@@ -129,7 +129,7 @@ AnchorTargets encode_targets(const std::vector<std::vector<Grasp>>& labels, cons
   std::vector<int64_t> slots;
   slots.reserve(encoded.size());
   for (const Encoded& e : encoded) slots.push_back(held[e.b][e.a][e.i][e.j]++);
-  const int64_t m = std::max<int64_t>(1, count.max().item<int64_t>());
+  const int64_t m = count.numel() == 0 ? 1 : std::max<int64_t>(1, count.max().item<int64_t>());  // one slot at least
   t.candidates = torch::zeros({n, k, m, 5, gh, gw}, torch::kFloat);
   t.candidate_weight = torch::zeros({n, k, m, gh, gw}, torch::kFloat);
   t.candidate_valid = torch::zeros({n, k, m, gh, gw}, torch::kBool);
@@ -155,7 +155,8 @@ torch::Tensor decode(const torch::Tensor& raw, const AnchorConfig& config) {
   const auto fields = raw.unflatten(1, {k, kFieldsPerAnchor}).permute({0, 3, 4, 1, 2});  // [N, Hg, Wg, k, 6]
   // Row, column and anchor indices as running sums of ones shaped like the input, so that a traced graph
   // follows the batch and grid sizes of later inputs instead of freezing the ones seen while tracing.
-  const auto ones = torch::ones_like(fields.select(4, 0).select(0, 0));  // [Hg, Wg, k]
+  // (Of the sum over the batch rather than its first image, so that an empty batch decodes to no rows.)
+  const auto ones = torch::ones_like(fields.select(4, 0).sum(0));  // [Hg, Wg, k]
   const auto row = ones.cumsum(0) - 1, col = ones.cumsum(1) - 1, anchor = ones.cumsum(2) - 1;
   const auto f = [&](int64_t i) { return fields.select(4, i); };
   const auto confidence = torch::sigmoid(f(0));

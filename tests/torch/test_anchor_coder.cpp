@@ -343,6 +343,20 @@ TEST(AnchorCoder, TracedDecodeFollowsBatchAndGridSize) {
   }
 }
 
+// A batch of no images is encoded, decoded and scored as one of no rows, not an error.
+TEST(AnchorCoder, EmptyBatchHasNoRows) {
+  for (const LabelAssignment assignment : {LabelAssignment::kLast, LabelAssignment::kNearest}) {
+    AnchorConfig c = config_of(3, 32);
+    c.assignment = assignment;
+    const AnchorTargets t = encode_targets({}, c);
+    EXPECT_EQ(t.positive.size(0), 0);
+    EXPECT_EQ(t.offsets.size(0), 0);
+    EXPECT_EQ(t.candidates.defined(), assignment == LabelAssignment::kNearest);
+  }
+  const auto decoded = decode(torch::zeros({0, 18, 6, 8}), config_of(3, 32));
+  EXPECT_EQ(decoded.sizes(), (std::vector<int64_t>{0, 6 * 8 * 3, 6}));
+}
+
 TEST(AnchorCoder, DecodeRejectsTheWrongChannelCount) {
   EXPECT_THROW(decode(torch::zeros({1, 12, 13, 13}), config_of(3, 32)), c10::Error);
 }

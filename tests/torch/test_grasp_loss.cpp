@@ -94,6 +94,22 @@ TEST(GraspLoss, NoPositivesGivesZeroNotNaN) {
   EXPECT_TRUE(torch::isfinite(raw.grad()).all().item<bool>());
 }
 
+// A batch of no images: every term 0, for either assignment.
+TEST(GraspLoss, EmptyBatchGivesZero) {
+  for (const LabelAssignment assignment : {LabelAssignment::kLast, LabelAssignment::kNearest}) {
+    AnchorConfig c;
+    c.anchors = 3;
+    c.assignment = assignment;
+    const AnchorTargets t = encode_targets({}, c);
+    const auto raw = torch::zeros({0, 18, t.positive.size(2), t.positive.size(3)}).requires_grad_();
+    const auto l = grasp_loss(raw, t, LossWeights{2, 0.024, 10, 1});
+    EXPECT_EQ(l.total.item<double>(), 0) << name_of(assignment);
+    EXPECT_EQ(l.reg.item<double>(), 0) << name_of(assignment);
+    l.total.backward();
+    EXPECT_EQ(raw.grad().numel(), 0);
+  }
+}
+
 TEST(GraspLoss, WeightsScaleTheRegressionAndSetTheConfidenceTarget) {
   HandCase c;
   c.targets.weight[0][0][0][0] = 0.5;  // positive 1, logit 2

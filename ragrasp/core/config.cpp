@@ -189,8 +189,10 @@ class KeyLister {
   std::string prefix_;
 };
 
-// Deep-merges `over` onto `base` (maps merge key by key; anything else replaces).
+// Deep-merges `over` onto `base` (maps merge key by key; a key with nothing under it is absent and keeps the
+// base's value; anything else replaces).
 YAML::Node merge(const YAML::Node& base, const YAML::Node& over) {
+  if (over.IsNull()) return YAML::Clone(base);
   if (!base.IsMap() || !over.IsMap()) return YAML::Clone(over);
   YAML::Node out = YAML::Clone(base);
   for (const auto& kv : over) {

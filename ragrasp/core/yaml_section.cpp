@@ -11,6 +11,9 @@ void check_unique_keys(const YAML::Node& node, const std::string& file, const st
   if (!node.IsMap()) return;
   std::set<std::string> seen;
   for (const auto& kv : node) {
+    if (!kv.first.IsScalar())
+      throw ConfigError(fmt::format("{}: a key {} is not a name (a list or mapping used as a key)", file,
+                                    prefix.empty() ? "at the top level" : "under '" + prefix + "'"));
     const auto key = kv.first.as<std::string>();
     const std::string path = prefix.empty() ? key : prefix + "." + key;
     if (!seen.insert(key).second) throw ConfigError(fmt::format("{}: key '{}' appears twice", file, path));
@@ -69,7 +72,9 @@ std::string Section::path(const std::string& key) const { return prefix_.empty()
 YAML::Node Section::get(const std::string& key) const {
   if (!present_) return YAML::Node(YAML::NodeType::Undefined);
   const YAML::Node& self = node_;  // const lookup: a missing key must not be created
-  return self[key];
+  const YAML::Node item = self[key];
+  // `key:` with nothing under it is absent (a missing key gives a node on which only IsDefined may be asked)
+  return item.IsDefined() && item.IsNull() ? YAML::Node(YAML::NodeType::Undefined) : item;
 }
 
 }  // namespace ragrasp

@@ -3,6 +3,7 @@
 // ragrasp/core/config.h, and camera.yaml's, ragrasp/core/grasp_pose.h). Every error is a ConfigError
 // "<file>: key '<dotted.key>' <problem>"; a key that no reader asked for is an unknown key.
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <set>
@@ -56,6 +57,11 @@ class Section {
       value = item.as<T>();
     } catch (const YAML::Exception&) {
       fail(path(key), fmt::format("has the wrong type: expected {}", type_name<T>()));
+    }
+    // .inf and .nan are YAML numbers, but no key means them, and a written config could not be read back (a list's
+    // check says so itself).
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(value)) fail(path(key), "is not a finite number");
     }
     if (valid && !valid(value)) fail(path(key), "is not allowed: " + allowed);
   }

@@ -105,6 +105,36 @@ TEST_F(ConfigFiles, WrongTypeAndImpossibleValues) {
             std::string::npos);
 }
 
+// `key:` with nothing under it, or `~`, is absent: the base's values stand, and a name must still be given.
+TEST_F(ConfigFiles, AKeyWithNothingUnderItKeepsTheBase) {
+  const auto c = load_config(write("e.yaml", "base: base.yaml\nmodel:\n  name: X\n  anchors:\ntrain:\n"));
+  EXPECT_EQ(c.model.architecture, Architecture::kRast);
+  EXPECT_EQ(c.model.anchors, 3);
+  EXPECT_EQ(c.train.batch_size, 70);
+  const auto tilde = load_config(write("t.yaml", "base: base.yaml\nmodel: {name: X, anchors: ~}\ntrain: ~\n"));
+  EXPECT_EQ(tilde.model.anchors, 3);
+  EXPECT_EQ(tilde.train.batch_size, 70);
+  EXPECT_NE(error_of("n.yaml", "base: base.yaml\nmodel:\n  name:\n").find("n.yaml: key 'model.name' is missing"),
+            std::string::npos)
+      << error_of("n.yaml", "base: base.yaml\nmodel:\n  name:\n");
+}
+
+// YAML's .inf and .nan are numbers no key means, and a config written with them would not read back.
+TEST_F(ConfigFiles, NumbersMustBeFinite) {
+  EXPECT_NE(error_of("i.yaml", "model:\n  name: X\ntrain:\n  optimizer:\n    clip_grad_norm: .inf\n")
+                .find("i.yaml: key 'train.optimizer.clip_grad_norm' is not a finite number"),
+            std::string::npos);
+  EXPECT_NE(error_of("n.yaml", "model:\n  name: X\ntrain:\n  optimizer:\n    lr: .nan\n")
+                .find("n.yaml: key 'train.optimizer.lr' is not a finite number"),
+            std::string::npos);
+}
+
+// A list or a mapping used as a key is refused naming the file, not with yaml-cpp's "bad conversion".
+TEST_F(ConfigFiles, AKeyThatIsNotANameIsRefused) {
+  const auto e = error_of("k.yaml", "model:\n  name: X\n  ? [a, b]\n  : 1\n");
+  EXPECT_NE(e.find("k.yaml: a key under 'model' is not a name"), std::string::npos) << e;
+}
+
 TEST_F(ConfigFiles, LabelWeightsAreOffByDefaultAndChecked) {
   const auto plain = load_config(write("p.yaml", "base: base.yaml\nmodel:\n  name: X\n"));
   EXPECT_FALSE(plain.train.label_weights.enabled);

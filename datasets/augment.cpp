@@ -72,11 +72,12 @@ cv::Mat move_pixels(const cv::Mat& m, Transform t) {
 std::string augmented_stem(const std::string& stem, Transform t) { return fmt::format("{}_{}", stem, name_of(t)); }
 
 void copy_sample(const PreparedSample& s, const std::string& out_root) {
-  copy_file(s.image_path, prepared_image_path(out_root, s.subset, s.stem));
+  copy_file(s.image_path, prepared_image_path(out_root, s.subset, s.stem), Flush::kByCaller);
   write_txt_labels(prepared_label_path(out_root, s.subset, s.stem), s.grasps, &s.centre_offsets, Flush::kByCaller);
   if (!s.depth_path.empty())
     copy_file(s.depth_path,
-              prepared_depth_path(out_root, s.subset, s.stem, fs::path(s.depth_path).extension().string()));
+              prepared_depth_path(out_root, s.subset, s.stem, fs::path(s.depth_path).extension().string()),
+              Flush::kByCaller);
 }
 
 void augment_sample(const PreparedSample& s, const std::string& out_root, const AugmentConfig& config) {

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -59,9 +60,11 @@ void remove_stale_temps(const fs::path& folder, const std::string& target) {
     } else if (name.rfind(prefix, 0) != 0) {
       continue;
     }
-    const std::string pid_text = name.substr(start);
-    if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) continue;
-    const long pid = std::stol(pid_text);
+    const std::string_view pid_text = std::string_view(name).substr(start);
+    long pid = 0;
+    const auto [parsed_to, error] = std::from_chars(pid_text.data(), pid_text.data() + pid_text.size(), pid);
+    if (pid_text.empty() || error != std::errc() || parsed_to != pid_text.data() + pid_text.size() || pid <= 0)
+      continue;
     if (pid != ::getpid() && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
       std::error_code ignored;
       fs::remove(it->path(), ignored);
@@ -71,7 +74,12 @@ void remove_stale_temps(const fs::path& folder, const std::string& target) {
 
 }  // namespace
 
-bool is_temporary_file_name(const std::string& file_name) { return file_name.rfind(kTemporary) != std::string::npos; }
+bool is_temporary_file_name(const std::string& file_name) {
+  const std::size_t marker = file_name.rfind(kTemporary);
+  if (marker == std::string::npos || marker == 0) return false;
+  const std::string_view pid = std::string_view(file_name).substr(marker + kTemporary.size());
+  return !pid.empty() && pid.find_first_not_of("0123456789") == std::string_view::npos;
+}
 
 void remove_stale_temporaries(const std::string& folder) { remove_stale_temps(folder, ""); }
 
@@ -213,10 +221,8 @@ cv::Mat decode_image(const std::string& bytes, const std::string& name, int flag
   });
 }
 
-void copy_file(const std::string& from, const std::string& to) {
-  std::error_code ec;
-  fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
-  if (ec) throw std::runtime_error(fmt::format("cannot copy {} to {}: {}", from, to, ec.message()));
+void copy_file(const std::string& from, const std::string& to, Flush flush) {
+  write_file_atomically(to, read_text_file(from), flush);
 }
 
 std::string read_text_file(const std::string& path) {

@@ -56,8 +56,9 @@ cv::Mat read_image(const std::string& path, int flags = cv::IMREAD_COLOR);
 cv::Mat decode_image(const std::string& bytes, const std::string& name, int flags = cv::IMREAD_COLOR,
                      std::uint64_t max_pixels = kDecoderPixelLimit);
 
-// Copies a file over `to` (replacing it). Throws std::runtime_error naming both and the reason.
-void copy_file(const std::string& from, const std::string& to);
+// Copies a file over `to` (replacing it), as write_file_atomically writes. Throws std::runtime_error naming the file
+// that could not be read or written and the reason.
+void copy_file(const std::string& from, const std::string& to, Flush flush = Flush::kEach);
 
 // The whole file. Throws std::runtime_error naming the file and the OS's reason when it cannot be read.
 std::string read_text_file(const std::string& path);

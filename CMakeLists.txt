@@ -10,13 +10,20 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  # ccache caches a compile that uses a precompiled header only with this sloppiness; without it every torch file
+  # would be compiled again.
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_SLOPPINESS=pch_defines,time_macros ${CCACHE_PROGRAM})
 endif()
 
 option(RAGRASP_BUILD_TESTS "Build the GoogleTest suites" ON)
 
 # Debian's libtorch-dev, or an official LibTorch (CPU or CUDA) through CMAKE_PREFIX_PATH.
 find_package(Torch REQUIRED)
+# The torch-free libraries, OpenCV, yaml-cpp and fmt use the C++11 string ABI; a LibTorch of the old one cannot link.
+if(TORCH_CXX_FLAGS MATCHES "_GLIBCXX_USE_CXX11_ABI=0")
+  message(FATAL_ERROR "${Torch_DIR}: this LibTorch uses the pre-C++11 string ABI; use its cxx11-ABI download "
+                      "(libtorch-cxx11-abi-shared-with-deps-...), as docs/gpu.md says")
+endif()
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)

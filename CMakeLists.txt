@@ -61,6 +61,16 @@ target_compile_options(ragrasp_core PRIVATE -Wall -Wextra)
 file(GLOB RAGRASP_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/*.cpp)
 add_library(ragrasp_models STATIC ${RAGRASP_MODEL_SOURCES})
 target_link_libraries(ragrasp_models PUBLIC ragrasp_core ${TORCH_LIBRARIES})
+# An official LibTorch ships fmt headers of its own, in an include folder searched before the system's: the files
+# that see them take that fmt header-only instead of calling a libfmt of another version (an undefined vformat).
+get_target_property(RAGRASP_FMT_INCLUDE fmt::fmt INTERFACE_INCLUDE_DIRECTORIES)
+foreach(dir IN LISTS TORCH_INCLUDE_DIRS)
+  if(NOT dir IN_LIST RAGRASP_FMT_INCLUDE AND EXISTS "${dir}/fmt/format.h")
+    message(STATUS "LibTorch's fmt in ${dir}: the torch libraries use it header-only")
+    target_link_libraries(ragrasp_models PUBLIC fmt::fmt-header-only)
+    break()
+  endif()
+endforeach()
 target_compile_options(ragrasp_models PRIVATE -Wall -Wextra -Wno-unused-parameter)
 target_precompile_headers(ragrasp_models PUBLIC <torch/torch.h>)
 # The fused BatchNorm + SiLU kernels clamp before their exp; GCC if-converts (and so vectorises) a clamp only when

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>  // fmt::join, there from fmt 11
 #include <nlohmann/json.hpp>
 
 #include "ragrasp/cli/commands.h"

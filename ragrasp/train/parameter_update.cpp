@@ -4,6 +4,7 @@
 #include <ATen/Version.h>
 #include <c10/util/string_utils.h>
 #include <fmt/format.h>
+#include <fmt/ranges.h>  // fmt::join, there from fmt 11
 
 #include <cmath>
 #include <stdexcept>

@@ -1,6 +1,7 @@
 #include "ragrasp/train/trainer.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>  // fmt::join, there from fmt 11
 
 #include <algorithm>
 #include <chrono>

@@ -283,7 +283,9 @@ TEST(InferenceEngine, OptionsAreCheckedAndNamed) {
       const auto x = torch::rand({1, 3, 160, 160});
       const torch::Tensor want = eager_raw(net, x), got = engine.raw(x);
       EXPECT_EQ(got.scalar_type(), torch::kFloat);
-      EXPECT_LT((got - want).abs().max().item<double>(), 0.1 * want.abs().max().item<double>() + 0.05);
+      // bf16 keeps 8 bits of mantissa: the largest error measured was 0.7 % of the largest output (both paths, on
+      // AVX512-BF16); the bound leaves four times that for other bf16 kernels (AMX).
+      EXPECT_LT((got - want).abs().max().item<double>(), 0.03 * want.abs().max().item<double>());
     } else {
       EXPECT_EQ(engine.options().precision, Precision::kFloat32);
       EXPECT_NE(engine.description().find(why_bf16_is_slow()), std::string::npos) << engine.description();

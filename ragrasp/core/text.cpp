@@ -31,15 +31,7 @@ std::vector<std::string_view> split_whitespace(std::string_view line) {
   return fields;
 }
 
-bool parse_number(std::string_view text, double& value) {
-  text = trim(text);
-  if (!text.empty() && text.front() == '+') {
-    text.remove_prefix(1);
-    if (!text.empty() && text.front() == '-') return false;  // "+-12.5"
-  }
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  return !text.empty() && ec == std::errc() && end == text.data() + text.size();
-}
+bool parse_number(std::string_view text, double& value) { return text_detail::parse_whole(text, value); }
 
 bool starts_with(std::string_view s, std::string_view prefix) { return s.substr(0, prefix.size()) == prefix; }
 

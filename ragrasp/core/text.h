@@ -20,9 +20,10 @@ std::vector<std::string_view> split_whitespace(std::string_view line);
 // "nan" and "inf": callers that need finite values check std::isfinite.
 bool parse_number(std::string_view text, double& value);
 
-// The whole of `text` (trimmed) as an integer of type T; false when it is not one or out of T's range.
+namespace text_detail {
+// The whole of `text` (trimmed; one leading '+' allowed) as a T, by std::from_chars.
 template <typename T>
-bool parse_integer(std::string_view text, T& value) {
+bool parse_whole(std::string_view text, T& value) {
   text = trim(text);
   if (!text.empty() && text.front() == '+') {
     text.remove_prefix(1);
@@ -30,6 +31,13 @@ bool parse_integer(std::string_view text, T& value) {
   }
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   return !text.empty() && ec == std::errc() && end == text.data() + text.size();
+}
+}  // namespace text_detail
+
+// The whole of `text` (trimmed) as an integer of type T; false when it is not one or out of T's range.
+template <typename T>
+bool parse_integer(std::string_view text, T& value) {
+  return text_detail::parse_whole(text, value);
 }
 
 bool starts_with(std::string_view s, std::string_view prefix);
